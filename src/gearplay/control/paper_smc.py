@@ -1,0 +1,159 @@
+"""The paper's hybrid sliding-mode controller (section 4), as compiled kernels.
+
+Contact mode (eqs 18-23)::
+
+    e_cm = x1 - x1d,  s_cm = de_cm + lambda_cm e_cm                (18, 19)
+    u_cn = -a_cn x2 + xddot_1d - lambda_cm de_cm                     (22)
+    u_cs = -k_c phi(s_cm)                                            (23)
+    u_c  = (u_cn + u_cs) / b_cn                                      (21)
+
+Backlash mode (eqs 30-34)::
+
+    e_bm = x1 - N x3 - beta sgn,  de_bm = x2 - N x4                  (31)
+    s_bm = de_bm + lambda_bm e_bm                                    (30)
+    u_Bn = -a_1n x2 + N a_2n x4 - lambda_bm de_bm   (corrected)      (33)
+    u_Bn = -a_1n x2 + N a_2n x4 - lambda_bm e_bm    (literal)        (33)
+    u_Bs = -k_b phi(s_bm)                                            (34)
+    u_B  = (u_Bn + u_Bs) / b_bn                                      (32)
+
+Gains (eqs 27, 38; section 5 prints them for Table 2/4)::
+
+    k_c = |Da_c| |x2| + d_c                                  ("paper")
+    k_b = |Da_1| |x2| + N (|Da_2| |x4| + d_b)                ("paper")
+
+"rigorous" adds the Delta b u term that the paper leaves out: with
+rho = |Db|/b_n < 1, |Db u| <= rho (|u_n| + k), so
+
+    k = (paper bound + rho |u_n|) / (1 - rho).
+
+phi is the smoothing of eq 39: (2/pi) atan(gamma s) (default), sign(s),
+sat(s/boundary_layer) or tanh(gamma s).
+
+Supervisor (section 3.3): the contact-mode law runs when the measured gap
+delta = x1 - N x3 sits on a flank and the motor moves towards it::
+
+    corrected:  (delta = +beta and x2 > 0) or (delta = -beta and x2 < 0)
+    literal:    (delta = +beta and x1 > 0) or (delta = -beta and x2 < 0)
+
+("on a flank" = within ``gap_tolerance``). Otherwise the backlash-mode law.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .._jit import njit
+from ..reference import motor_reference
+
+# indices into the packed controller array C (see gearplay.control.pack)
+K_KIND, K_RATE, K_LIMIT, K_SMOOTH, K_GAMMA, K_BL, K_LCM, K_LBM, K_READING, K_GAINS = range(10)
+K_JM, K_JL, K_BM, K_BLD, K_N, K_BETA = range(10, 16)
+K_DAC, K_DBC, K_DC, K_DA1, K_DA2, K_DBB, K_DB = range(16, 23)
+K_GAPTOL = 23
+K_EXTRA = 32  # kind-specific parameters start here
+C_SIZE = 64
+
+SMOOTH_ATAN, SMOOTH_SIGN, SMOOTH_SAT, SMOOTH_TANH = 0, 1, 2, 3
+CM, BM = 0, 1  # controller modes: contact-mode law, backlash-mode law
+
+
+@njit
+def smooth_sign(kind, s, gamma, width):
+    """phi(s): the smoothed sign function of eq 39 and its alternatives."""
+    if kind == SMOOTH_ATAN:
+        return 2.0 / math.pi * math.atan(gamma * s)
+    if kind == SMOOTH_TANH:
+        return math.tanh(gamma * s)
+    if kind == SMOOTH_SAT:
+        v = s / width
+        if v > 1.0:
+            return 1.0
+        if v < -1.0:
+            return -1.0
+        return v
+    if s > 0.0:
+        return 1.0
+    if s < 0.0:
+        return -1.0
+    return 0.0
+
+
+@njit
+def nominal_coefficients(C):
+    """(a_cn, b_cn, a_1n, a_2n, b_bn) of the nominal model, sign per reading."""
+    Jm = C[K_JM]
+    Jl = C[K_JL]
+    N = C[K_N]
+    J = Jm + Jl / (N * N)
+    B = C[K_BM] + C[K_BLD] / (N * N)
+    sgn = 1.0 if C[K_READING] == 1.0 else -1.0  # literal: Table 4's positive values
+    return sgn * B / J, 1.0 / J, sgn * C[K_BM] / Jm, sgn * C[K_BLD] / Jl, 1.0 / Jm
+
+
+@njit
+def paper_supervise(C, t, x):
+    """CM or BM from the measured state (section 3.3)."""
+    N = C[K_N]
+    beta = C[K_BETA]
+    tol = C[K_GAPTOL]
+    delta = x[0] - N * x[2]
+    on_pos = abs(delta - beta) <= tol
+    on_neg = abs(delta + beta) <= tol
+    if C[K_READING] == 1.0:
+        if (on_pos and x[0] > 0.0) or (on_neg and x[1] < 0.0):
+            return CM
+        return BM
+    if (on_pos and x[1] > 0.0) or (on_neg and x[1] < 0.0):
+        return CM
+    return BM
+
+
+@njit
+def paper_gain_c(C, x2, u_n):
+    k = C[K_DAC] * abs(x2) + C[K_DC]
+    if C[K_GAINS] == 1.0:
+        rho = C[K_DBC] * (C[K_JM] + C[K_JL] / (C[K_N] * C[K_N]))
+        k = (k + rho * abs(u_n)) / (1.0 - rho)
+    return k
+
+
+@njit
+def paper_gain_b(C, x2, x4, u_n):
+    k = C[K_DA1] * abs(x2) + C[K_N] * (C[K_DA2] * abs(x4) + C[K_DB])
+    if C[K_GAINS] == 1.0:
+        rho = C[K_DBB] * C[K_JM]
+        k = (k + rho * abs(u_n)) / (1.0 - rho)
+    return k
+
+
+@njit
+def paper_law(C, t, x, cmode, R, RT, RV):
+    """Torque of the paper's SMC in mode ``cmode``; returns (u [N m], s, x1d, x3d)."""
+    N = C[K_N]
+    beta = C[K_BETA]
+    literal = C[K_READING] == 1.0
+    x1d, v1d, a1d, x3d, v3d, side = motor_reference(R, RT, RV, t, N, beta, literal)
+    a_cn, b_cn, a_1n, a_2n, b_bn = nominal_coefficients(C)
+    smooth = int(C[K_SMOOTH])
+    gamma = C[K_GAMMA]
+    width = C[K_BL]
+    if cmode == CM:
+        lam = C[K_LCM]
+        e = x[0] - x1d
+        de = x[1] - v1d
+        s = de + lam * e
+        u_n = -a_cn * x[1] + a1d - lam * de
+        k = paper_gain_c(C, x[1], u_n)
+        u = (u_n - k * smooth_sign(smooth, s, gamma, width)) / b_cn
+        return u, s, x1d, x3d
+    lam = C[K_LBM]
+    e = x[0] - N * x[2] - beta * side
+    de = x[1] - N * x[3]
+    s = de + lam * e
+    if literal:
+        u_n = -a_1n * x[1] + N * a_2n * x[3] - lam * e
+    else:
+        u_n = -a_1n * x[1] + N * a_2n * x[3] - lam * de
+    k = paper_gain_b(C, x[1], x[3], u_n)
+    u = (u_n - k * smooth_sign(smooth, s, gamma, width)) / b_bn
+    return u, s, x1d, x3d
