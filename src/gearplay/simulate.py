@@ -71,7 +71,7 @@ def simulate(scenario: Scenario, *, engine: str | None = None) -> Result:
     if rate > 0:
         status, n, n_ev = run_sampled(P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / rate, out_dt, OUT, EV, sim.max_events, fail)
     else:
-        from .engine import run_continuous
+        from .continuous import run_continuous
 
         status, n, n_ev = run_continuous(
             P, D, R, RT, RV, C, CS, x0, sim.duration, out_dt, OUT, EV, sim.max_events, fail,

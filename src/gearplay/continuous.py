@@ -1,0 +1,356 @@
+"""Continuous-time closed loop (``controller.sample_rate = 0``): compiled DOPRI5.
+
+The controller is evaluated inside the right-hand side, as in the paper's
+MATLAB simulation. Integration is Dormand-Prince 5(4) with the standard
+error control and Hairer's 4th-order dense output (contd5). Within one step
+the plant mode and the controller's supervisor decision are frozen, so the
+right-hand side is smooth; then, on the dense output of the accepted step:
+
+* plant events (closure of the gap, separation by the active exit rule) are
+  detected from their values at ``N_PROBE + 1`` points of the step and
+  located by one-sided bisection (which, as in the sampled engine, treats
+  g = 0 at the start of the step as "not yet crossed");
+* a change of the supervisor's decision is located the same way (bisection
+  on the predicate) and the step is cut there;
+* steps end exactly at the reference's discontinuity times
+  (:func:`gearplay.reference.breakpoints`), the last stage of such a step
+  being evaluated just before the jump.
+
+The event resets are those of :mod:`gearplay.engine` (shared code).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._jit import njit
+from .control.kernels import law, supervise
+from .engine import (
+    G_CLOSE,
+    G_EXIT_SPEED,
+    STATUS_EVENT_BUDGET,
+    STATUS_NONFINITE,
+    STATUS_OK,
+    STATUS_STEP_BUDGET,
+    TOL_SPEED,
+    TOL_TORQUE,
+    _finite,
+    _handle_event,
+    _initial_mode,
+    _saturate,
+    _write_out,
+)
+from .plant import FREE, P_BETA, P_BL, P_BM, P_JL, P_JM, P_N, contact_gear_torque, load_torque
+
+N_PROBE = 6
+MAX_STEPS = 20_000_000
+
+# Dormand-Prince 5(4) tableau
+C2, C3, C4, C5 = 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0
+A21 = 1.0 / 5.0
+A31, A32 = 3.0 / 40.0, 9.0 / 40.0
+A41, A42, A43 = 44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0
+A51, A52, A53, A54 = 19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0
+A61, A62, A63, A64, A65 = 9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0
+A71, A73, A74, A75, A76 = 35.0 / 384.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0
+E1, E3, E4, E5, E6, E7 = 71.0 / 57600.0, -71.0 / 16695.0, 71.0 / 1920.0, -17253.0 / 339200.0, 22.0 / 525.0, -1.0 / 40.0
+D1 = -12715105075.0 / 11282082432.0
+D3 = 87487479700.0 / 32700410799.0
+D4 = -10690763975.0 / 1880347072.0
+D5 = 701980252875.0 / 199316789632.0
+D6 = -1453857185.0 / 822651844.0
+D7 = 69997945.0 / 29380423.0
+
+
+@njit
+def _torque(C, CS, t, x, cmode, R, RT, RV):
+    ur, s, x1d, x3d = law(C, CS, t, x, cmode, R, RT, RV)
+    return _saturate(C, ur), s, x1d, x3d
+
+
+@njit
+def _rhs(P, D, C, CS, R, RT, RV, t, x, mode, cmode, out):
+    """dx/dt of the closed loop in plant mode ``mode`` with frozen ``cmode``."""
+    u, _, _, _ = _torque(C, CS, t, x, cmode, R, RT, RV)
+    TL, _ = load_torque(D, t)
+    N = P[P_N]
+    out[0] = x[1]
+    if mode == FREE:
+        out[1] = (u - P[P_BM] * x[1]) / P[P_JM]
+        out[2] = x[3]
+        out[3] = (-P[P_BL] * x[3] - TL) / P[P_JL]
+    else:
+        J = P[P_JM] + P[P_JL] / (N * N)
+        B = P[P_BM] + P[P_BL] / (N * N)
+        wd = (u - B * x[1] - TL / N) / J
+        out[1] = wd
+        out[2] = x[1] / N
+        out[3] = wd / N
+
+
+@njit
+def _project(P, x, mode):
+    if mode != FREE:
+        N = P[P_N]
+        x[2] = (x[0] - mode * P[P_BETA]) / N
+        x[3] = x[1] / N
+
+
+@njit
+def _dense(r1, r2, r3, r4, r5, th, out):
+    th1 = 1.0 - th
+    for i in range(4):
+        out[i] = r1[i] + th * (r2[i] + th1 * (r3[i] + th * (r4[i] + th1 * r5[i])))
+
+
+@njit
+def _g_state(kind, sigma, P, D, C, CS, R, RT, RV, t, x, mode, cmode):
+    """Event function g (event = crossing to > 0) evaluated from a state."""
+    N = P[P_N]
+    if kind == G_CLOSE:
+        tol = 8e-16 * (abs(x[0]) + N * abs(x[2]) + P[P_BETA]) + 1e-300
+        return sigma * (x[0] - N * x[2]) - P[P_BETA] - tol
+    if kind == G_EXIT_SPEED:
+        return -sigma * x[1] - TOL_SPEED
+    u, _, _, _ = _torque(C, CS, t, x, cmode, R, RT, RV)
+    return -sigma * contact_gear_torque(P, D, t, x, u) - TOL_TORQUE * (1.0 + abs(u))
+
+
+@njit
+def _event_fn(j, mode, exitk):
+    """(kind, sigma) of the j-th event function watched in ``mode`` (j = 0, 1)."""
+    if mode == FREE:
+        return G_CLOSE, (1 if j == 0 else -1)
+    if j == 0:
+        return exitk, mode
+    return -1, 0
+
+
+@njit
+def run_continuous(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol):
+    """Continuous-time closed loop; same outputs and statuses as ``run_sampled``."""
+    x = x0.copy()
+    y1 = np.empty(4)
+    yt = np.empty(4)
+    k1 = np.empty(4)
+    k2 = np.empty(4)
+    k3 = np.empty(4)
+    k4 = np.empty(4)
+    k5 = np.empty(4)
+    k6 = np.empty(4)
+    k7 = np.empty(4)
+    r1 = np.empty(4)
+    r2 = np.empty(4)
+    r3 = np.empty(4)
+    r4 = np.empty(4)
+    r5 = np.empty(4)
+    n_out = OUT.shape[0]
+    n_ev = 0
+    j = 0
+    t = 0.0
+    cmode = supervise(C, CS, t, x)
+    u0, _, _, _ = _torque(C, CS, t, x, cmode, R, RT, RV)
+    mode, exitk = _initial_mode(P, D, t, x, u0)
+    cmode = supervise(C, CS, t, x)
+    h = min(1e-4, duration)
+    ib = 0
+    nb = bps.shape[0]
+    steps = 0
+    need_k1 = True
+    while True:
+        # outputs due now
+        while j < n_out and j * out_dt <= t + 1e-12 * (1.0 + t):
+            u, s, x1d, x3d = _torque(C, CS, t, x, cmode, R, RT, RV)
+            TL, _ = load_torque(D, t)
+            _write_out(OUT, j, j * out_dt if j * out_dt <= t else t, x, u, mode, cmode, s, x1d, x3d, TL)
+            j += 1
+        if t >= duration * (1.0 - 1e-15) or j >= n_out and t >= duration - 1e-12:
+            break
+        steps += 1
+        if steps > MAX_STEPS:
+            fail[0] = t
+            fail[1:5] = x
+            return STATUS_STEP_BUDGET, j, n_ev
+        while ib < nb and bps[ib] <= t + 1e-13 * (1.0 + t):
+            ib += 1
+        t_lim = duration
+        if ib < nb and bps[ib] < t_lim:
+            t_lim = bps[ib]
+        hit_lim = False
+        if t + h >= t_lim:
+            h = t_lim - t
+            hit_lim = True
+        if h <= 1e-14 * (1.0 + t):
+            if hit_lim:
+                t = t_lim
+                cmode = supervise(C, CS, t, x)
+                need_k1 = True
+                continue
+            fail[0] = t
+            fail[1:5] = x
+            return STATUS_STEP_BUDGET, j, n_ev
+        t_eval_max = t + h
+        if hit_lim:
+            t_eval_max = t_lim - 1e-13 * (1.0 + t_lim)
+        if need_k1:
+            _rhs(P, D, C, CS, R, RT, RV, t, x, mode, cmode, k1)
+            need_k1 = False
+        for i in range(4):
+            yt[i] = x[i] + h * A21 * k1[i]
+        _rhs(P, D, C, CS, R, RT, RV, min(t + C2 * h, t_eval_max), yt, mode, cmode, k2)
+        for i in range(4):
+            yt[i] = x[i] + h * (A31 * k1[i] + A32 * k2[i])
+        _rhs(P, D, C, CS, R, RT, RV, min(t + C3 * h, t_eval_max), yt, mode, cmode, k3)
+        for i in range(4):
+            yt[i] = x[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
+        _rhs(P, D, C, CS, R, RT, RV, min(t + C4 * h, t_eval_max), yt, mode, cmode, k4)
+        for i in range(4):
+            yt[i] = x[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
+        _rhs(P, D, C, CS, R, RT, RV, min(t + C5 * h, t_eval_max), yt, mode, cmode, k5)
+        for i in range(4):
+            yt[i] = x[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i])
+        _rhs(P, D, C, CS, R, RT, RV, min(t + h, t_eval_max), yt, mode, cmode, k6)
+        for i in range(4):
+            y1[i] = x[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i])
+        _rhs(P, D, C, CS, R, RT, RV, min(t + h, t_eval_max), y1, mode, cmode, k7)
+        err = 0.0
+        for i in range(4):
+            ei = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])
+            sc = atol + rtol * max(abs(x[i]), abs(y1[i]))
+            err += (ei / sc) ** 2
+        err = math.sqrt(err / 4.0)
+        if not math.isfinite(err):
+            h *= 0.1
+            continue
+        if err > 1.0:
+            h *= max(0.2, 0.9 * err ** (-0.2))
+            hit_lim = False
+            continue
+        # accepted: dense output coefficients
+        for i in range(4):
+            r1[i] = x[i]
+            r2[i] = y1[i] - x[i]
+            r3[i] = h * k1[i] - r2[i]
+            r4[i] = r2[i] - h * k7[i] - r3[i]
+            r5[i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i])
+        # --- events inside the step: earliest plant event or supervisor switch
+        th_hi = -1.0
+        ev_kind = -1
+        ev_sig = 0
+        for jf in range(2):
+            kind, sig = _event_fn(jf, mode, exitk)
+            if kind < 0:
+                continue
+            g0 = _g_state(kind, sig, P, D, C, CS, R, RT, RV, t, x, mode, cmode)
+            if g0 > 0.0:
+                th_hi = 0.0
+                ev_kind = kind
+                ev_sig = sig
+                break
+            for ip in range(1, N_PROBE + 1):
+                th = ip / N_PROBE
+                if th_hi >= 0.0 and th >= th_hi:
+                    break
+                _dense(r1, r2, r3, r4, r5, th, yt)
+                _project(P, yt, mode)
+                if _g_state(kind, sig, P, D, C, CS, R, RT, RV, min(t + th * h, t_eval_max), yt, mode, cmode) > 0.0:
+                    th_hi = th
+                    ev_kind = kind
+                    ev_sig = sig
+                    break
+        sup_hi = -1.0
+        for ip in range(1, N_PROBE + 1):
+            th = ip / N_PROBE
+            if th_hi >= 0.0 and th > th_hi:
+                break
+            _dense(r1, r2, r3, r4, r5, th, yt)
+            _project(P, yt, mode)
+            if supervise(C, CS, min(t + th * h, t_eval_max), yt) != cmode:
+                sup_hi = th
+                break
+        th_cut = -1.0
+        is_plant = False
+        if th_hi > 0.0:
+            # refine plant event
+            lo = 0.0
+            hi = th_hi
+            kind = ev_kind
+            sig = ev_sig
+            for _ in range(200):
+                if (hi - lo) * h <= 1e-13 * (1.0 + t):
+                    break
+                mid = 0.5 * (lo + hi)
+                _dense(r1, r2, r3, r4, r5, mid, yt)
+                _project(P, yt, mode)
+                if _g_state(kind, sig, P, D, C, CS, R, RT, RV, t + mid * h, yt, mode, cmode) > 0.0:
+                    hi = mid
+                else:
+                    lo = mid
+            th_cut = hi
+            is_plant = True
+        elif th_hi == 0.0:
+            th_cut = 0.0
+            is_plant = True
+        if sup_hi > 0.0 and (th_cut < 0.0 or sup_hi <= th_cut):
+            lo = 0.0
+            hi = sup_hi
+            for _ in range(200):
+                if (hi - lo) * h <= 1e-13 * (1.0 + t):
+                    break
+                mid = 0.5 * (lo + hi)
+                _dense(r1, r2, r3, r4, r5, mid, yt)
+                _project(P, yt, mode)
+                if supervise(C, CS, t + mid * h, yt) != cmode:
+                    hi = mid
+                else:
+                    lo = mid
+            if th_cut < 0.0 or hi < th_cut:
+                th_cut = hi
+                is_plant = False
+        t_new = t + h
+        if th_cut >= 0.0:
+            t_new = t + th_cut * h
+        # outputs strictly inside (t, t_new]
+        while j < n_out and j * out_dt <= t_new + 1e-12 * (1.0 + t_new):
+            to = min(j * out_dt, t_new)
+            _dense(r1, r2, r3, r4, r5, (to - t) / h, yt)
+            _project(P, yt, mode)
+            u, s, x1d, x3d = _torque(C, CS, to, yt, cmode, R, RT, RV)
+            TL, _ = load_torque(D, to)
+            _write_out(OUT, j, to, yt, u, mode, cmode, s, x1d, x3d, TL)
+            j += 1
+        if th_cut >= 0.0:
+            _dense(r1, r2, r3, r4, r5, th_cut, x)
+            _project(P, x, mode)
+            t = t_new
+            if is_plant:
+                u, _, _, _ = _torque(C, CS, t, x, cmode, R, RT, RV)
+                mode, exitk, n_ev = _handle_event(ev_kind, ev_sig, P, D, t, x, u, mode, exitk, EV, n_ev)
+                if n_ev > max_events:
+                    fail[0] = t
+                    fail[1:5] = x
+                    return STATUS_EVENT_BUDGET, j, n_ev
+            cmode = supervise(C, CS, t, x)
+            need_k1 = True
+        else:
+            for i in range(4):
+                x[i] = y1[i]
+            _project(P, x, mode)
+            t = t_lim if hit_lim else t_new
+            if hit_lim:
+                cmode = supervise(C, CS, t, x)
+                need_k1 = True
+            else:
+                for i in range(4):
+                    k1[i] = k7[i]
+                if mode != FREE:
+                    need_k1 = True
+            fac = 0.9 * err ** (-0.2) if err > 0.0 else 5.0
+            h *= min(5.0, max(0.2, fac))
+        if not _finite(x):
+            fail[0] = t
+            fail[1:5] = x
+            return STATUS_NONFINITE, j, n_ev
+    return STATUS_OK, j, n_ev
