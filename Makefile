@@ -1,0 +1,31 @@
+# gearplay: the README's two commands.
+#   make demo  - create .venv, install, run the paper reproduction (results/paper)
+#   make test  - create/update .venv, install, run the default test set
+PYTHON ?= python3
+VENV   ?= .venv
+BIN     = $(VENV)/bin
+STAMP   = $(VENV)/.gearplay-installed
+
+.PHONY: demo test install bench clean
+
+$(BIN)/python:
+	$(PYTHON) -m venv $(VENV)
+
+$(STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e ".[test]"
+	@touch $(STAMP)
+
+install: $(STAMP)
+
+demo: install
+	$(BIN)/gearplay paper --out results/paper
+	@echo "outputs: results/paper/report.html, results/paper/report.md, results/paper/test1/, results/paper/test2/"
+
+test: install
+	$(BIN)/python -m pytest
+
+bench: install
+	$(BIN)/gearplay bench
+
+clean:
+	rm -rf $(VENV) results build src/*.egg-info
