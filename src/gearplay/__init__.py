@@ -11,28 +11,28 @@ Quick start::
 
 __version__ = "0.1.0"
 
-__all__ = ["load_scenario", "simulate", "metrics", "Scenario", "Result", "SimulationError"]
+__all__ = ["load_scenario", "simulate", "simulate_batch", "metrics", "Scenario", "Result", "SimulationError"]
+
+
+_LAZY = {
+    "load_scenario": ("scenario", "load_scenario"),
+    "simulate": ("simulate", "simulate"),
+    "metrics": ("metrics", "metrics"),
+    "Scenario": ("config", "Scenario"),
+    "Result": ("result", "Result"),
+    "SimulationError": ("result", "SimulationError"),
+    "simulate_batch": ("batch", "simulate_batch"),
+}
 
 
 def __getattr__(name):  # lazy: keep `gearplay --help` fast
-    if name == "load_scenario":
-        from .scenario import load_scenario
+    if name not in _LAZY:
+        raise AttributeError(name)
+    import importlib
 
-        return load_scenario
-    if name == "simulate":
-        from .simulate import simulate
-
-        return simulate
-    if name == "metrics":
-        from .metrics import metrics
-
-        return metrics
-    if name == "Scenario":
-        from .config import Scenario
-
-        return Scenario
-    if name in ("Result", "SimulationError"):
-        from . import result
-
-        return getattr(result, name)
-    raise AttributeError(name)
+    mod, attr = _LAZY[name]
+    obj = getattr(importlib.import_module(f"{__name__}.{mod}"), attr)
+    # importing gearplay.simulate / gearplay.metrics binds the *submodule* under the same
+    # name in this package; bind the function instead so later look-ups see it
+    globals()[name] = obj
+    return obj

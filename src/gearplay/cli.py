@@ -22,7 +22,7 @@ import argparse
 import os
 import sys
 
-__all__ = ["main", "build_parser", "CLIError", "write_outputs"]
+__all__ = ["main", "build_parser", "CLIError", "check_out_dir", "write_outputs"]
 
 RUN_FILES = ("trajectory.csv", "events.csv", "metrics.json", "scenario.toml", "summary.png")
 

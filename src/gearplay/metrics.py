@@ -271,3 +271,19 @@ def metrics(result, *, settle_band: float = 0.02) -> dict:
     if result.scenario.reference.kind in STEP_KINDS:
         m["steps"] = step_metrics(result, settle_band=settle_band)
     return m
+
+
+# `gearplay.metrics` is both this module and the function above; the package binds the function,
+# and making the module callable keeps `import gearplay.metrics; gearplay.metrics(...)` working too.
+def _make_module_callable() -> None:
+    import sys
+    import types
+
+    class _CallableModule(types.ModuleType):
+        def __call__(self, *args, **kwargs):
+            return metrics(*args, **kwargs)
+
+    sys.modules[__name__].__class__ = _CallableModule
+
+
+_make_module_callable()

@@ -86,3 +86,19 @@ def _breakpoints(sc: Scenario) -> np.ndarray:
     from .reference import breakpoints
 
     return breakpoints(sc.reference, sc.simulation.duration)
+
+
+# `gearplay.simulate` is both this module and the function above; the package binds the function,
+# and making the module callable keeps `import gearplay.simulate; gearplay.simulate(...)` working too.
+def _make_module_callable() -> None:
+    import sys
+    import types
+
+    class _CallableModule(types.ModuleType):
+        def __call__(self, *args, **kwargs):
+            return simulate(*args, **kwargs)
+
+    sys.modules[__name__].__class__ = _CallableModule
+
+
+_make_module_callable()
