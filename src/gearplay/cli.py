@@ -299,7 +299,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("paper", help="reproduce the paper's figures and tables")
     sp.add_argument("--out", required=True, metavar="DIR")
     sp.add_argument("--duration", type=float, default=None, metavar="S", help="simulated time per test [s]")
-    sp.add_argument("--quick", action="store_true", help="short runs (smoke test)")
+    sp.add_argument("--quick", action="store_true", help="skip the 10 kHz, sign(.), corner and comparison runs")
     sp.set_defaults(func=_delegate("paper"))
 
     sp = sub.add_parser("compare", help="run one scenario with several controllers")

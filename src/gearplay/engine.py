@@ -1,6 +1,6 @@
-"""The compiled simulation engine: sampled-data (exact) and continuous-time (DOPRI5).
+"""The compiled sampled-data engine (exact per-mode propagation, events inside a sample).
 
-Both loops share the event machinery of :mod:`gearplay.plant`:
+Event machinery (shared with :mod:`gearplay.continuous`):
 
 * event functions g(tau) are written so that an event is g crossing from
   <= 0 to > 0 (closure: sigma delta - beta; rigid separation: -sigma T_g;
@@ -19,20 +19,54 @@ with constant input and a sinusoidal load torque, so the step is the closed
 form of :func:`gearplay.plant.axis_step`; events are located on that exact
 solution (to ~1e-13 s).
 
-Continuous mode (``sample_rate = 0``): Dormand-Prince 5(4) with its
-4th-order dense output, steps clipped to the reference's discontinuity
-times; plant events are located on the dense output, and so are switches of
-the controller's supervisor (the controller's mode is frozen during a step,
-so the right-hand side stays smooth and pure).
+How a sample is advanced (docs/performance.md)
+----------------------------------------------
+*Fast path* (almost every sample): the decay factors of each mode for the
+fixed step h (exp(-a h) and its integrals, the particular solution of the
+sinusoidal load torque) are computed once per run, sin/cos(W t) of the load
+torque is advanced by a rotation (re-anchored on sin/cos every
+``TRIG_ANCHOR`` samples), and a rigorous a-priori bound (:func:`_no_event_s`:
+|gap motion| <= |relative speed| h + 1/2 max|relative acceleration| h^2,
+the accelerations bounded from the torque, the damping and the load-torque
+amplitude; the analogous bounds on omega_m and T_g in contact) shows that
+no event function can cross zero within the sample. A full sample then
+costs a few dozen flops plus the controller kernels.
+
+*Exact path* (:func:`_sample_general`): every other sample -- the bound
+fails (an event may happen), an output time falls strictly inside the
+sample, the first and the last sample -- runs the original per-sample
+algorithm: :func:`_find_exact` on the closed form, event resets, output
+rows at their exact times. The bound is only used to skip searches that
+cannot find anything, so event times are exactly those of the exact
+search; the two paths differ by rounding (~1e-12, checked by
+``tests/test_bench.py`` against :func:`_run_sampled_exact`).
+
+Compilation: the per-sample loop :func:`_sampled_core` is compiled without
+numba's reference counting (``_nrt=False``), with the controller kernels
+(:mod:`gearplay.control.kernels`, whatever they call) and the loop's own
+small helpers *inlined* into it (:func:`inline_clone`). Each call of a
+separately compiled numba function that takes arrays costs two atomic
+reference-count updates per array argument at every level of the call
+chain; for the paper controller that alone was ~0.25 us per sample, 10x
+the arithmetic. Consequence for kernel authors: the controller kernels
+called per sample (``supervise``, ``law``, ``post_sample``) must not
+allocate arrays (set ``GEARPLAY_ENGINE_PLAIN=1`` to run them as ordinary
+calls, slower, if one has to). Compiled code is cached under a name that
+includes a hash of the source files it depends on (numba's cache only
+checks the file the function is defined in), so editing a controller or the
+plant recompiles the loop instead of silently reusing a stale one.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
+import types as _pytypes
 
 import numpy as np
 
-from ._jit import njit
+from ._jit import JIT, njit
 from .control.kernels import law, post_sample, supervise
 from .plant import (
     CONTACT_PAPER,
@@ -48,6 +82,7 @@ from .plant import (
     P_JL,
     P_JM,
     P_N,
+    _e1e2,
     contact_gear_torque,
     free_accelerations,
     gear_torque,
@@ -67,11 +102,116 @@ G_CLOSE, G_EXIT_TORQUE, G_EXIT_SPEED = 0, 1, 2
 TOL_SPEED = 1e-13  # rad/s
 TOL_TORQUE = 1e-15  # N m, relative to 1 + |T_m|
 
+TRIG_ANCHOR = 256  # fast path: sin/cos(W t) recomputed directly every this many samples
+BOUND_SAFETY = 1e-12  # relative margin of the no-event bound over rounding of the closed form
+
+
+# ----------------------------------------------------------------------------
+# inlining and cache naming
+# ----------------------------------------------------------------------------
+def _code_names(code):
+    names = set(code.co_names)
+    for c in code.co_consts:
+        if isinstance(c, _pytypes.CodeType):
+            names |= _code_names(c)
+    return names
+
+
+def _is_dispatcher(obj) -> bool:
+    if not JIT:
+        return False
+    from numba.core.dispatcher import Dispatcher
+
+    return isinstance(obj, Dispatcher)
+
+
+def inline_clone(fn, _memo=None):
+    """A private copy of the numba function ``fn`` compiled for inlining without reference counting.
+
+    The copy is compiled with ``forceinline=True`` (LLVM ``alwaysinline``)
+    and ``_nrt=False``; the numba functions it calls through module globals
+    are replaced by such copies too, so the whole call tree is inlined into
+    the caller with no reference counting left. Private copies (rather than
+    flags inherited by ``fn`` itself) because a numba function keeps one
+    compiled version per signature, whoever compiled it first. The copies
+    are not cached themselves: they are compiled only when the function that
+    calls them is, and cached inside it. ``fn`` itself is untouched. Without
+    numba (``GEARPLAY_NOJIT``) returns ``fn``.
+    """
+    if not _is_dispatcher(fn):
+        return fn
+    memo = {} if _memo is None else _memo
+    if fn in memo:
+        return memo[fn]
+    import numba
+
+    py = fn.py_func
+    g = dict(py.__globals__)
+    for name in _code_names(py.__code__):
+        if _is_dispatcher(g.get(name)):
+            g[name] = inline_clone(g[name], memo)
+    f2 = _pytypes.FunctionType(py.__code__, g, py.__name__, py.__defaults__, py.__closure__)
+    f2.__qualname__ = py.__qualname__
+    f2.__doc__ = py.__doc__
+    out = numba.njit(forceinline=True, _nrt=False, nogil=True)(f2)
+    memo[fn] = out
+    return out
+
+
+def _source_files(fns) -> list:
+    """The source files of ``fns`` and of every numba function they reach through globals."""
+    seen = set()
+    files = set()
+    stack = list(fns)
+    while stack:
+        f = stack.pop()
+        py = getattr(f, "py_func", f)
+        code = getattr(py, "__code__", None)
+        if code is None or id(code) in seen:
+            continue
+        seen.add(id(code))
+        files.add(code.co_filename)
+        glb = getattr(py, "__globals__", {})
+        for name in _code_names(code):
+            v = glb.get(name)
+            if _is_dispatcher(v):
+                stack.append(v)
+    return sorted(files)
+
+
+def _dependency_tag(fns, extra_files=()) -> str:
+    """Short hash of the sources of ``fns``, of all the numba functions they call and of ``extra_files``."""
+    h = hashlib.sha1()
+    for path in sorted(set(_source_files(fns)) | set(extra_files)):
+        try:
+            with open(path, "rb") as fh:
+                h.update(os.path.basename(path).encode() + b"\0" + fh.read())
+        except OSError:
+            h.update(os.path.basename(path).encode())
+    return h.hexdigest()[:12]
+
+
+def _tagged_njit(fn, tag, **kwargs):
+    """``njit(**kwargs)(fn)`` cached under ``<qualname>_<tag>``."""
+    if JIT:
+        fn.__qualname__ = f"{fn.__qualname__}_{tag}"
+    return njit(**kwargs)(fn)
+
+
+# every compiled function of this module is cached under a name tagged with the
+# sources it depends on: this file, the plant, the reference and the controllers
+_TAG = _dependency_tag([_e1e2, contact_gear_torque, free_accelerations, gear_torque, impact, load_torque, state_at,
+                        law, post_sample, supervise], [__file__])
+
+
+def _jit(fn):
+    return _tagged_njit(fn, _TAG)
+
 
 # ----------------------------------------------------------------------------
 # event functions on the exact (sampled-mode) solution
 # ----------------------------------------------------------------------------
-@njit
+@_jit
 def _g_exact(kind, sigma, P, D, x0, t0, u, mode, tau, buf):
     """(g, dg/dtau) of event function ``kind`` at t0 + tau."""
     wdm, wdl = state_at(P, D, x0, t0, u, mode, tau, buf)
@@ -94,7 +234,7 @@ def _g_exact(kind, sigma, P, D, x0, t0, u, mode, tau, buf):
     return -sigma * tg - TOL_TORQUE * (1.0 + abs(u)), -sigma * dtg
 
 
-@njit
+@_jit
 def _cubic_crit(g0, d0, g1, d1, h):
     """Critical points (in (0,1)) of the cubic Hermite through (0,g0,d0 h), (1,g1,d1 h)."""
     # p(s) = g0 + m0 s + c2 s^2 + c3 s^3
@@ -124,7 +264,7 @@ def _cubic_crit(g0, d0, g1, d1, h):
     return r1, r2
 
 
-@njit
+@_jit
 def _find_exact(kind, sigma, P, D, x0, t0, u, mode, h, buf):
     """First tau in (0, h] where g crosses to > 0, or -1.0 (exact solution)."""
     g0, d0 = _g_exact(kind, sigma, P, D, x0, t0, u, mode, 0.0, buf)
@@ -160,7 +300,7 @@ def _find_exact(kind, sigma, P, D, x0, t0, u, mode, h, buf):
 # ----------------------------------------------------------------------------
 # mode logic shared by both loops
 # ----------------------------------------------------------------------------
-@njit
+@_jit
 def _enter_after_contact(P, D, t, x, u, sigma):
     """Mode after the bodies meet at zero relative speed on flank sigma.
 
@@ -177,7 +317,7 @@ def _enter_after_contact(P, D, t, x, u, sigma):
     return FREE, G_EXIT_TORQUE
 
 
-@njit
+@_jit
 def _record(EV, n_ev, t, typ, side, vrel, eloss, bounced):
     if n_ev < EV.shape[0]:
         EV[n_ev, 0] = t
@@ -189,7 +329,7 @@ def _record(EV, n_ev, t, typ, side, vrel, eloss, bounced):
     return n_ev + 1
 
 
-@njit
+@_jit
 def _handle_event(kind, sigma, P, D, t, x, u, mode, exitk, EV, n_ev):
     """Apply the reset of an event; returns (mode, exitk, n_ev)."""
     N = P[P_N]
@@ -218,7 +358,7 @@ def _handle_event(kind, sigma, P, D, t, x, u, mode, exitk, EV, n_ev):
     return FREE, exitk, n_ev
 
 
-@njit
+@_jit
 def _initial_mode(P, D, t, x, u):
     N = P[P_N]
     beta = P[P_BETA]
@@ -231,7 +371,7 @@ def _initial_mode(P, D, t, x, u):
     return FREE, G_EXIT_TORQUE
 
 
-@njit
+@_jit
 def _saturate(C, u):
     lim = C[K_LIMIT]
     if u > lim:
@@ -241,7 +381,7 @@ def _saturate(C, u):
     return u
 
 
-@njit
+@_jit
 def _write_out(OUT, j, t, x, u, mode, cmode, s, x1d, x3d, TL):
     OUT[j, 0] = t
     OUT[j, 1] = x[0]
@@ -257,7 +397,7 @@ def _write_out(OUT, j, t, x, u, mode, cmode, s, x1d, x3d, TL):
     OUT[j, 11] = TL
 
 
-@njit
+@_jit
 def _finite(x):
     for i in range(4):
         if not math.isfinite(x[i]):
@@ -266,9 +406,332 @@ def _finite(x):
 
 
 # ----------------------------------------------------------------------------
+# a-priori bound: can an event happen within tau of this state?
+# ----------------------------------------------------------------------------
+@_jit
+def _bound_consts(P, D):
+    """Constants of :func:`_no_event_s` (reciprocals precomputed: the bound has a margin)."""
+    N = P[P_N]
+    Jm = P[P_JM]
+    Jl = P[P_JL]
+    J = Jm + Jl / (N * N)
+    B = P[P_BM] + P[P_BL] / (N * N)
+    AW = abs(D[1] * D[2])
+    return (N, P[P_BETA], P[P_BM], P[P_BL], 1.0 / Jm, 1.0 / Jl, B, 1.0 / J, AW / Jl, AW / (N * J), AW,
+            Jl / N, P[P_BL] / N, B / J)
+
+
+@_jit
+def _no_event_s(mode, exitk, tau, thm, wm, thl, wl, u, TL, K):
+    """True if no event function of ``mode`` can cross zero in (0, tau].
+
+    ``K`` = :func:`_bound_consts`. Rigorous for the exact solution (held
+    input u, T_L = T0 + A sin(W t + phi), AW = |A W| bounds |dT_L/dt|; all
+    dampings >= 0), with a relative margin ``BOUND_SAFETY`` over the
+    rounding of the closed form, so every evaluation the exact search would
+    make has the "no event" sign:
+
+    backlash: omega_m' = (u - B_m omega_m)/J_m decays in magnitude and
+    |omega_l'| <= |omega_l'(0)| + tau AW/J_l, so |relative accel| <= M and
+    sigma delta(tau) <= sigma delta0 + max(sigma v0, 0) tau + M tau^2/2;
+    contact: |omega_m'| <= |omega_m'(0)| + tau AW/(N J) =: A_max bounds the
+    change of omega_m, and |dT_g/dtau| <= J_l/N (a A_max + AW/(N J)) + B_l/N A_max + AW.
+    """
+    N, beta, Bm, Bl, iJm, iJl, B, iJ, AWl, AWc, AW, JlN, BlN, a = K
+    if mode == FREE:
+        wdm = (u - Bm * wm) * iJm
+        wdl = (-Bl * wl - TL) * iJl
+        M = abs(wdm) + N * (abs(wdl) + tau * AWl)
+        d = thm - N * thl
+        v = wm - N * wl
+        q = 0.5 * M * tau * tau
+        lim = beta - BOUND_SAFETY * (abs(thm) + N * abs(thl) + beta)
+        return d + max(v, 0.0) * tau + q < lim and -d + max(-v, 0.0) * tau + q < lim
+    wdm = (u - B * wm - TL / N) * iJ
+    amax = abs(wdm) + tau * AWc
+    if exitk == G_EXIT_SPEED:
+        return mode * wm - tau * amax > BOUND_SAFETY * abs(wm)
+    tg1 = JlN * wdm
+    tg2 = BlN * wm
+    tg = tg1 + tg2 + TL
+    G = JlN * (a * amax + AWc) + BlN * amax + AW
+    return mode * tg - tau * G > BOUND_SAFETY * (abs(tg1) + abs(tg2) + abs(TL))
+
+
+# ----------------------------------------------------------------------------
+# sampled-data loop: the exact per-sample algorithm
+# ----------------------------------------------------------------------------
+@_jit
+def _sample_general(P, D, R, RT, RV, C, CS, x, buf, t, t_end, u, s, cmode, mode, exitk, j, out_dt, OUT, EV, n_ev,
+                    max_events, fail):
+    """Advance from t to t_end under held input u: events by exact search, output rows at their times.
+
+    Returns (status, j, n_ev, mode, exitk).
+    """
+    n_out = OUT.shape[0]
+    K = _k_bound_consts(P, D)
+    while True:
+        t_out = j * out_dt
+        is_out = False
+        stop = t_end
+        if j < n_out and t_out <= t_end + 1e-12 * (1.0 + t_end):
+            if t_out > t_end:
+                t_out = t_end
+            stop = max(t_out, t)
+            is_out = True
+        tau = stop - t
+        # earliest event in (0, tau]
+        best = -1.0
+        bkind = -1
+        bsig = 0
+        if tau > 0.0:
+            TL0, _ = load_torque(D, t)
+            if not _k_no_event(mode, exitk, tau, x[0], x[1], x[2], x[3], u, TL0, K):
+                # backlash: closure on either flank; contact: the exit rule (one call site, so
+                # that numba compiles one specialisation of the search, not one per literal kind)
+                kind = G_CLOSE if mode == FREE else exitk
+                for jf in range(2 if mode == FREE else 1):
+                    sig = (1 if jf == 0 else -1) if mode == FREE else mode
+                    te = _find_exact(kind, sig, P, D, x, t, u, mode, tau, buf)
+                    if te >= 0.0 and (best < 0.0 or te < best):
+                        best = te
+                        bkind = kind
+                        bsig = sig
+        if best >= 0.0:
+            state_at(P, D, x, t, u, mode, best, buf)
+            for i in range(4):
+                x[i] = buf[i]
+            t = t + best
+            mode, exitk, n_ev = _handle_event(bkind, bsig, P, D, t, x, u, mode, exitk, EV, n_ev)
+            if n_ev > max_events or not _k_finite(x):
+                fail[0] = t
+                for i in range(4):
+                    fail[1 + i] = x[i]
+                return (STATUS_EVENT_BUDGET if n_ev > max_events else STATUS_NONFINITE), j, n_ev, mode, exitk
+            continue
+        if tau > 0.0:
+            state_at(P, D, x, t, u, mode, tau, buf)
+            for i in range(4):
+                x[i] = buf[i]
+            t = stop
+        if not _k_finite(x):
+            fail[0] = t
+            for i in range(4):
+                fail[1 + i] = x[i]
+            return STATUS_NONFINITE, j, n_ev, mode, exitk
+        if is_out:
+            TL, _ = load_torque(D, t)
+            _, _, rx1d, rx3d = _k_law(C, CS, t, x, cmode, R, RT, RV)
+            _k_write_out(OUT, j, t, x, u, mode, cmode, s, rx1d, rx3d, TL)
+            j += 1
+            continue
+        break
+    return STATUS_OK, j, n_ev, mode, exitk
+
+
+_PLAIN = os.environ.get("GEARPLAY_ENGINE_PLAIN", "") not in ("", "0")
+_memo: dict = {}
+if _PLAIN or not JIT:
+    _k_supervise, _k_law, _k_post_sample, _k_saturate, _k_write_out, _k_no_event, _k_bound_consts, _k_finite = (
+        supervise, law, post_sample, _saturate, _write_out, _no_event_s, _bound_consts, _finite)
+    _CORE_FLAGS: dict = {}
+else:
+    _k_supervise = inline_clone(supervise, _memo)
+    _k_law = inline_clone(law, _memo)
+    _k_post_sample = inline_clone(post_sample, _memo)
+    _k_saturate = inline_clone(_saturate, _memo)
+    _k_write_out = inline_clone(_write_out, _memo)
+    _k_no_event = inline_clone(_no_event_s, _memo)
+    _k_bound_consts = inline_clone(_bound_consts, _memo)
+    _k_finite = inline_clone(_finite, _memo)
+    _CORE_FLAGS = {"_nrt": False}
+
+
+# ----------------------------------------------------------------------------
 # sampled-data loop
 # ----------------------------------------------------------------------------
-@njit
+def _sampled_core(P, D, R, RT, RV, C, CS, x, buf, duration, h, out_dt, OUT, EV, max_events, fail, exact):
+    """The sampled loop on preallocated ``x`` (state, updated) and ``buf``; see :func:`run_sampled`.
+
+    ``exact``: run every sample through :func:`_sample_general` (the
+    reference algorithm the fast path is checked against).
+    """
+    N = P[P_N]
+    beta = P[P_BETA]
+    Jm = P[P_JM]
+    Jl = P[P_JL]
+    Bm = P[P_BM]
+    Bl = P[P_BL]
+    J = Jm + Jl / (N * N)
+    B = Bm + Bl / (N * N)
+    off = D[0]
+    amp = D[1]
+    W = D[2]
+    cph = math.cos(D[3])
+    sph = math.sin(D[3])
+    K = _k_bound_consts(P, D)
+    # per-mode coefficients of the closed form (plant.mode_axis / axis_step) for tau = h
+    am = Bm / Jm
+    e1m, e2m = _e1e2(am, h)
+    exm = 1.0 - am * e1m
+    al = Bl / Jl
+    e1l, e2l = _e1e2(al, h)
+    exl = 1.0 - al * e1l
+    c0l = -off / Jl
+    csl = -amp * cph / Jl
+    ccl = -amp * sph / Jl
+    ac = B / J
+    e1c, e2c = _e1e2(ac, h)
+    exc = 1.0 - ac * e1c
+    csc = -amp * cph / (N * J)
+    ccc = -amp * sph / (N * J)
+    sin_l = (csl != 0.0 or ccl != 0.0) and W != 0.0
+    sin_c = (csc != 0.0 or ccc != 0.0) and W != 0.0
+    den = al * al + W * W
+    Ppl = (al * csl + W * ccl) / den if sin_l else 0.0
+    Qpl = (al * ccl - W * csl) / den if sin_l else 0.0
+    den = ac * ac + W * W
+    Ppc = (ac * csc + W * ccc) / den if sin_c else 0.0
+    Qpc = (ac * ccc - W * csc) / den if sin_c else 0.0
+    cWh = math.cos(W * h)
+    sWh = math.sin(W * h)
+
+    n_out = OUT.shape[0]
+    n_ev = 0
+    j = 0
+    mode = FREE
+    exitk = G_EXIT_TORQUE
+    n_samples = int(math.ceil(duration / h - 1e-9))
+    u = 0.0
+    cmode = 0
+    s = 0.0
+    trig_ok = False
+    since = 0
+    sw0 = 0.0
+    cw0 = 1.0
+    pend = -1  # output row written by the fast path whose x1d, x3d are still to fill in
+    pend_t = 0.0
+    pend_cm = 0
+    for k in range(n_samples):
+        tk = k * h
+        t_end = min((k + 1) * h, duration)
+        if k == n_samples - 1:
+            t_end = duration
+        cmode = _k_supervise(C, CS, tk, x)
+        ur, s, x1d, x3d = _k_law(C, CS, tk, x, cmode, R, RT, RV)
+        if pend >= 0:
+            # the row's law(t_row, x, cmode) is this very call when the times and modes agree
+            # (x and CS have not changed since the row); otherwise evaluate it
+            if pend_t != tk or pend_cm != cmode:
+                _, _, x1d_r, x3d_r = _k_law(C, CS, pend_t, x, pend_cm, R, RT, RV)
+                OUT[pend, 9] = x1d_r
+                OUT[pend, 10] = x3d_r
+            else:
+                OUT[pend, 9] = x1d
+                OUT[pend, 10] = x3d
+            pend = -1
+        u = _k_saturate(C, ur)
+        _k_post_sample(C, CS, tk, x, u, cmode)
+        if k == 0:
+            mode, exitk = _initial_mode(P, D, tk, x, u)
+        fast = not exact and 0 < k < n_samples - 1
+        out_here = False
+        t_out = 0.0
+        if fast and j < n_out:
+            t_out = j * out_dt
+            if t_out <= t_end + 1e-12 * (1.0 + t_end):
+                if t_out >= t_end - 1e-15 * (1.0 + t_end):
+                    out_here = True
+                else:
+                    fast = False
+        if fast:
+            if not trig_ok or since >= TRIG_ANCHOR:
+                sw0 = math.sin(W * tk)
+                cw0 = math.cos(W * tk)
+                since = 0
+                trig_ok = True
+            TL0 = off + amp * (sw0 * cph + cw0 * sph)
+            fast = _k_no_event(mode, exitk, h, x[0], x[1], x[2], x[3], u, TL0, K)
+        if not fast:
+            trig_ok = False
+            status, j, n_ev, mode, exitk = _sample_general(P, D, R, RT, RV, C, CS, x, buf, tk, t_end, u, s, cmode,
+                                                           mode, exitk, j, out_dt, OUT, EV, n_ev, max_events, fail)
+            if status != STATUS_OK:
+                return status, j, n_ev
+            continue
+        # ---- fast path: one full event-free sample with the precomputed coefficients
+        sw1 = sw0 * cWh + cw0 * sWh
+        cw1 = cw0 * cWh - sw0 * sWh
+        # the step is t_end - tk (the difference of two grid times, as on the exact path),
+        # which differs from h by rounding of the grid (< 1e-9 h): first-order correction
+        # of the coefficients, d e1/dtau = exp(-a tau), d e2/dtau = e1
+        dh = (t_end - tk) - h
+        if mode == FREE:
+            e1 = e1m + dh * exm
+            e2 = e2m + dh * e1m
+            ex = 1.0 - am * e1
+            c0 = u / Jm
+            x[0] = x[0] + x[1] * e1 + c0 * e2
+            x[1] = x[1] * ex + c0 * e1
+            e1 = e1l + dh * exl
+            e2 = e2l + dh * e1l
+            ex = 1.0 - al * e1
+            th = x[2] + x[3] * e1 + c0l * e2
+            w = x[3] * ex + c0l * e1
+            if sin_l:
+                wp0 = Ppl * sw0 + Qpl * cw0
+                wp1 = Ppl * sw1 + Qpl * cw1
+                w += wp1 - wp0 * ex
+                dth = (-Ppl * (cw1 - cw0) + Qpl * (sw1 - sw0)) / W
+                th += dth - wp0 * e1
+            elif ccl != 0.0:
+                th += ccl * e2
+                w += ccl * e1
+            x[2] = th
+            x[3] = w
+        else:
+            e1 = e1c + dh * exc
+            e2 = e2c + dh * e1c
+            ex = 1.0 - ac * e1
+            c0 = (u - off / N) / J
+            th = x[0] + x[1] * e1 + c0 * e2
+            w = x[1] * ex + c0 * e1
+            if sin_c:
+                wp0 = Ppc * sw0 + Qpc * cw0
+                wp1 = Ppc * sw1 + Qpc * cw1
+                w += wp1 - wp0 * ex
+                dth = (-Ppc * (cw1 - cw0) + Qpc * (sw1 - sw0)) / W
+                th += dth - wp0 * e1
+            elif ccc != 0.0:
+                th += ccc * e2
+                w += ccc * e1
+            x[0] = th
+            x[1] = w
+            x[2] = (th - mode * beta) / N
+            x[3] = w / N
+        sw0 = sw1
+        cw0 = cw1
+        since += 1
+        if not (math.isfinite(x[0]) and math.isfinite(x[1]) and math.isfinite(x[2]) and math.isfinite(x[3])):
+            fail[0] = t_end
+            for i in range(4):
+                fail[1 + i] = x[i]
+            return STATUS_NONFINITE, j, n_ev
+        if out_here:
+            tr = t_out if t_out < t_end else t_end
+            TLr = D[0] + D[1] * math.sin(D[2] * tr + D[3])
+            _k_write_out(OUT, j, tr, x, u, mode, cmode, s, 0.0, 0.0, TLr)
+            pend = j
+            pend_t = tr
+            pend_cm = cmode
+            j += 1
+    return STATUS_OK, j, n_ev
+
+
+_sampled_core = _tagged_njit(_sampled_core, _TAG, **_CORE_FLAGS)
+
+
+@_jit
 def run_sampled(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail):
     """Sampled-data closed loop, torque held over each sample of length h [s].
 
@@ -277,79 +740,49 @@ def run_sampled(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_ev
     """
     x = x0.copy()
     buf = np.empty(4)
-    n_out = OUT.shape[0]
-    n_ev = 0
-    j = 0
-    k = 0
-    mode = FREE
-    exitk = G_EXIT_TORQUE
-    n_samples = int(math.ceil(duration / h - 1e-9))
-    u = 0.0
-    cmode = 0
-    s = 0.0
-    for k in range(n_samples):
-        tk = k * h
-        t_end = min((k + 1) * h, duration)
-        if k == n_samples - 1:
-            t_end = duration
-        cmode = supervise(C, CS, tk, x)
-        ur, s, x1d, x3d = law(C, CS, tk, x, cmode, R, RT, RV)
-        u = _saturate(C, ur)
-        post_sample(C, CS, tk, x, u, cmode)
-        if k == 0:
-            mode, exitk = _initial_mode(P, D, tk, x, u)
-        t = tk
-        while True:
-            t_out = j * out_dt
-            is_out = False
-            stop = t_end
-            if j < n_out and t_out <= t_end + 1e-12 * (1.0 + t_end):
-                if t_out > t_end:
-                    t_out = t_end
-                stop = max(t_out, t)
-                is_out = True
-            tau = stop - t
-            # earliest event in (0, tau]
-            best = -1.0
-            bkind = -1
-            bsig = 0
-            if tau > 0.0:
-                if mode == FREE:
-                    for sig in (1, -1):
-                        te = _find_exact(G_CLOSE, sig, P, D, x, t, u, mode, tau, buf)
-                        if te >= 0.0 and (best < 0.0 or te < best):
-                            best = te
-                            bkind = G_CLOSE
-                            bsig = sig
-                else:
-                    te = _find_exact(exitk, mode, P, D, x, t, u, mode, tau, buf)
-                    if te >= 0.0:
-                        best = te
-                        bkind = exitk
-                        bsig = mode
-            if best >= 0.0:
-                state_at(P, D, x, t, u, mode, best, buf)
-                x[:] = buf
-                t = t + best
-                mode, exitk, n_ev = _handle_event(bkind, bsig, P, D, t, x, u, mode, exitk, EV, n_ev)
-                if n_ev > max_events or not _finite(x):
-                    fail[0] = t
-                    fail[1:5] = x
-                    return (STATUS_EVENT_BUDGET if n_ev > max_events else STATUS_NONFINITE), j, n_ev
-                continue
-            if tau > 0.0:
-                state_at(P, D, x, t, u, mode, tau, buf)
-                x[:] = buf
-                t = stop
-            if not _finite(x):
-                fail[0] = t
-                fail[1:5] = x
-                return STATUS_NONFINITE, j, n_ev
-            if is_out:
-                TL, _ = load_torque(D, t)
-                _, _, rx1d, rx3d = law(C, CS, t, x, cmode, R, RT, RV)
-                _write_out(OUT, j, t, x, u, mode, cmode, s, rx1d, rx3d, TL)
-                j += 1
-                continue
-            break
-    return STATUS_OK, j, n_ev
+    return _sampled_core(P, D, R, RT, RV, C, CS, x, buf, duration, h, out_dt, OUT, EV, max_events, fail, False)
+
+
+@_jit
+def _run_sampled_exact(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail):
+    """:func:`run_sampled` with every sample on the exact path (the check of the fast path)."""
+    x = x0.copy()
+    buf = np.empty(4)
+    return _sampled_core(P, D, R, RT, RV, C, CS, x, buf, duration, h, out_dt, OUT, EV, max_events, fail, True)
+
+
+STALE_CACHE_AGE = 3600.0  # [s] cache files of other dependency tags older than this are removed
+
+
+def _prune_stale_caches() -> None:
+    """Remove this module's cache files compiled for other versions of its sources.
+
+    Each edit of a dependency gives new cache names (:func:`_dependency_tag`);
+    the old files are left to other processes that may still be loading them
+    for an hour, then removed.
+    """
+    import re
+    import time
+
+    try:
+        cache_dir = run_sampled._cache.cache_path
+        names = os.listdir(cache_dir)
+    except (AttributeError, OSError):
+        return
+    pat = re.compile(r"^engine\.[A-Za-z0-9_]+_([0-9a-f]{12})-\d+\.py\d+\..*nb[ic]$")
+    now = time.time()
+    for name in names:
+        m = pat.match(name)
+        if m is None or m.group(1) == _TAG:
+            continue
+        path = os.path.join(cache_dir, name)
+        try:
+            if now - os.path.getmtime(path) > STALE_CACHE_AGE:
+                os.remove(path)
+        except OSError:
+            pass
+
+
+if JIT:
+    _prune_stale_caches()
+

@@ -102,6 +102,8 @@ _TOL_TORQUE = 1e-15  # N m, relative to 1 + |T_m|
 _EXIT_TORQUE, _EXIT_SPEED = "torque", "speed"
 _N_COLS = 12
 _MAX_RESTARTS = 5_000_000
+_CHATTER_DT = 1e-9  # s: supervisor switches closer than this count as chattering ...
+_CHATTER_MAX = 200  # ... and this many in a row stop the run
 
 
 # ----------------------------------------------------------------------------
@@ -294,6 +296,8 @@ class _Run:
         self.restarts = 0
         self.rate = float(sc.controller.sample_rate)
         self._h_hint = 1e-4
+        self._chatter = 0
+        self._t_sup = -math.inf
 
     # -- bookkeeping -----------------------------------------------------------
     def _fail(self, status, t, x):
@@ -446,8 +450,8 @@ class _Run:
             rhs, evs, full = self._make(u_of)
             if continuous:
                 evs += self._control_events(t_ctl)
+            # restart events that fired at zero length stay off until time advances
             evs = [(f, k) for f, k in evs if k not in skip]
-            skip = set()
             y0 = self.pl.reduced(self.x, self.mode)
             # an exit condition already true at the start (the held torque jumped)
             imm = None
@@ -456,6 +460,7 @@ class _Run:
                     imm = k
                     break
             if imm is not None:
+                skip = set()
                 self._apply(imm, t, self.x, u_of(t, self.x))
                 if continuous:
                     self.cmode = self.ctl.mode(t_ctl(t), self.x)
@@ -492,10 +497,12 @@ class _Run:
                 def dense(tt, y_end=y_end):
                     return y_end
             t_ev = t_stop
-            if key is not None and key[0] in ("apex", "sat"):
-                # a graze inside the last step: the flank or the supervisor band crossed twice
-                found = self._missed(evs, dense, t, t_stop, full)
-                if found is not None:
+            if key is not None:
+                # a crossing scipy cannot see, because the function crossed twice inside the
+                # last step: a graze of the flank (found at the apex), or the supervisor's
+                # band [beta - tol, beta] run through by the closure that ended the step
+                found = self._missed(evs, dense, t, t_stop, key)
+                if found is not None and (key[0] in ("apex", "sat") or found[0] < t_stop):
                     t_ev, key = found
             # output rows in [t, t_ev) (or up to the interval end)
             lim = t_ev if key is not None else out_end
@@ -517,6 +524,8 @@ class _Run:
             if not np.all(np.isfinite(x_ev)):
                 self._fail(2, t_ev, x_ev)
             kind = key[0]
+            if kind != "apex" and kind != "sat":
+                skip = set()
             if kind in ("close", "exit"):
                 self._apply(key, t_ev, x_ev, u_of(t_ev, x_ev))
                 self._check_budget(t_ev, self.x)
@@ -524,11 +533,25 @@ class _Run:
                     self.cmode = self.ctl.mode(t_ctl(t_ev), self.x)
                 t = t_ev
             elif kind == "sup":
+                # a supervisor that switches back and forth on its surface (a Filippov
+                # sliding regime of the switching law) has no well-defined event sequence
+                self._chatter = self._chatter + 1 if t_ev - self._t_sup < _CHATTER_DT * (1.0 + abs(t_ev)) else 0
+                self._t_sup = t_ev
+                if self._chatter > _CHATTER_MAX:
+                    x = ", ".join(f"{v:.6g}" for v in x_ev)
+                    raise SimulationError(
+                        f"simulation stopped at t = {t_ev:.9g} s: the controller's supervisor chatters "
+                        f"({_CHATTER_MAX} switches less than {_CHATTER_DT:g} s apart, a sliding regime of the "
+                        f"switching law that continuous-time control cannot resolve); state (theta_m, omega_m, "
+                        f"theta_l, omega_l) = ({x})"
+                    )
                 t, self.x, self.cmode = self._probe(dense, t_ev, full, t_ctl)
             else:  # apex / actuator limit: a plain restart
                 self.x = self.pl.full(self.pl.reduced(x_ev, self.mode), self.mode)
                 if t_ev - t <= 1e-13 * (1.0 + abs(t)):
-                    skip = {key}
+                    skip.add(key)
+                else:
+                    skip = set()
                 t = t_ev
                 if continuous:
                     self.cmode = self.ctl.mode(t_ctl(t), self.x)
@@ -540,13 +563,13 @@ class _Run:
             self._exit(t, x, u)
         self._check_budget(t, self.x)
 
-    def _missed(self, evs, dense, t0, t1, full):
-        """Earliest crossing (to > 0) inside the last step of a crossing-type event."""
+    def _missed(self, evs, dense, t0, t1, fired):
+        """Earliest crossing (to > 0) before t1 in the last step of a crossing-type event."""
         best = None
         ts = dense.ts
         tlo = float(ts[-2]) if len(ts) >= 2 else t0
         for f, k in evs:
-            if k[0] not in ("close", "sup"):
+            if k[0] not in ("close", "sup") or k == fired:
                 continue
             g1 = f(t1, dense(t1))
             if g1 <= 0.0:

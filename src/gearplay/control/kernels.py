@@ -9,12 +9,17 @@ Every built-in controller is three pure kernels:
   after a sample (observers, integrators, hysteresis). Sampled mode only:
   in continuous mode CS stays at its initial value (no hidden state in the
   right-hand side).
+
+Kinds: 0 paper-smc (:mod:`.paper_smc`), 1 hybrid-smc (:mod:`.hybrid_smc`),
+2 pid (:mod:`.pid`), 3 none (zero torque).
 """
 
 from __future__ import annotations
 
 from .._jit import njit
+from .hybrid_smc import hybrid_law, hybrid_post_sample, hybrid_supervise, pack_hybrid
 from .paper_smc import BM, CM, K_KIND, paper_law, paper_supervise
+from .pid import pack_pid, pid_law, pid_post_sample, pid_supervise
 
 KIND_PAPER, KIND_HYBRID, KIND_PID, KIND_NONE = 0, 1, 2, 3
 KIND_CODE = {"paper-smc": KIND_PAPER, "hybrid-smc": KIND_HYBRID, "pid": KIND_PID, "none": KIND_NONE}
@@ -26,6 +31,10 @@ def supervise(C, CS, t, x):
     kind = int(C[K_KIND])
     if kind == KIND_PAPER:
         return paper_supervise(C, t, x)
+    if kind == KIND_HYBRID:
+        return hybrid_supervise(C, CS, t, x)
+    if kind == KIND_PID:
+        return pid_supervise(C, CS, t, x)
     return CM
 
 
@@ -34,12 +43,31 @@ def law(C, CS, t, x, cmode, R, RT, RV):
     kind = int(C[K_KIND])
     if kind == KIND_PAPER:
         return paper_law(C, t, x, cmode, R, RT, RV)
+    if kind == KIND_HYBRID:
+        return hybrid_law(C, CS, t, x, cmode, R, RT, RV)
+    if kind == KIND_PID:
+        return pid_law(C, CS, t, x, cmode, R, RT, RV)
     return 0.0, 0.0, 0.0, 0.0
 
 
 @njit
 def post_sample(C, CS, t, x, u, cmode):
-    return
+    kind = int(C[K_KIND])
+    if kind == KIND_HYBRID:
+        hybrid_post_sample(C, CS, t, x, u, cmode)
+    elif kind == KIND_PID:
+        pid_post_sample(C, CS, t, x, u, cmode)
 
 
-__all__ = ["supervise", "law", "post_sample", "CM", "BM", "KIND_CODE", "CS_SIZE"]
+def _register() -> None:
+    # gearplay.control.pack_controller imports this module before it looks the
+    # packers up, so registering here is enough (no edit of control/__init__.py).
+    from . import register_packer
+
+    register_packer("hybrid-smc", pack_hybrid)
+    register_packer("pid", pack_pid)
+
+
+_register()
+
+__all__ = ["supervise", "law", "post_sample", "CM", "BM", "KIND_CODE", "CS_SIZE", "KIND_HYBRID", "KIND_PID"]

@@ -1,0 +1,740 @@
+"""A hybrid sliding-mode controller that works on the physical (rigid-contact) plant.
+
+The paper's structure is kept: one sliding-mode law per mode (contact /
+backlash), a supervisor that picks the law from the measured gap, and a
+smooth (boundary-layer) switching term whose gain is the paper's bound
+(eqs 27, 38). What is changed, and why (docs/hybrid-smc.md has the numbers):
+
+1. **Reaching with a proportional term** (constant-plus-proportional rate
+   reaching law, Gao & Hung 1993, IEEE Trans. Ind. Electron. 40(1) 45-55)::
+
+       s_dot = -K s - k sat(s / phi)
+
+   The paper's reaching term is only ``k phi(s)`` with k ~ 0.04 rad/s^2 (the
+   uncertainty bound), so a position error is removed in ~100 s. With K the
+   error dynamics in contact are (d/dt + lambda)(d/dt + K) e = 0; we place
+   both poles at the contact bandwidth ``omega_b`` (lambda = K = omega_b).
+   The surface is s = de + lambda e throughout (eq 33's lambda e read as
+   lambda de, as in the "corrected" reading of paper_smc).
+
+2. **Disturbance observer** (Ohnishi's DOB, Ohnishi, Shibata & Murakami 1996,
+   IEEE/ASME Trans. Mechatronics 1(1) 56-67): the lumped disturbance of the
+   active nominal model (rigid body in contact, the two free bodies in
+   backlash) is estimated from the measured speeds and the *applied*
+   (saturated) torque, first-order filtered at ``observer_bandwidth``; in
+   contact it is fed forward (it carries T_L and the inertia/damping errors),
+   in backlash the load-side estimate predicts the free load's acceleration.
+   The switching gain k only has to cover what the observer misses.
+
+3. **Contact flank from the torque the load needs** (instead of
+   sign(xdot_3d), paper eq 31 / section 5.1). The gear torque the load needs
+   to follow the contact law is::
+
+       T_need = J_l a3* + B_l omega_l + T_L_hat,
+       a3* = a3r - lambda de_l - K s_l - k sat(s_l/phi) / N
+
+   Teeth cannot pull, so the load must sit on the flank sign(T_need). The
+   flank is changed only when sigma_last T_need < -T_h (hysteresis T_h, about
+   a tenth of the T_L bound) or when the need ``preview`` seconds ahead (the
+   planned gap-crossing time) is opposite while the need now is small
+   (|.| < T_s, the torque whose coasting over one crossing moves the load by
+   ``coast_tolerance``): the crossing then happens while the load coasts
+   freely at almost no error instead of after the torque reversal. In
+   contact on the wanted flank the torque is clamped so that the predicted
+   gear torque does not change sign (``T_m >= T_m0``, the torque at which the
+   motor decelerates like the free load): the law never tears the teeth apart
+   by itself.
+
+4. **Soft landing in backlash mode**: the sliding variable of the backlash
+   law is a *nonlinear* surface in the gap phase plane, the braking curve of
+   a proximate time-optimal servo (PTOS, Workman, Kosut & Franklin 1987 /
+   Franklin, Powell & Workman, Digital Control of Dynamic Systems, 3rd ed.,
+   section 14.4)::
+
+       s_bm = v_a - v*(d),  v*(d) = v_land + sqrt(2 a_b d + c^2) - c,  c = a_b/K_g
+
+   with d = beta - sigma delta the distance to the target flank and v_a =
+   sigma (omega_m - N omega_l) the approach speed. Far from the flank the
+   law saturates (time-optimal acceleration under the torque limit), then
+   it rides the braking curve at the deceleration a_b, which is a fraction
+   ``torque_margin`` of what the torque limit surely gives on the worst-case
+   motor inertia of the bounds (J_m <= 1/(b_bn - |Delta b_b|)), and it lands
+   at v_land. v_land is **momentum matched**: the plastic impact gives both
+   bodies the common speed (J_m w_m + J_l/N^2 N w_l)/(J_m + J_l/N^2), so the
+   approach speed that leaves the load at the speed the contact law wants
+   (v3r - lambda e_l) is chosen, clipped to [creep_speed, landing_speed].
+
+5. **Torque-consistent references**: a step reference is replaced by the
+   rest-to-rest profile accelerate / coast / decelerate whose acceleration
+   a_ref = torque_margin T_lim (b_cn - |Delta b_c|) / N the torque limit
+   surely gives on the worst-case rigid inertia, and whose coast phase (free
+   motion, the load's own damping) lasts one planned gap crossing: the flank
+   change from driving to braking happens while the load needs no torque.
+   Smooth references (sine, point-to-point) are used as they are. The
+   metrics still compare the load with the raw reference.
+
+Everything is computed from the nominal model, the uncertainty bounds and
+the sample rate by :func:`design_hybrid`; the user-facing design choices are
+read from ``[controller.design]`` (keys in :data:`DESIGN_DEFAULTS`).
+
+Packed layout: parameters in ``C[H_*]`` (from K_EXTRA = 32), discrete state
+in ``CS[S_*]``. The supervisor's flag ``controller_mode`` records the
+measured gap: 0 = on a flank (contact law, unless a flank change was just
+commanded, in which case the backlash law runs for that one sample),
+1 = gap open (backlash law).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+from .._jit import njit
+from ..reference import STEPS, _level_index, load_reference
+from .paper_smc import (
+    BM,
+    CM,
+    K_BETA,
+    K_BLD,
+    K_BM,
+    K_DA1,
+    K_DA2,
+    K_DAC,
+    K_DB,
+    K_DC,
+    K_EXTRA,
+    K_GAPTOL,
+    K_JL,
+    K_JM,
+    K_LIMIT,
+    K_N,
+)
+
+# --- C layout (kind-specific slots) --------------------------------------------
+(
+    H_WB,  # contact bandwidth omega_b = lambda = K [1/s]
+    H_PHIC,  # contact boundary layer [rad/s, motor side]
+    H_KB,  # backlash reaching gain K_b [1/s]
+    H_KG,  # slope of the braking curve at the flank K_g [1/s]
+    H_AB,  # landing deceleration a_b [rad/s^2, motor side]
+    H_VMAX,  # landing speed limit [rad/s, motor side]
+    H_VMIN,  # creep speed [rad/s, motor side]
+    H_PHIB,  # backlash boundary layer [rad/s]
+    H_ALPHA,  # observer filter coefficient 1 - exp(-L h)
+    H_TH,  # flank hysteresis [N m, load side]
+    H_TS,  # "small need" threshold for the preview [N m]
+    H_TP,  # preview time [s]
+    H_AREF,  # step-profile acceleration [rad/s^2, load side]
+    H_TC,  # step-profile coast time [s]
+    H_H,  # sample period [s]
+    H_PROFILE,  # 1: shape step references
+    H_CDAMP,  # B_l/J_l of the nominal load [1/s] (coast phase)
+    H_AACC,  # nominal full-torque motor acceleration T_lim / J_m [rad/s^2]
+    H_JLO,  # smallest motor inertia of the bounds [kg m^2]
+    H_JHI,  # largest motor inertia of the bounds [kg m^2]
+    H_PJ,  # prior variance of the motor-inertia error [(kg m^2)^2]
+    H_PB,  # prior variance of the motor-damping error [(N m s)^2]
+    H_RLS,  # measurement variance of the estimator [(N m)^2]
+    H_MARGIN,  # contact-keeping gear torque of the clamp [N m, load side]
+    H_TLIM,  # planned torque limit, enforced inside the law [N m]
+    H_TLMAX,  # |T_L| bound of the uncertainty bounds [N m]
+) = range(K_EXTRA, K_EXTRA + 26)
+
+# --- CS layout -------------------------------------------------------------------
+S_TL, S_DM, S_WM, S_WL, S_U, S_ON, S_INIT, S_LAST, S_VR, S_DPREV, S_TJ, S_TB, S_P11, S_P12, S_P22, S_HEAD, S_GAP = range(17)
+
+DESIGN_DEFAULTS = {
+    "bandwidth": None,  # [1/s]; default 1 / planned crossing time
+    "observer_bandwidth": None,  # [1/s]; default 2 pi f_s / 50
+    "gap_bandwidth": None,  # [1/s]; default 2 pi f_s / 20
+    "landing_speed": 0.01,  # [rad/s, motor side] impact speed limit of the landing
+    "creep_speed": None,  # [rad/s]; default landing_speed / 1000
+    "torque_margin": 0.85,  # fraction of the worst-case torque-limited acceleration planned
+    "preview": None,  # [s]; default the planned crossing time; 0 disables
+    "flank_hysteresis": None,  # [N m, load side]; default 0.25 * T_L bound
+    "coast_tolerance": None,  # [rad, load side]; default 0.01 beta / N
+    "step_profile": True,  # shape step references into torque-feasible profiles
+    "design_torque": None,  # [N m] planned torque if controller.torque_limit is None
+}
+DESIGN_TYPES = {
+    "bandwidth": float,
+    "observer_bandwidth": float,
+    "gap_bandwidth": float,
+    "landing_speed": float,
+    "creep_speed": float,
+    "torque_margin": float,
+    "preview": float,
+    "flank_hysteresis": float,
+    "coast_tolerance": float,
+    "step_profile": bool,
+    "design_torque": float,
+}
+
+
+@dataclass(frozen=True)
+class HybridDesign:
+    """The numbers of a hybrid-smc design (SI units; motor side unless noted).
+
+    ``crossing_time`` is the planned time to traverse the whole play 2 beta:
+    full torque on the nominal motor, then the braking curve at ``a_b``,
+    landing at ``creep_speed``.
+    """
+
+    sample_period: float
+    torque: float  # planned (and internally enforced) torque limit [N m]
+    bandwidth: float  # omega_b = lambda = K [1/s]
+    boundary_layer: float  # phi_c [rad/s]
+    gap_bandwidth: float  # K_b [1/s]
+    curve_slope: float  # K_g [1/s]
+    a_b: float  # landing deceleration [rad/s^2]
+    a_acc: float  # nominal full-torque relative acceleration [rad/s^2]
+    landing_speed: float
+    creep_speed: float
+    gap_boundary_layer: float
+    observer_bandwidth: float
+    observer_alpha: float
+    flank_hysteresis: float  # T_h [N m, load side]
+    small_need: float  # T_s [N m, load side]
+    preview: float  # [s]
+    a_ref: float  # step-profile acceleration [rad/s^2, load side]
+    crossing_time: float  # [s]
+    coast_time: float  # [s]
+    step_profile: bool
+    coast_damping: float  # B_l/J_l [1/s]
+    motor_inertia_range: tuple  # clamp of the J_m estimate: (J_lo/2, 2 J_hi) of the bounds [kg m^2]
+    contact_margin: float  # gear torque the contact clamp keeps [N m, load side]
+    load_torque_bound: float  # |T_L| bound of the bounds, d_b J_l [N m]
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def _opt(c, key):
+    v = c.option(key, None)
+    return DESIGN_DEFAULTS[key] if v is None else v
+
+
+def design_torque(c, kind: str) -> float:
+    """The torque a design plans with: ``controller.torque_limit``, or the design
+    key ``design_torque`` when the scenario sets no limit [N m]."""
+    lim = c.torque_limit
+    if lim is not None and math.isfinite(lim):
+        if lim <= 0:
+            raise ValueError(f"controller.torque_limit: must be > 0 for {kind} (got {lim})")
+        return float(lim)
+    dt = c.option("design_torque", None)
+    if dt is None:
+        raise ValueError(
+            f"controller.torque_limit: {kind} plans its accelerations from the actuator limit; "
+            "set controller.torque_limit (or controller.design.design_torque)"
+        )
+    if not (math.isfinite(dt) and dt > 0):
+        raise ValueError(f"controller.design.design_torque: must be > 0 (got {dt})")
+    return float(dt)
+
+
+def crossing_time(two_beta: float, a_acc: float, a_b: float, v_end: float, k_g: float) -> float:
+    """Time to traverse ``two_beta`` [rad]: full acceleration a_acc, then the braking
+    curve v*(d) = v_end + sqrt(2 a_b d + c^2) - c (c = a_b/K_g) down to the flank.
+
+    The peak speed v_p solves two_beta = v_p^2/(2 a_acc) + d_b(v_p) with d_b the
+    curve's distance at speed v_p; the time on the curve is integrated exactly.
+    """
+    if two_beta <= 0:
+        return 0.0
+    c = a_b / k_g
+
+    def d_of_v(v):  # distance on the curve where v*(d) = v (v >= v_end)
+        r = v - v_end + c
+        return max(0.0, (r * r - c * c) / (2 * a_b))
+
+    lo, hi = 0.0, math.sqrt(2 * a_acc * two_beta) + v_end
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if mid * mid / (2 * a_acc) + d_of_v(max(mid, v_end)) > two_beta:
+            hi = mid
+        else:
+            lo = mid
+    vp = max(lo, v_end)
+    d0 = d_of_v(vp)
+    # time on the curve: dt = dd / v*(d); integrate numerically (smooth integrand)
+    n = 400
+    t_curve = 0.0
+    for i in range(n):
+        d1 = d0 * (1 - i / n)
+        d2 = d0 * (1 - (i + 1) / n)
+        dm = 0.5 * (d1 + d2)
+        v = v_end + math.sqrt(2 * a_b * dm + c * c) - c
+        t_curve += (d1 - d2) / v
+    return vp / a_acc + t_curve
+
+
+def design_hybrid(sc) -> HybridDesign:
+    """The hybrid-smc gains of a scenario, from the nominal model, the bounds,
+    the torque limit, the sample rate and the ``[controller.design]`` choices.
+
+    Raises ValueError if the scenario has no sample rate or no torque limit
+    (the design is sampled-data and plans accelerations from the limit).
+    """
+    from ..config import resolved_bounds
+
+    c = sc.controller
+    nom = sc.nominal
+    b = resolved_bounds(sc)
+    if not c.sample_rate or c.sample_rate <= 0:
+        raise ValueError("controller.sample_rate: hybrid-smc is a sampled-data design, needs sample_rate > 0")
+    tlim = design_torque(c, "hybrid-smc")
+    h = 1.0 / c.sample_rate
+    ws = 2 * math.pi * c.sample_rate
+    N = nom.gear_ratio
+    beta = nom.backlash
+    eta = float(_opt(c, "torque_margin"))
+    if not 0 < eta <= 1:
+        raise ValueError(f"controller.design.torque_margin: must be in (0, 1], got {eta}")
+
+    kb = float(_opt(c, "gap_bandwidth") or ws / 20.0)
+    kg = kb / 4.0
+    # worst-case input gains of the bounds (fall back to half the nominal one)
+    bb_min = nom.b_b - b.db_b
+    if bb_min <= 0:
+        bb_min = 0.5 * nom.b_b
+    bc_min = nom.b_c - b.db_c
+    if bc_min <= 0:
+        bc_min = 0.5 * nom.b_c
+    a_b = eta * tlim * bb_min
+    a_acc = tlim / nom.motor_inertia
+    v_land = float(_opt(c, "landing_speed"))
+    v_creep = float(_opt(c, "creep_speed") or v_land / 1000.0)
+    if not (0 < v_creep <= v_land):
+        raise ValueError("controller.design: need 0 < creep_speed <= landing_speed")
+    t_c = crossing_time(2 * beta, a_acc, a_b, v_creep, kg)
+    wb = float(_opt(c, "bandwidth") or (1.0 / t_c if t_c > 0 else ws / 200.0))
+    lobs = float(_opt(c, "observer_bandwidth") or ws / 50.0)
+    alpha = 1.0 - math.exp(-lobs * h)
+    tl_max = b.d_b * nom.load_inertia  # |T_L| bound [N m]
+    t_h = _opt(c, "flank_hysteresis")
+    if t_h is None:
+        # a quarter of the T_L bound, and at least four times the change of the
+        # need that the velocity kick of a landing at creep speed causes
+        # (J_l (lambda + K) m1/(m1 + m2) v_creep / N)
+        m1 = nom.motor_inertia
+        m2 = nom.load_inertia / N**2
+        kick = nom.load_inertia * 2.0 * wb * m1 / (m1 + m2) * v_creep / N
+        t_h = max(0.25 * tl_max, 4.0 * kick)
+    t_h = float(t_h)
+    e_coast = _opt(c, "coast_tolerance")
+    e_coast = float(0.01 * beta / N if e_coast is None else e_coast)
+    t_s = 2.0 * nom.load_inertia * e_coast / (t_c * t_c) if t_c > 0 else 0.0
+    prev = _opt(c, "preview")
+    prev = float(t_c if prev is None else prev)
+    a_ref = eta * tlim * bc_min / N
+    # boundary layers: inside the layer the switching term at most doubles the
+    # proportional reaching gain
+    phi_c = max(b.d_c / wb, 1e-12)
+    phi_b = max(N * b.d_b / kb, 1e-12)
+    return HybridDesign(
+        sample_period=h,
+        torque=tlim,
+        bandwidth=wb,
+        boundary_layer=phi_c,
+        gap_bandwidth=kb,
+        curve_slope=kg,
+        a_b=a_b,
+        a_acc=a_acc,
+        landing_speed=v_land,
+        creep_speed=v_creep,
+        gap_boundary_layer=phi_b,
+        observer_bandwidth=lobs,
+        observer_alpha=alpha,
+        flank_hysteresis=t_h,
+        small_need=t_s,
+        preview=prev,
+        a_ref=a_ref,
+        crossing_time=t_c,
+        coast_time=t_c,
+        step_profile=bool(_opt(c, "step_profile")),
+        coast_damping=nom.load_damping / nom.load_inertia,
+        # the estimator's safety clamp: twice the range the bounds allow
+        motor_inertia_range=(0.5 / (nom.b_b + b.db_b), 2.0 / bb_min),
+        contact_margin=0.025 * tl_max,
+        load_torque_bound=tl_max,
+    )
+
+
+def pack_hybrid(sc, C, CS) -> None:
+    """Fill the hybrid-smc slots of C and its initial discrete state CS."""
+    d = design_hybrid(sc)
+    C[H_WB] = d.bandwidth
+    C[H_PHIC] = d.boundary_layer
+    C[H_KB] = d.gap_bandwidth
+    C[H_KG] = d.curve_slope
+    C[H_AB] = d.a_b
+    C[H_VMAX] = d.landing_speed
+    C[H_VMIN] = d.creep_speed
+    C[H_PHIB] = d.gap_boundary_layer
+    C[H_ALPHA] = d.observer_alpha
+    C[H_TH] = d.flank_hysteresis
+    C[H_TS] = d.small_need
+    C[H_TP] = d.preview
+    C[H_AREF] = d.a_ref
+    C[H_TC] = d.coast_time
+    C[H_H] = d.sample_period
+    C[H_PROFILE] = 1.0 if d.step_profile else 0.0
+    C[H_CDAMP] = d.coast_damping
+    C[H_AACC] = d.a_acc
+    C[H_MARGIN] = d.contact_margin
+    C[H_TLIM] = d.torque
+    C[H_TLMAX] = d.load_torque_bound
+    C[H_JLO] = d.motor_inertia_range[0]
+    C[H_JHI] = d.motor_inertia_range[1]
+    nom = sc.nominal
+    C[H_PJ] = (0.5 * (d.motor_inertia_range[1] - d.motor_inertia_range[0])) ** 2
+    C[H_PB] = (0.5 * nom.motor_damping) ** 2
+    C[H_RLS] = (1e-3 * d.torque) ** 2
+    CS[:] = 0.0
+    CS[S_P11] = C[H_PJ]
+    CS[S_P22] = C[H_PB]
+
+
+# ----------------------------------------------------------------------------
+# kernels
+# ----------------------------------------------------------------------------
+@njit
+def sat(v):
+    if v > 1.0:
+        return 1.0
+    if v < -1.0:
+        return -1.0
+    return v
+
+
+@njit
+def _clip(u, lim):
+    if u > lim:
+        return lim
+    if u < -lim:
+        return -lim
+    return u
+
+
+@njit
+def rest_to_rest(x0, x1, tau, a, tc, cdamp):
+    """Accelerate / coast / decelerate from rest at x0 to rest at x1 (tau since start).
+
+    Acceleration +-a [rad/s^2]; the coast phase lasts tc [s] with the constant
+    deceleration cdamp v_p of the load's own damping at the peak speed v_p.
+    Returns (x, v, a).
+    """
+    d = x1 - x0
+    if tau <= 0.0 or d == 0.0:
+        return (x0 if tau <= 0.0 else x1), 0.0, 0.0
+    D = abs(d)
+    sg = 1.0 if d > 0.0 else -1.0
+    eps = cdamp * tc
+    if eps > 0.5:
+        eps = 0.5
+    A = (1.0 + (1.0 - eps) * (1.0 - eps)) / (2.0 * a)
+    Bq = tc * (1.0 - 0.5 * eps)
+    vp = (-Bq + math.sqrt(Bq * Bq + 4.0 * A * D)) / (2.0 * A)
+    t1 = vp / a
+    vc = vp * (1.0 - eps)
+    ac = eps * vp / tc if tc > 0.0 else 0.0
+    t3 = vc / a
+    p1 = 0.5 * vp * t1
+    if tau < t1:
+        return x0 + sg * 0.5 * a * tau * tau, sg * a * tau, sg * a
+    tau2 = tau - t1
+    if tau2 < tc:
+        return x0 + sg * (p1 + vp * tau2 - 0.5 * ac * tau2 * tau2), sg * (vp - ac * tau2), -sg * ac
+    p2 = p1 + vp * tc - 0.5 * ac * tc * tc
+    tau3 = tau2 - tc
+    if tau3 < t3:
+        return x0 + sg * (p2 + vc * tau3 - 0.5 * a * tau3 * tau3), sg * (vc - a * tau3), -sg * a
+    return x1, 0.0, 0.0
+
+
+@njit
+def shaped_reference(C, R, RT, RV, t):
+    """The load reference the controller tracks: (x3r, v3r, a3r, raw x3d)."""
+    x, v, a, side = load_reference(R, RT, RV, t, False)
+    if C[H_PROFILE] == 0.0 or int(R[0]) != STEPS:
+        return x, v, a, x
+    n = int(R[6])
+    i = _level_index(t, RT, n)
+    prev = R[7] if i == 0 else RV[i - 1]
+    t0 = 0.0 if i == 0 else RT[i]
+    xr, vr, ar = rest_to_rest(prev, RV[i], t - t0, C[H_AREF], C[H_TC], C[H_CDAMP])
+    return xr, vr, ar, x
+
+
+@njit
+def gap_side(C, x):
+    """+1 / -1 if the teeth are in contact on the +beta / -beta flank, else 0.
+
+    Contact = the measured gap sits on the flank (within ``gap_tolerance``)
+    *and* the relative speed omega_m - N omega_l is zero (to rounding): a motor
+    that merely reaches the flank at zero speed without touching is not
+    counted as driving the load.
+    """
+    N = C[K_N]
+    beta = C[K_BETA]
+    tol = C[K_GAPTOL]
+    delta = x[0] - N * x[2]
+    if abs(x[1] - N * x[3]) > 1e-9 * (1.0 + abs(x[1])):
+        return 0
+    if abs(delta - beta) <= tol:
+        return 1
+    if abs(delta + beta) <= tol:
+        return -1
+    return 0
+
+
+@njit
+def hybrid_supervise(C, CS, t, x):
+    if gap_side(C, x) != 0:
+        return CM
+    return BM
+
+
+@njit
+def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
+    """Torque of the hybrid SMC; returns (u [N m], s, x1d, x3d)."""
+    N = C[K_N]
+    beta = C[K_BETA]
+    # motor inertia / damping: nominal + the estimates from the backlash phases
+    Jm = C[K_JM] + CS[S_TJ]
+    Bm = C[K_BM] + CS[S_TB]
+    Jl = C[K_JL]
+    Bl = C[K_BLD]
+    J = Jm + Jl / (N * N)
+    B = Bm + Bl / (N * N)
+    TL = CS[S_TL]  # load-side lumped disturbance (T_L + load model errors)
+    x3r, v3r, a3r, x3d = shaped_reference(C, R, RT, RV, t)
+    lam = C[H_WB]
+    K = lam
+    # contact law in load coordinates (motor side = N x load side)
+    el = x[2] - x3r
+    dl = x[3] - v3r
+    sl = dl + lam * el
+    kc = C[K_DAC] * abs(x[1]) + C[K_DC]  # eq 27 gain [rad/s^2, motor side]
+    # boundary layer phi = kc / K: inside it the switching term adds at most K s
+    usw = kc * sat(N * sl * K / kc)
+    a3l = a3r - lam * dl - K * sl  # continuous part of the wanted load acceleration
+    a3s = a3l - usw / N
+    # the torque the load needs (the discontinuous robustness term left out: it
+    # must not decide which flank the load sits on)
+    need = Jl * a3l + Bl * x[3] + TL
+    # flank choice (hysteresis + preview)
+    tp = C[H_TP]
+    if tp > 0.0:
+        _, vp, ap, _ = shaped_reference(C, R, RT, RV, t + tp)
+        need_p = need + Jl * (ap - a3r) + Bl * (vp - v3r)
+    else:
+        need_p = need
+    last = CS[S_LAST]
+    th = C[H_TH]
+    # "small need": the coasting tolerance, widened by what the bounds say the
+    # need of a coasting load may be off by (|Delta a_2| J_l |omega_l|)
+    ts = C[H_TS] + 2.0 * Jl * C[K_DA2] * abs(x[3])
+    on = 0.0
+    if cmode == CM:
+        on = float(gap_side(C, x))
+    # wanted flank: a large need now decides; a small one lets the preview
+    # decide (cross while the load needs almost nothing); inside the dead band
+    # |need|, |need_p| <= T_h the reference flank is kept (hysteresis).
+    # While the motor is on its way to a flank (heading known), that flank is
+    # kept unless the need now is large and opposite, or now and ahead agree
+    # that the other flank is wanted: a crossing is not reversed half-way.
+    if on == 0.0 and CS[S_HEAD] == 1.0:
+        q = last * need
+        if q <= -ts or (q < -th and last * need_p < -th):
+            sig = -last
+        else:
+            sig = last
+    elif abs(need) >= ts:
+        sig = 1.0 if need > 0.0 else -1.0
+    elif abs(need_p) > th:
+        sig = 1.0 if need_p > 0.0 else -1.0
+    elif abs(need) > th:
+        sig = 1.0 if need > 0.0 else -1.0
+    elif last != 0.0:
+        sig = last
+    else:
+        sig = 1.0 if need_p >= 0.0 else -1.0
+    x1d = N * x3r + sig * beta
+    delta = x[0] - N * x[2]
+    d = beta - sig * delta
+    if d < 0.0:
+        d = 0.0
+    va = sig * (x[1] - N * x[3])
+    # hand over to the contact law on the sample in which the teeth meet, so
+    # that the torque after the (plastic) impact pushes instead of braking
+    landing = on == 0.0 and va > 0.0 and d <= va * C[H_H] and sig * need >= 0.0
+    if on == sig or landing:
+        # --- contact-mode law -------------------------------------------------
+        u = J * N * a3s + B * x[1] + TL / N
+        # torque at which the predicted gear torque is sig * margin (u0: the
+        # motor decelerates like the free load); never pull the teeth apart
+        u0 = x[1] * (Bm - Jm * Bl / Jl) - Jm * N / Jl * TL + sig * C[H_MARGIN] * N * J / Jl
+        if sig * (u - u0) < 0.0:
+            u = u0
+        return _clip(u, C[H_TLIM]), need if C[63] == 1.0 else N * sl, x1d, x3d
+    # --- backlash-mode law: soft landing on flank sig -----------------------
+    m1 = Jm
+    m2 = Jl / (N * N)
+    # post-impact load speed wanted: on the sliding surface (v3r - lambda e),
+    # or the reference speed if that correction lies inside the dead band
+    v3des = v3r - lam * el
+    if Jl * lam * lam * abs(el) <= th:
+        v3des = v3r
+    vl = sig * (m1 + m2) / m1 * N * (v3des - x[3])
+    if vl < C[H_VMIN]:
+        vl = C[H_VMIN]
+    if vl > C[H_VMAX]:
+        vl = C[H_VMAX]
+    ab = C[H_AB]
+    cc = ab / C[H_KG]
+    r = math.sqrt(2.0 * ab * d + cc * cc)
+    vs = vl + r - cc
+    sb = va - vs
+    kb = C[K_DA1] * abs(x[1]) + N * (C[K_DA2] * abs(x[3]) + C[K_DB])  # eq 38 gain
+    arel = -(ab / r) * va - C[H_KB] * sb - kb * sat(sb * C[H_KB] / kb)
+    wdl = -(Bl * x[3] + TL) / Jl
+    u = Jm * (sig * arel + N * wdl) + Bm * x[1] + CS[S_DM]
+    return _clip(u, C[H_TLIM]), need if C[63] == 1.0 else sb, x1d, x3d
+
+
+@njit
+def _near_flank(C, x, w_prev, reach):
+    """True if the gap at x is within ``reach`` [rad] of a flank."""
+    N = C[K_N]
+    beta = C[K_BETA]
+    delta = x[0] - N * x[2]
+    return beta - abs(delta) <= reach
+
+
+@njit
+def hybrid_post_sample(C, CS, t, x, u, cmode):
+    """Observer / estimator update over the last sample and the flank memory.
+
+    The interval [t - h, t] is used only if the bodies were in one mode at
+    both ends (contact on the same flank, or free and far enough from both
+    flanks that no impact can have happened in between): an impact inside the
+    interval would look like an impulsive disturbance.
+
+    * free motion: recursive least squares of the motor's inertia and damping
+      errors (theta_J, theta_B) from y = u - B_mn w - J_mn w' = theta_J w' +
+      theta_B w (the motor is alone: no disturbance acts on it); the residual
+      feeds the motor-side observer d_m; the load-side observer estimates
+      T_L + load model errors from the free load, -J_ln w_l' - B_ln w_l;
+    * contact: the same load-side quantity from the rigid body, with the
+      motor's part of the model error removed by the estimates:
+      N (u - (B_n + theta_B) w - (J_n + theta_J) w').
+    """
+    on = float(gap_side(C, x))
+    if CS[S_INIT] == 1.0:
+        N = C[K_N]
+        Jm = C[K_JM]
+        Jl = C[K_JL]
+        Bm = C[K_BM]
+        Bl = C[K_BLD]
+        h = C[H_H]
+        a = C[H_ALPHA]
+        w0 = CS[S_WM]
+        wl0 = CS[S_WL]
+        u0 = CS[S_U]
+        pon = CS[S_ON]
+        wbar = 0.5 * (w0 + x[1])
+        wd = (x[1] - w0) / h
+        if on != 0.0 and on == pon:
+            Je = Jm + CS[S_TJ] + Jl / (N * N)
+            Be = Bm + CS[S_TB] + Bl / (N * N)
+            meas = N * (u0 - Be * wbar - Je * wd)
+            CS[S_TL] += a * (meas - CS[S_TL])
+        elif on == 0.0 and pon == 0.0:
+            Jme = Jm + CS[S_TJ]
+            Bme = Bm + CS[S_TB]
+            wlbar = 0.5 * (wl0 + x[3])
+            v0 = CS[S_VR]
+            v1 = x[1] - N * x[3]
+            # reach of the gap over one sample (both end speeds, full torque):
+            # farther from both flanks no impact can have happened
+            reach = 2.0 * (max(abs(v0), abs(v1)) * h + C[H_AACC] * h * h)
+            far = not _near_flank(C, x, w0, reach) and CS[S_DPREV] > reach
+            clean = far
+            if not far:
+                # near a flank: an impact at time tau inside the sample (speed
+                # v_imp) shows as (tau - h/2) v_imp in the trapezoid rule of the
+                # gap and as -v_imp in the relative-speed balance
+                d1 = x[0] - N * x[2]
+                trap = abs(d1 - CS[S_GAP] - 0.5 * (v0 + v1) * h)
+                tol_p = 1e-12 + 1e-15 * (abs(x[0]) + N * abs(x[2]))
+                arel = (u0 - Bme * wbar) / Jme + N * Bl * wlbar / Jl
+                tol_v = h * (2.0 * N * C[H_TLMAX] / Jl + 0.1 * abs(arel)) + 1e-12
+                clean = trap <= tol_p and abs(v1 - v0 - arel * h) <= tol_v
+            if clean:
+                meas = -Jl * (x[3] - wl0) / h - Bl * wlbar
+                CS[S_TL] += a * (meas - CS[S_TL])
+            if far:
+                # RLS on (theta_J, theta_B)
+                y = u0 - Bm * wbar - Jm * wd
+                p11 = CS[S_P11]
+                p12 = CS[S_P12]
+                p22 = CS[S_P22]
+                q1 = p11 * wd + p12 * wbar
+                q2 = p12 * wd + p22 * wbar
+                den = C[H_RLS] + wd * q1 + wbar * q2
+                k1 = q1 / den
+                k2 = q2 / den
+                err = y - CS[S_TJ] * wd - CS[S_TB] * wbar
+                tj = CS[S_TJ] + k1 * err
+                tb = CS[S_TB] + k2 * err
+                CS[S_P11] = p11 - k1 * q1
+                CS[S_P12] = p12 - k1 * q2
+                CS[S_P22] = p22 - k2 * q2
+                if Jm + tj < C[H_JLO]:
+                    tj = C[H_JLO] - Jm
+                elif Jm + tj > C[H_JHI]:
+                    tj = C[H_JHI] - Jm
+                if Bm + tb < 0.0:
+                    tb = -Bm
+                CS[S_TJ] = tj
+                CS[S_TB] = tb
+                res = y - tj * wd - tb * wbar
+                CS[S_DM] += a * (res - CS[S_DM])
+        elif on == 0.0 and pon != 0.0:
+            CS[S_DM] = 0.0
+            # the teeth parted although the last torque was a contact-law torque
+            # (at or beyond the clamp): the true gear torque went negative, so
+            # T_L lies beyond the value T* at which that torque balances the
+            # free load. Move the estimate there (plus the clamp margin), else
+            # a stale estimate makes the contact law tear the teeth apart again
+            # on every sample and no clean interval ever corrects it.
+            Jme = Jm + CS[S_TJ]
+            Bme = Bm + CS[S_TB]
+            Je = Jme + Jl / (N * N)
+            TL = CS[S_TL]
+            mT = C[H_MARGIN] * Je / Jme
+            uc = w0 * (Bme - Jme * Bl / Jl) - Jme * N / Jl * TL + pon * C[H_MARGIN] * N * Je / Jl
+            if pon * (u0 - uc) >= -1e-12 * (1.0 + abs(u0)):
+                tstar = w0 * (Bme * Jl - Jme * Bl) / (N * Jme) - u0 * Jl / (N * Jme)
+                tnew = tstar - pon * mT
+                if pon * (tnew - TL) < 0.0:
+                    CS[S_TL] = tnew
+    # reference flank: the contact flank, or in free motion the flank the motor
+    # is heading for (once its relative speed exceeds half the landing speed)
+    vr = x[1] - C[K_N] * x[3]
+    if on != 0.0:
+        CS[S_LAST] = on
+        CS[S_HEAD] = 0.0
+    elif abs(vr) > 0.5 * C[H_VMAX]:
+        CS[S_LAST] = 1.0 if vr > 0.0 else -1.0
+        CS[S_HEAD] = 1.0
+    CS[S_WM] = x[1]
+    CS[S_WL] = x[3]
+    CS[S_U] = u
+    CS[S_ON] = on
+    CS[S_VR] = vr
+    CS[S_GAP] = x[0] - C[K_N] * x[2]
+    CS[S_DPREV] = C[K_BETA] - abs(CS[S_GAP])
+    CS[S_INIT] = 1.0

@@ -1,0 +1,150 @@
+"""The industrial baseline: cascade position P / speed PI with anti-windup.
+
+Outer loop (load position, proportional, with speed feed-forward)::
+
+    omega_l* = v3r + K_p (x3r - theta_l)
+
+Inner loop (motor speed PI, reference N x load speed command)::
+
+    e_v = N omega_l* - omega_m,   T_m = K_v e_v + I,   I' = K_i e_v
+
+Anti-windup by clamping (conditional integration): the integrator is frozen
+on the samples where the engine saturated the torque, and |I| <= T_lim. The
+integrator lives in CS and is updated in ``post_sample`` from the *applied*
+torque: unsaturated, e_v = (T_m - I)/K_v exactly, so the speed error need not
+be recomputed there (post_sample has no access to the reference).
+
+Tuning rule (docs/hybrid-smc.md, section "Baseline"), from the same nominal
+parameters as hybrid-smc:
+
+* inner loop: pole placement on the rigid model J s^2 + (B + K_v) s + K_i
+  with a double pole at omega_v:  K_v = 2 J omega_v - B,  K_i = J omega_v^2;
+  omega_v = 2 pi f_s / 100 (a 100 Hz speed loop at 10 kHz: the ZOH and
+  one-sample delay cost about omega_v h = 3.6 degrees of phase);
+* outer loop a factor ``position_factor`` (default 10) below:
+  K_p = omega_v / position_factor [1/s];
+* the reference: velocity feed-forward of the (shaped) load reference; step
+  references go through the same torque-feasible rest-to-rest profile
+  generator as hybrid-smc (same acceleration a_ref, no coast phase) unless
+  ``step_profile = false``. A raw step into a saturated cascade overshoots by
+  far more than its settling specification, which is not how a servo is
+  operated.
+
+Design keys (``[controller.design]``): see :data:`DESIGN_DEFAULTS`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+from .._jit import njit
+from .hybrid_smc import H_AREF, H_CDAMP, H_H, H_PROFILE, H_TC, shaped_reference
+from .paper_smc import CM, K_EXTRA, K_LIMIT, K_N
+
+# C slots (the profile slots H_PROFILE, H_AREF, H_TC, H_CDAMP, H_H are shared
+# with hybrid-smc so that both use the same reference generator)
+Q_KP, Q_KV, Q_KI = K_EXTRA + 20, K_EXTRA + 21, K_EXTRA + 22
+# CS slots
+S_I = 0
+
+DESIGN_DEFAULTS = {
+    "speed_bandwidth": None,  # [rad/s]; default 2 pi f_s / 100
+    "position_factor": 10.0,  # omega_v / K_p
+    "step_profile": True,
+    "torque_margin": 0.85,  # profile acceleration as a fraction of the worst case
+    "design_torque": None,  # [N m] torque the step profile plans with if torque_limit is None
+}
+DESIGN_TYPES = {"speed_bandwidth": float, "position_factor": float, "step_profile": bool, "torque_margin": float,
+                "design_torque": float}
+
+
+@dataclass(frozen=True)
+class PIDDesign:
+    speed_bandwidth: float  # omega_v [rad/s]
+    K_v: float  # [N m s/rad]
+    K_i: float  # [N m/rad]
+    K_p: float  # [1/s]
+    a_ref: float  # step profile acceleration [rad/s^2, load side]
+    step_profile: bool
+    sample_period: float
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def _opt(c, key):
+    v = c.option(key, None)
+    return DESIGN_DEFAULTS[key] if v is None else v
+
+
+def design_pid(sc) -> PIDDesign:
+    """Cascade gains from the nominal rigid model and the sample rate."""
+    from ..config import resolved_bounds
+
+    c = sc.controller
+    nom = sc.nominal
+    if not c.sample_rate or c.sample_rate <= 0:
+        raise ValueError("controller.sample_rate: pid is a sampled-data design, needs sample_rate > 0")
+    h = 1.0 / c.sample_rate
+    wv = float(_opt(c, "speed_bandwidth") or 2 * math.pi * c.sample_rate / 100.0)
+    pf = float(_opt(c, "position_factor"))
+    if pf <= 1:
+        raise ValueError(f"controller.design.position_factor: must be > 1, got {pf}")
+    kv = 2.0 * nom.J * wv - nom.B
+    ki = nom.J * wv * wv
+    kp = wv / pf
+    eta = float(_opt(c, "torque_margin"))
+    b = resolved_bounds(sc)
+    bc_min = nom.b_c - b.db_c
+    if bc_min <= 0:
+        bc_min = 0.5 * nom.b_c
+    prof = bool(_opt(c, "step_profile")) and sc.reference.kind == "steps"
+    a_ref = 0.0
+    if prof:
+        from .hybrid_smc import design_torque
+
+        a_ref = eta * design_torque(c, "pid (step_profile)") * bc_min / nom.gear_ratio
+    return PIDDesign(wv, kv, ki, kp, a_ref, prof, h)
+
+
+def pack_pid(sc, C, CS) -> None:
+    d = design_pid(sc)
+    C[Q_KP] = d.K_p
+    C[Q_KV] = d.K_v
+    C[Q_KI] = d.K_i
+    C[H_H] = d.sample_period
+    C[H_PROFILE] = 1.0 if d.step_profile else 0.0
+    C[H_AREF] = d.a_ref
+    C[H_TC] = 0.0
+    C[H_CDAMP] = 0.0
+    CS[:] = 0.0
+
+
+@njit
+def pid_supervise(C, CS, t, x):
+    return CM  # one law
+
+
+@njit
+def pid_law(C, CS, t, x, cmode, R, RT, RV):
+    """(u, e_v, x1d, x3d): torque before the limit and the speed error."""
+    N = C[K_N]
+    x3r, v3r, a3r, x3d = shaped_reference(C, R, RT, RV, t)
+    wl = v3r + C[Q_KP] * (x3r - x[2])
+    ev = N * wl - x[1]
+    u = C[Q_KV] * ev + CS[S_I]
+    return u, ev, N * x3r, x3d
+
+
+@njit
+def pid_post_sample(C, CS, t, x, u, cmode):
+    lim = C[K_LIMIT]
+    if abs(u) < lim * (1.0 - 1e-12):
+        ev = (u - CS[S_I]) / C[Q_KV]
+        i = CS[S_I] + C[Q_KI] * C[H_H] * ev
+        if i > lim:
+            i = lim
+        elif i < -lim:
+            i = -lim
+        CS[S_I] = i
