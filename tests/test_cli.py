@@ -93,9 +93,9 @@ def test_help_is_light_and_fast():
 def test_scenarios_lists_builtins(capsys):
     assert main(["scenarios"]) == 0
     out = capsys.readouterr().out.splitlines()
-    names = [line.split()[0] for line in out]
-    assert names == ["paper-test1", "paper-test2"]
-    assert "5.1" in out[0] and "5.3" in out[1]
+    lines = {line.split()[0]: line for line in out}
+    assert set(lines) == {"paper-test1", "paper-test2", "drive-n10", "physical-test1", "physical-test2"}
+    assert "5.1" in lines["paper-test1"] and "5.3" in lines["paper-test2"]
 
 
 def test_show_prints_resolved_toml(capsys, tmp_path):

@@ -740,7 +740,8 @@ def run_sampled(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_ev
     """
     x = x0.copy()
     buf = np.empty(4)
-    return _sampled_core(P, D, R, RT, RV, C, CS, x, buf, duration, h, out_dt, OUT, EV, max_events, fail, False)
+    exact = x0.shape[0] < 0  # False, as a run-time value: one compiled core for both entry points
+    return _sampled_core(P, D, R, RT, RV, C, CS, x, buf, duration, h, out_dt, OUT, EV, max_events, fail, exact)
 
 
 @_jit
@@ -748,7 +749,8 @@ def _run_sampled_exact(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV,
     """:func:`run_sampled` with every sample on the exact path (the check of the fast path)."""
     x = x0.copy()
     buf = np.empty(4)
-    return _sampled_core(P, D, R, RT, RV, C, CS, x, buf, duration, h, out_dt, OUT, EV, max_events, fail, True)
+    exact = x0.shape[0] >= 0  # True, as a run-time value (see run_sampled)
+    return _sampled_core(P, D, R, RT, RV, C, CS, x, buf, duration, h, out_dt, OUT, EV, max_events, fail, exact)
 
 
 STALE_CACHE_AGE = 3600.0  # [s] cache files of other dependency tags older than this are removed

@@ -31,20 +31,35 @@ Radau/LSODA would add Jacobian work for a problem without stiffness.
 
 Event functions (an event is a crossing to > 0, ``direction = +1``)::
 
-    closure on flank s (backlash mode)      s (theta_m - N theta_l) - beta
-    rigid separation (contact on flank s)   -s T_g
-    paper separation (contact on flank s)   -s omega_m
+    closure on flank s (backlash mode)      s (theta_m - N theta_l) - beta - g
+    rigid separation (contact on flank s)   -s T_g - 1e-15 (1 + |T_m|)
+    paper separation (contact on flank s)   -s omega_m - 1e-13
     supervisor switch (continuous control)  +/- phi(x) (see _paper_switch)
 
-each offset by a rounding guard (a crossing smaller than ~1e-15 relative is
-no event), so that a restart *on* the flank after a bounce or separation
-does not fire again. Two auxiliary terminal events make scipy's detection
-(sign change between step ends) safe against grazes: the apex of the gap
-(relative speed crossing zero towards the flank) restarts the integration
-and, if the gap had crossed the flank inside the last step, the closure is
-located in that step on the dense output. In continuous control the
-actuator limit (|u| = limit) also restarts the integration so that the
-kink of the saturation is not inside a step.
+with the rounding guard g = 8e-16 (|theta_m| + N |theta_l| + beta): a
+crossing smaller than the guards is no event, so a restart *on* the flank
+after a bounce or a separation does not fire again. The guard decides only
+*whether* the teeth meet; the impact is then located where the gap itself
+reaches the flank (brentq on the dense output just before the guarded
+root). Locating it at the guard would make it late by g/v, and the reset
+onto the flank would hand the bodies that overshoot's energy at every
+bounce: under a pressing torque a bounce sequence then never dies out
+(v ~ sqrt(2 a g / (1 - e^2)), above the default stick_velocity once the
+drive has turned ~10 rad).
+
+Auxiliary terminal events make scipy's detection (sign change between the
+ends of a step) safe against functions that cross twice inside one step:
+the apex of the gap (s v_rel crossing zero downwards) restarts the
+integration and, if the gap had crossed the flank inside the last step,
+the closure is located there on the dense output (a graze); the valley
+(s v_rel crossing zero upwards) restarts it at the bottom of each bounce,
+so that the location of the next impact starts from a point below the
+flank even when a whole (microscopic) flight fits in one step. At
+every terminal event the supervisor is checked the same way (the closure
+runs through the band beta - gap_tolerance < delta <= beta where the
+contact-mode law takes over just before the teeth meet). In continuous
+control the actuator limit (|u| = limit) also restarts the integration so
+that the kink of the saturation is not inside a step.
 
 Mode rules (mirroring the rules, not the code, of the compiled engine)
 ---------------------------------------------------------------------
@@ -101,7 +116,8 @@ _TOL_TORQUE = 1e-15  # N m, relative to 1 + |T_m|
 
 _EXIT_TORQUE, _EXIT_SPEED = "torque", "speed"
 _N_COLS = 12
-_MAX_RESTARTS = 5_000_000
+_MAX_RESTARTS = 5_000_000  # integrations restarted (segments) in one run
+_MAX_STUCK = 10_000  # restarts at one and the same instant
 _CHATTER_DT = 1e-9  # s: supervisor switches closer than this count as chattering ...
 _CHATTER_MAX = 200  # ... and this many in a row stop the run
 
@@ -158,6 +174,9 @@ class _Plant:
         wdl = self.contact_acc(t, wm, u) / self.N
         return self.Jl * wdl + self.Bl * wm / self.N + self.TL(t)
 
+    def gap_guard(self, x):
+        return _EPS_GAP * (abs(x[0]) + self.N * abs(x[2]) + self.beta) + 1e-300
+
     def impact(self, x, sigma):
         """Newton impact on flank sigma; returns (x_after, v_rel, energy lost, bounced)."""
         m1 = self.Jm
@@ -180,8 +199,6 @@ class _Plant:
         mu = m1 * m2 / M
         return xa, vrel, 0.5 * mu * (1.0 - e * e) * vrel * vrel, e > 0.0
 
-    def gap_guard(self, x):
-        return _EPS_GAP * (abs(x[0]) + self.N * abs(x[2]) + self.beta) + 1e-300
 
 
 # ----------------------------------------------------------------------------
@@ -298,6 +315,8 @@ class _Run:
         self._h_hint = 1e-4
         self._chatter = 0
         self._t_sup = -math.inf
+        self._stuck = 0
+        self._t_last = math.nan
 
     # -- bookkeeping -----------------------------------------------------------
     def _fail(self, status, t, x):
@@ -396,10 +415,15 @@ class _Run:
                 def apex(t, y, s=s):
                     return s * (y[1] - N * y[3])
 
+                def valley(t, y, s=s):
+                    return s * (y[1] - N * y[3])
+
                 close.direction = 1.0
                 apex.direction = -1.0
+                valley.direction = 1.0
                 evs.append((close, ("close", s)))
                 evs.append((apex, ("apex", s)))
+                evs.append((valley, ("valley", s)))
             full = lambda y: y  # noqa: E731
         else:
             sig = mode
@@ -440,7 +464,10 @@ class _Run:
         skip = set()
         while True:
             self.restarts += 1
-            if self.restarts > _MAX_RESTARTS:
+            # no progress in time (restarts at one instant) is a failure long before the total budget
+            self._stuck = self._stuck + 1 if t == self._t_last else 0
+            self._t_last = t
+            if self.restarts > _MAX_RESTARTS or self._stuck > _MAX_STUCK:
                 self._fail(3, t, self.x)
             if t >= tb:
                 # the interval ended on an event: its remaining rows see the state after it
@@ -498,12 +525,16 @@ class _Run:
                     return y_end
             t_ev = t_stop
             if key is not None:
+                if key[0] == "close":
+                    t_ev = self._refine_close(dense, t, t_ev, key[1])
                 # a crossing scipy cannot see, because the function crossed twice inside the
                 # last step: a graze of the flank (found at the apex), or the supervisor's
                 # band [beta - tol, beta] run through by the closure that ended the step
-                found = self._missed(evs, dense, t, t_stop, key)
-                if found is not None and (key[0] in ("apex", "sat") or found[0] < t_stop):
+                found = self._missed(evs, dense, t, t_ev, key)
+                if found is not None and (key[0] in ("apex", "valley", "sat") or found[0] < t_ev):
                     t_ev, key = found
+                    if key[0] == "close":
+                        t_ev = self._refine_close(dense, t, t_ev, key[1])
             # output rows in [t, t_ev) (or up to the interval end)
             lim = t_ev if key is not None else out_end
             while self.j < self.n_out:
@@ -524,7 +555,7 @@ class _Run:
             if not np.all(np.isfinite(x_ev)):
                 self._fail(2, t_ev, x_ev)
             kind = key[0]
-            if kind != "apex" and kind != "sat":
+            if kind not in ("apex", "valley", "sat"):
                 skip = set()
             if kind in ("close", "exit"):
                 self._apply(key, t_ev, x_ev, u_of(t_ev, x_ev))
@@ -546,7 +577,7 @@ class _Run:
                         f"theta_l, omega_l) = ({x})"
                     )
                 t, self.x, self.cmode = self._probe(dense, t_ev, full, t_ctl)
-            else:  # apex / actuator limit: a plain restart
+            else:  # apex / valley of the gap, actuator limit: a plain restart
                 self.x = self.pl.full(self.pl.reduced(x_ev, self.mode), self.mode)
                 if t_ev - t <= 1e-13 * (1.0 + abs(t)):
                     skip.add(key)
@@ -585,6 +616,32 @@ class _Run:
             if best is None or r < best[0]:
                 best = (r, k)
         return best
+
+    def _refine_close(self, dense, t0, tb, sigma):
+        """The crossing of the flank itself (delta = sigma beta) just before the guarded detection at tb.
+
+        The guard only decides *whether* there is an impact; locating it at the
+        guard would make it late by guard/v and the reset would hand the bodies
+        the energy of that overshoot at every bounce.
+        """
+        N, beta = self.pl.N, self.pl.beta
+
+        def gu(tt):
+            y = dense(tt)
+            return sigma * (y[0] - N * y[2]) - beta
+
+        yb = dense(tb)
+        v = sigma * (yb[1] - N * yb[3])
+        if v <= 0.0 or gu(tb) < 0.0:
+            return tb
+        lo = max(t0, tb - 4.0 * self.pl.gap_guard(yb) / v)
+        if gu(lo) >= 0.0:
+            lo = t0
+            if gu(lo) >= 0.0:
+                return tb
+        eps = np.finfo(float).eps
+        r = brentq(gu, lo, tb, xtol=4 * eps, rtol=4 * eps)
+        return self._past(lambda tt: gu(tt) >= 0.0, r, tb)
 
     @staticmethod
     def _past(pred, r, hi):

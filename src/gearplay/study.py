@@ -25,7 +25,8 @@ Summary (``StudyResult.summary``)
     For every scalar metric (nested keys flattened with dots, e.g.
     ``load_tracking.rms_after_5s``): count, min, mean, max, the 5/50/95 %
     percentiles and the runs where the min and the max occur; the worst run
-    (largest ``WORST_KEY``); the number of runs that failed, split into
+    (largest ``WORST_KEY``, or ``load_tracking.rms`` for runs shorter than
+    5 s); the number of runs that failed, split into
     diverged (the simulation stopped: non-finite state, event budget) and
     refused (invalid perturbed scenario).
 """
@@ -47,8 +48,10 @@ from .batch import RunError, simulate_batch
 
 __all__ = ["StudyResult", "monte_carlo", "corners", "sweep", "draw_scenarios", "corner_scenarios", "main", "WORST_KEY"]
 
-#: The metric that defines the "worst" run (largest value).
+#: The metric that defines the "worst" run (largest value); for runs shorter than
+#: 5 s, which have no "after 5 s" statistics, the next key of WORST_KEYS.
 WORST_KEY = "load_tracking.rms_after_5s"
+WORST_KEYS = (WORST_KEY, "load_tracking.rms")
 PERCENTILES = (5, 50, 95)
 
 
@@ -157,7 +160,8 @@ def _with_plant(base, changes: dict):
 
 def _draw_values(pairs, plant, seed: int, index: int) -> dict:
     rng = np.random.default_rng([seed, index])
-    return {name: getattr(plant, name) * (1.0 + r * rng.uniform(-1.0, 1.0)) for name, r in pairs}
+    # fields in name order, so that a draw does not depend on how the box was listed
+    return {name: getattr(plant, name) * (1.0 + r * rng.uniform(-1.0, 1.0)) for name, r in sorted(pairs)}
 
 
 def draw_scenarios(scenario, draws: Optional[int] = None, seed: Optional[int] = None):
@@ -330,9 +334,10 @@ def summarize(study: StudyResult) -> dict:
         stats[k] = st
     fails = study.failures
     worst = None
-    if WORST_KEY in stats and stats[WORST_KEY].get("count", 0):
-        w = stats[WORST_KEY]["argmax"]
-        worst = {"run": w, "params": study.params[w], WORST_KEY: stats[WORST_KEY]["max"], "metrics": flatten(study.outcomes[w])}
+    worst_key = next((k for k in WORST_KEYS if stats.get(k, {}).get("count", 0)), None)
+    if worst_key is not None:
+        w = stats[worst_key]["argmax"]
+        worst = {"run": w, "params": study.params[w], worst_key: stats[worst_key]["max"], "metrics": flatten(study.outcomes[w])}
     nominal = study.nominal
     return {
         "kind": study.kind,
@@ -344,7 +349,7 @@ def summarize(study: StudyResult) -> dict:
         "diverged": sum(1 for f in fails if f.diverged),
         "refused": sum(1 for f in fails if not f.diverged),
         "failures": [f.to_dict() for f in fails],
-        "worst_key": WORST_KEY,
+        "worst_key": worst_key,
         "worst": worst,
         "nominal": (nominal.to_dict() if isinstance(nominal, RunError) else flatten(nominal)) if nominal is not None else None,
         "metrics": stats,
@@ -389,9 +394,10 @@ def main(args) -> int:
     res.write(args.out)
     s = res.summary
     line = f"{s['runs']} draws in {wall:.1f} s: {s['ok']} ok, {s['diverged']} diverged, {s['refused']} refused"
-    st = s["metrics"].get(WORST_KEY)
-    if st and st.get("count"):
-        line += f"; {WORST_KEY}: mean {st['mean']:.4g}, max {st['max']:.4g} (draw {st['argmax']})"
+    wk = s["worst_key"]
+    if wk is not None:
+        st = s["metrics"][wk]
+        line += f"; {wk}: mean {st['mean']:.4g}, max {st['max']:.4g} (draw {st['argmax']})"
     print(line)
     print(f"wrote {os.path.join(args.out, 'summary.json')} and {os.path.join(args.out, 'draws.csv')}", file=sys.stdout)
     return 0

@@ -17,33 +17,38 @@ smooth (boundary-layer) switching term whose gain is the paper's bound
    The surface is s = de + lambda e throughout (eq 33's lambda e read as
    lambda de, as in the "corrected" reading of paper_smc).
 
-2. **Disturbance observer** (Ohnishi's DOB, Ohnishi, Shibata & Murakami 1996,
-   IEEE/ASME Trans. Mechatronics 1(1) 56-67): the lumped disturbance of the
-   active nominal model (rigid body in contact, the two free bodies in
-   backlash) is estimated from the measured speeds and the *applied*
-   (saturated) torque, first-order filtered at ``observer_bandwidth``; in
-   contact it is fed forward (it carries T_L and the inertia/damping errors),
-   in backlash the load-side estimate predicts the free load's acceleration.
-   The switching gain k only has to cover what the observer misses.
+2. **Disturbance observer and motor-parameter estimator** (Ohnishi's DOB,
+   Ohnishi, Shibata & Murakami 1996, IEEE/ASME Trans. Mechatronics 1(1)
+   56-67; recursive least squares, e.g. Astrom & Wittenmark, Adaptive
+   Control, 2nd ed., ch. 2): a load-side lumped disturbance T_L_hat (T_L plus
+   the load's model errors) is estimated from the measured speeds and the
+   *applied* (saturated) torque, first order at ``observer_bandwidth``, from
+   the rigid body in contact and from the free load in backlash; the motor's
+   inertia and damping errors (theta_J, theta_B) are identified by RLS on
+   the free motor during every crossing, which splits the contact-mode
+   estimate into its motor and load parts. Only sample intervals without an
+   impact are used; if the teeth part under a contact-law torque the
+   estimate is moved to the value that torque balances. The switching gain
+   k only has to cover what the observer misses.
 
 3. **Contact flank from the torque the load needs** (instead of
    sign(xdot_3d), paper eq 31 / section 5.1). The gear torque the load needs
    to follow the contact law is::
 
-       T_need = J_l a3* + B_l omega_l + T_L_hat,
-       a3* = a3r - lambda de_l - K s_l - k sat(s_l/phi) / N
+       T_need = J_l a3l + B_l omega_l + T_L_hat,   a3l = a3r - lambda de_l - K s_l
 
-   Teeth cannot pull, so the load must sit on the flank sign(T_need). The
-   flank is changed only when sigma_last T_need < -T_h (hysteresis T_h, about
-   a tenth of the T_L bound) or when the need ``preview`` seconds ahead (the
-   planned gap-crossing time) is opposite while the need now is small
-   (|.| < T_s, the torque whose coasting over one crossing moves the load by
-   ``coast_tolerance``): the crossing then happens while the load coasts
-   freely at almost no error instead of after the torque reversal. In
-   contact on the wanted flank the torque is clamped so that the predicted
-   gear torque does not change sign (``T_m >= T_m0``, the torque at which the
-   motor decelerates like the free load): the law never tears the teeth apart
-   by itself.
+   (the discontinuous switching term left out). Teeth cannot pull, so the
+   load must sit on the flank sign(T_need). A large need (|.| >= T_s, the
+   need whose coasting over one crossing moves the load by
+   ``coast_tolerance``, widened by the bounds) decides at once; a small one
+   lets the need ``preview`` seconds ahead (the planned crossing time)
+   decide, so that the crossing happens while the load coasts at almost no
+   error; inside a dead band T_h (hysteresis) the current flank is kept; a
+   crossing under way is not reversed unless the need now is large and
+   opposite. In contact the torque is clamped so that the predicted gear
+   torque stays at least a small margin on the wanted flank: the law never
+   tears the teeth apart by itself. Contact = gap on a flank *and* zero
+   relative speed.
 
 4. **Soft landing in backlash mode**: the sliding variable of the backlash
    law is a *nonlinear* surface in the gap phase plane, the braking curve of
@@ -62,7 +67,9 @@ smooth (boundary-layer) switching term whose gain is the paper's bound
    at v_land. v_land is **momentum matched**: the plastic impact gives both
    bodies the common speed (J_m w_m + J_l/N^2 N w_l)/(J_m + J_l/N^2), so the
    approach speed that leaves the load at the speed the contact law wants
-   (v3r - lambda e_l) is chosen, clipped to [creep_speed, landing_speed].
+   (v3r - lambda e_l) is chosen, clipped to [creep_speed, landing_speed]. On
+   the sample in which the teeth meet the contact law already acts, so the
+   torque after the impact pushes instead of braking.
 
 5. **Torque-consistent references**: a step reference is replaced by the
    rest-to-rest profile accelerate / coast / decelerate whose acceleration
@@ -77,11 +84,17 @@ Everything is computed from the nominal model, the uncertainty bounds and
 the sample rate by :func:`design_hybrid`; the user-facing design choices are
 read from ``[controller.design]`` (keys in :data:`DESIGN_DEFAULTS`).
 
+Gains: lambda = K = omega_b = 1 / t_c (t_c the planned crossing time of the
+play 2 beta, :func:`crossing_time`): a reversal of the needed torque costs
+one crossing during which the load is not controlled, and a faster contact
+loop hunts between the flanks; K_b = 2 pi f_s / 20, K_g = K_b / 4,
+observer L = 2 pi f_s / 50 (docs/hybrid-smc.md, "Design procedure").
+
 Packed layout: parameters in ``C[H_*]`` (from K_EXTRA = 32), discrete state
-in ``CS[S_*]``. The supervisor's flag ``controller_mode`` records the
-measured gap: 0 = on a flank (contact law, unless a flank change was just
-commanded, in which case the backlash law runs for that one sample),
-1 = gap open (backlash law).
+in ``CS[S_*]``. The supervisor's flag ``controller_mode`` is 0 when the teeth
+are in contact (contact law, unless a flank change was just commanded, in
+which case the backlash law runs for that one sample), 1 otherwise (backlash
+law). Sampled-data only: the observers live in ``post_sample``.
 """
 
 from __future__ import annotations
@@ -106,7 +119,6 @@ from .paper_smc import (
     K_GAPTOL,
     K_JL,
     K_JM,
-    K_LIMIT,
     K_N,
 )
 
@@ -234,38 +246,27 @@ def design_torque(c, kind: str) -> float:
 
 
 def crossing_time(two_beta: float, a_acc: float, a_b: float, v_end: float, k_g: float) -> float:
-    """Time to traverse ``two_beta`` [rad]: full acceleration a_acc, then the braking
-    curve v*(d) = v_end + sqrt(2 a_b d + c^2) - c (c = a_b/K_g) down to the flank.
+    """Planned time [s] to traverse ``two_beta`` [rad] of play from rest (relative).
 
-    The peak speed v_p solves two_beta = v_p^2/(2 a_acc) + d_b(v_p) with d_b the
-    curve's distance at speed v_p; the time on the curve is integrated exactly.
+    Full acceleration a_acc up to the braking curve v*(d) = v_end + r - c,
+    r = sqrt(2 a_b d + c^2), c = a_b / K_g, then along the curve to the flank.
+    With r_p the value of r at the switch (v_p = r_p + k, k = v_end - c), the
+    distance balance (r_p + k)^2 / (2 a_acc) + (r_p^2 - c^2) / (2 a_b) = 2 beta
+    is a quadratic in r_p, and the time on the curve is, from dd = r dr / a_b,
+
+        t_curve = [ (r_p - c) - k ln((r_p + k) / (c + k)) ] / a_b.
     """
     if two_beta <= 0:
         return 0.0
     c = a_b / k_g
-
-    def d_of_v(v):  # distance on the curve where v*(d) = v (v >= v_end)
-        r = v - v_end + c
-        return max(0.0, (r * r - c * c) / (2 * a_b))
-
-    lo, hi = 0.0, math.sqrt(2 * a_acc * two_beta) + v_end
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if mid * mid / (2 * a_acc) + d_of_v(max(mid, v_end)) > two_beta:
-            hi = mid
-        else:
-            lo = mid
-    vp = max(lo, v_end)
-    d0 = d_of_v(vp)
-    # time on the curve: dt = dd / v*(d); integrate numerically (smooth integrand)
-    n = 400
-    t_curve = 0.0
-    for i in range(n):
-        d1 = d0 * (1 - i / n)
-        d2 = d0 * (1 - (i + 1) / n)
-        dm = 0.5 * (d1 + d2)
-        v = v_end + math.sqrt(2 * a_b * dm + c * c) - c
-        t_curve += (d1 - d2) / v
+    k = v_end - c
+    qa = 0.5 / a_acc + 0.5 / a_b
+    qb = k / a_acc
+    qc = 0.5 * k * k / a_acc - 0.5 * c * c / a_b - two_beta
+    rp = (-qb + math.sqrt(qb * qb - 4.0 * qa * qc)) / (2.0 * qa)
+    rp = max(rp, c)
+    vp = rp + k
+    t_curve = ((rp - c) - k * math.log((rp + k) / (c + k))) / a_b
     return vp / a_acc + t_curve
 
 
@@ -578,7 +579,7 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
         u0 = x[1] * (Bm - Jm * Bl / Jl) - Jm * N / Jl * TL + sig * C[H_MARGIN] * N * J / Jl
         if sig * (u - u0) < 0.0:
             u = u0
-        return _clip(u, C[H_TLIM]), need if C[63] == 1.0 else N * sl, x1d, x3d
+        return _clip(u, C[H_TLIM]), N * sl, x1d, x3d
     # --- backlash-mode law: soft landing on flank sig -----------------------
     m1 = Jm
     m2 = Jl / (N * N)
@@ -601,11 +602,11 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
     arel = -(ab / r) * va - C[H_KB] * sb - kb * sat(sb * C[H_KB] / kb)
     wdl = -(Bl * x[3] + TL) / Jl
     u = Jm * (sig * arel + N * wdl) + Bm * x[1] + CS[S_DM]
-    return _clip(u, C[H_TLIM]), need if C[63] == 1.0 else sb, x1d, x3d
+    return _clip(u, C[H_TLIM]), sb, x1d, x3d
 
 
 @njit
-def _near_flank(C, x, w_prev, reach):
+def _near_flank(C, x, reach):
     """True if the gap at x is within ``reach`` [rad] of a flank."""
     N = C[K_N]
     beta = C[K_BETA]
@@ -660,7 +661,7 @@ def hybrid_post_sample(C, CS, t, x, u, cmode):
             # reach of the gap over one sample (both end speeds, full torque):
             # farther from both flanks no impact can have happened
             reach = 2.0 * (max(abs(v0), abs(v1)) * h + C[H_AACC] * h * h)
-            far = not _near_flank(C, x, w0, reach) and CS[S_DPREV] > reach
+            far = not _near_flank(C, x, reach) and CS[S_DPREV] > reach
             clean = far
             if not far:
                 # near a flank: an impact at time tau inside the sample (speed

@@ -19,8 +19,12 @@ parameters as hybrid-smc:
 
 * inner loop: pole placement on the rigid model J s^2 + (B + K_v) s + K_i
   with a double pole at omega_v:  K_v = 2 J omega_v - B,  K_i = J omega_v^2;
-  omega_v = 2 pi f_s / 100 (a 100 Hz speed loop at 10 kHz: the ZOH and
-  one-sample delay cost about omega_v h = 3.6 degrees of phase);
+  omega_v = min(2 pi f_s / 100, 4 / t_gap): at most a 100 Hz speed loop at
+  10 kHz (the ZOH and one-sample delay then cost omega_v h = 3.6 degrees of
+  phase), and not faster than the motor can cross the play, t_gap =
+  2 sqrt(2 beta J_m / T_lim) being the minimum time to traverse 2 beta under
+  the torque limit (a faster loop slams across the gap at full torque on
+  every sign change of the load error);
 * outer loop a factor ``position_factor`` (default 10) below:
   K_p = omega_v / position_factor [1/s];
 * the reference: velocity feed-forward of the (shaped) load reference; step
@@ -49,7 +53,7 @@ Q_KP, Q_KV, Q_KI = K_EXTRA + 20, K_EXTRA + 21, K_EXTRA + 22
 S_I = 0
 
 DESIGN_DEFAULTS = {
-    "speed_bandwidth": None,  # [rad/s]; default 2 pi f_s / 100
+    "speed_bandwidth": None,  # [rad/s]; default min(2 pi f_s / 100, 4 / t_gap)
     "position_factor": 10.0,  # omega_v / K_p
     "step_profile": True,
     "torque_margin": 0.85,  # profile acceleration as a fraction of the worst case
@@ -87,7 +91,15 @@ def design_pid(sc) -> PIDDesign:
     if not c.sample_rate or c.sample_rate <= 0:
         raise ValueError("controller.sample_rate: pid is a sampled-data design, needs sample_rate > 0")
     h = 1.0 / c.sample_rate
-    wv = float(_opt(c, "speed_bandwidth") or 2 * math.pi * c.sample_rate / 100.0)
+    wv = _opt(c, "speed_bandwidth")
+    if wv is None:
+        wv = 2 * math.pi * c.sample_rate / 100.0
+        if c.torque_limit is not None and math.isfinite(c.torque_limit) and nom.backlash > 0:
+            # not faster than the motor can cross the play: t_gap = 2 sqrt(2 beta / a_max)
+            # is the minimum time to traverse 2 beta with a_max = T_lim / J_m
+            t_gap = 2.0 * math.sqrt(2.0 * nom.backlash * nom.motor_inertia / c.torque_limit)
+            wv = min(wv, 4.0 / t_gap)
+    wv = float(wv)
     pf = float(_opt(c, "position_factor"))
     if pf <= 1:
         raise ValueError(f"controller.design.position_factor: must be > 1, got {pf}")
