@@ -148,6 +148,22 @@ def test_continuous_supervisor_decision_matches_the_state():
     assert np.count_nonzero(dec != b.controller_mode) == 0
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="continuous.py: the supervisor is probed at 6 points per step; after the separation at 0.3682 s "
+    "the gap hovers at the edge of the band beta - gap_tolerance, entering it for a few microseconds at a "
+    "time (the contact law then pulls it out); visits between two probes are missed, the backlash law "
+    "runs on and closes the gap: impacts at 0.3747 s (rtol 1e-12), 0.3695 s or 0.385 s (other rtol), "
+    "none before 0.45 s in the reference at any rtol from 1e-9 to 1e-12",
+)
+def test_continuous_band_visits_without_impact():
+    sc = _paper(FAST, "rigid", "literal", 0.0, 0.45, disturbance=FAST_LOAD, rtol=1e-12, atol=1e-14)
+    a = simulate(sc)
+    b = simulate(sc, engine="reference")
+    assert [e["type"] for e in b.events] == ["impact", "contact", "separation"]
+    assert_same_run(a, b, t_tol=1e-6, rtol=1e-6, atol=1e-9)
+
+
 def test_continuous_chattering_supervisor_is_reported():
     """Literal reading, paper contact model: at a reversal the contact law drives omega_m > 0 and the
     backlash law drives it back (a sliding regime of the switching rule): the scipy path stops with

@@ -1,0 +1,68 @@
+"""Compare the current sampled-data engine with the stored output of the original one.
+
+``baseline_original_engine.npz`` holds paper Test 1 and Test 2 (the issue's
+scenarios: Table 2 plant with the paper contact rule, literal reading,
+Table 4 bounds, 10 kHz sampling, 100 s) as computed by the sampled engine
+before the fast path (``src/gearplay/engine.py`` of commit ea79029, every
+sample through the exact event search): every 100th output row (0.1 s) and
+the full event table. Made by ``make_baseline.py``.
+
+Run::
+
+    .venv/bin/python benchmarks/check_baseline.py
+
+It prints, per scenario and per engine path (fast = ``run_sampled``, exact =
+``_run_sampled_exact``), the largest state / torque / event-time
+differences and exits non-zero if one exceeds 1e-9. The baseline also
+depends on the controller and plant kernels: after an intentional change of
+those, regenerate it with ``make_baseline.py`` at the new revision instead.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+TOL = 1e-9
+
+
+def scenarios():
+    from gearplay.config import ControllerConfig, ReferenceConfig, Scenario, SimulationConfig
+    from gearplay.params import paper_table2, paper_table4_bounds
+
+    ctrl = ControllerConfig(reading="literal", bounds=paper_table4_bounds())
+    t1 = Scenario("t1", paper_table2(contact="paper"), ctrl, simulation=SimulationConfig(duration=100.0))
+    steps = ReferenceConfig(kind="steps", times=(0, 15, 35, 55, 75), values=(1, -2, 0.5, -1.5, -0.75))
+    t2 = Scenario("t2", paper_table2(contact="paper"), ctrl, reference=steps, simulation=SimulationConfig(duration=100.0))
+    return {"t1": t1, "t2": t2}
+
+
+def main() -> int:
+    from gearplay.bench import _engine_run
+
+    base = np.load(os.path.join(HERE, "baseline_original_engine.npz"))
+    worst = 0.0
+    for name, sc in scenarios().items():
+        rows, ev = base[f"{name}_rows"], base[f"{name}_events"]
+        for label, exact in (("fast", False), ("exact", True)):
+            r = _engine_run(sc, exact)
+            d = r.data[::100]
+            if d.shape != rows.shape or r.events_raw.shape != ev.shape:
+                print(f"{name} {label}: shapes differ: rows {d.shape} vs {rows.shape}, events {r.events_raw.shape} vs {ev.shape}")
+                return 1
+            dx = float(np.max(np.abs(d[:, 1:5] - rows[:, 1:5])))
+            du = float(np.max(np.abs(d[:, 5] - rows[:, 5])))
+            types = bool(np.array_equal(r.events_raw[:, 1:3], ev[:, 1:3]))
+            dt = float(np.max(np.abs(r.events_raw[:, 0] - ev[:, 0]))) if len(ev) else 0.0
+            print(f"{name} {label:5s}: max|dx| {dx:.2e}  max|du| {du:.2e}  events {len(ev)} same types {types}  max|dt_event| {dt:.2e} s")
+            worst = max(worst, dx, du, dt, 0.0 if types else np.inf)
+    ok = worst <= TOL
+    print("OK" if ok else f"DIFFERENT (worst {worst:.2e} > {TOL:g})")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
