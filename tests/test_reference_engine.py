@@ -101,20 +101,13 @@ def test_fast_reference_with_separations_sampled(contact, restitution):
 # ----------------------------------------------------------------------------
 # continuous control (the compiled DOPRI5 loop)
 # ----------------------------------------------------------------------------
-_BAND_MISS = pytest.mark.xfail(
-    strict=True,
-    reason="continuous.py: the supervisor is probed only at th = k/N_PROBE up to the probe that saw the plant "
-    "event, never at the located event: the band beta - gap_tolerance < delta <= beta (contact-mode law, "
-    "crossed in ~2 ns just before the teeth meet) is missed, the impact happens under the backlash law "
-    "and the rigid teeth bounce apart once more (extra impact 3.5 ns later)",
-)
 
 
 @pytest.mark.parametrize(
     "test,reading,contact",
     [
         ("test1", "literal", "paper"),
-        pytest.param("test1", "literal", "rigid", marks=_BAND_MISS),
+        ("test1", "literal", "rigid"),
         ("test1", "corrected", "paper"),
         ("test1", "corrected", "rigid"),
         ("test2", "literal", "paper"),
@@ -128,8 +121,8 @@ def test_paper_tests_continuous(test, reading, contact):
     sc = _paper(TEST1 if test == "test1" else TEST2, contact, reading, 0.0, 5.0, rtol=1e-12, atol=1e-14)
     a = simulate(sc)
     b = simulate(sc, engine="reference")
-    # the compiled loop misses the ~2 ns contact-law window before each impact (see _BAND_MISS):
-    # that shifts the states by ~1e-7 after an impact, inside the 1e-6 asked for
+    # the supervisor is also checked at each located plant event, so the ~2 ns contact-law
+    # window before an impact is seen by both engines
     assert_same_run(a, b, t_tol=1e-6, rtol=1e-6, atol=1e-9)
 
 
@@ -148,13 +141,23 @@ def test_continuous_supervisor_decision_matches_the_state():
     assert np.count_nonzero(dec != b.controller_mode) == 0
 
 
+def test_continuous_band_visits_event_sequence():
+    """The gap hovers at the edge of the contact-law band after a separation: both engines see
+    the same events (no spurious impact) and the same event times."""
+    sc = _paper(FAST, "rigid", "literal", 0.0, 0.45, disturbance=FAST_LOAD, rtol=1e-12, atol=1e-14)
+    a = simulate(sc)
+    b = simulate(sc, engine="reference")
+    assert [e["type"] for e in a.events] == [e["type"] for e in b.events] == ["impact", "contact", "separation"]
+    np.testing.assert_allclose([e["time"] for e in a.events], [e["time"] for e in b.events], atol=1e-6)
+
+
 @pytest.mark.xfail(
     strict=True,
-    reason="continuous.py: the supervisor is probed at 6 points per step; after the separation at 0.3682 s "
-    "the gap hovers at the edge of the band beta - gap_tolerance, entering it for a few microseconds at a "
-    "time (the contact law then pulls it out); visits between two probes are missed, the backlash law "
-    "runs on and closes the gap: impacts at 0.3747 s (rtol 1e-12), 0.3695 s or 0.385 s (other rtol), "
-    "none before 0.45 s in the reference at any rtol from 1e-9 to 1e-12",
+    reason="continuous.py: after the separation at 0.3682 s the gap hovers at the edge of the band "
+    "beta - gap_tolerance, entering it for microseconds at a time (the contact law then pulls it out). "
+    "With the supervisor probed at the gap's extrema the event sequence now matches the reference, "
+    "but band decisions taken ~ns apart by the two integrators leave state differences of ~6e-9 rad "
+    "(2.8e-6 relative on values of 2e-3), above the 1e-6 / 1e-9 asked for",
 )
 def test_continuous_band_visits_without_impact():
     sc = _paper(FAST, "rigid", "literal", 0.0, 0.45, disturbance=FAST_LOAD, rtol=1e-12, atol=1e-14)
@@ -388,3 +391,15 @@ def test_reference_reversal_in_contact(contact, rate):
     assert b.omega_m[-1] < 0 and np.all(b.plant_mode[1:] == 1)
     # both meet the zero-speed start on the flank at their guard (~8e-9 s, 1e-11 s apart)
     assert_same_run(a, b, t_tol=1e-10, rtol=1e-9, atol=1e-11)
+
+
+@pytest.mark.parametrize("kind", ["hybrid-smc", "pid"])
+def test_other_controllers_sampled(kind):
+    """The other built-in laws (with their discrete state updated by post_sample) through both paths."""
+    import gearplay
+
+    sc = gearplay.load_scenario("physical-test1", overrides={"simulation.duration": 1.0, "controller.kind": kind, "controller.sample_rate": 2000.0})
+    a = simulate(sc)
+    b = simulate(sc, engine="reference")
+    assert len(b.events) >= 1
+    assert_same_run(a, b, t_tol=1e-9, rtol=1e-9, atol=1e-11)

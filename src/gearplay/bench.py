@@ -48,11 +48,13 @@ __all__ = ["main", "run_bench", "to_markdown", "test1"]
 
 DEFAULT_OUT = os.path.join("benchmarks", "results.md")
 
-# python-control: compliant play (see module docstring), chosen by a convergence probe on
-# 15 s of the rigid Test 1: k = 1e5 N m/rad, zeta = 100, BDF, max_step 1 ms (docs/performance.md)
+# python-control: compliant play (see module docstring), chosen by a probe on the rigid Test 1
+# (docs/performance.md): k = 1e5 N m/rad with zeta = 100 is the softest/least damped contact that
+# neither bounces off after the (plastic) impacts nor drifts; the damping makes it stiff, so an
+# implicit method: LSODA (BDF and Radau stop with "step size below spacing" over 100 s)
 PC_STIFFNESS = 1e5  # [N m/rad, motor side]
 PC_ZETA = 100.0  # damping ratio of the contact (reduced inertia)
-PC_METHOD = "BDF"
+PC_METHOD = "LSODA"
 PC_MAX_STEP = 1e-3  # [s]
 PC_RTOL = 1e-8
 

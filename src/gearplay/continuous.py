@@ -36,6 +36,7 @@ from .engine import (
     STATUS_STEP_BUDGET,
     TOL_SPEED,
     TOL_TORQUE,
+    _cubic_crit,
     _finite,
     _handle_event,
     _initial_mode,
@@ -270,6 +271,16 @@ def run_continuous(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_ev
             if supervise(C, CS, min(t + th * h, t_eval_max), yt) != cmode:
                 sup_hi = th
                 break
+        if mode == FREE:
+            # supervisors decide on the gap: also probe its extrema inside the step (a brief visit
+            # of a band near a flank between two probes would otherwise be missed)
+            N = P[P_N]
+            c1, c2 = _cubic_crit(x[0] - N * x[2], k1[0] - N * k1[2], y1[0] - N * y1[2], k7[0] - N * k7[2], h)
+            for th in (c1, c2):
+                if 0.0 < th < 1.0 and (sup_hi < 0.0 or th < sup_hi) and (th_hi < 0.0 or th <= th_hi):
+                    _dense(r1, r2, r3, r4, r5, th, yt)
+                    if supervise(C, CS, min(t + th * h, t_eval_max), yt) != cmode:
+                        sup_hi = th
         th_cut = -1.0
         is_plant = False
         if th_hi > 0.0:
@@ -290,6 +301,13 @@ def run_continuous(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_ev
                     lo = mid
             th_cut = hi
             is_plant = True
+            # the supervisor may change its decision between the last probe and the event
+            # (e.g. the gap enters the contact band a few ns before the teeth meet)
+            if sup_hi < 0.0 or sup_hi > lo:
+                _dense(r1, r2, r3, r4, r5, lo, yt)
+                _project(P, yt, mode)
+                if lo > 0.0 and supervise(C, CS, t + lo * h, yt) != cmode:
+                    sup_hi = lo
         elif th_hi == 0.0:
             th_cut = 0.0
             is_plant = True

@@ -719,7 +719,8 @@ def _sampled_core(P, D, R, RT, RV, C, CS, x, buf, duration, h, out_dt, OUT, EV, 
             return STATUS_NONFINITE, j, n_ev
         if out_here:
             tr = t_out if t_out < t_end else t_end
-            TLr = D[0] + D[1] * math.sin(D[2] * tr + D[3])
+            # T_L(t_end) from the rotated sin/cos(W t) (saves a sin per row; rounding-level difference)
+            TLr = off + amp * (sw0 * cph + cw0 * sph)
             _k_write_out(OUT, j, tr, x, u, mode, cmode, s, 0.0, 0.0, TLr)
             pend = j
             pend_t = tr

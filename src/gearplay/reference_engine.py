@@ -24,10 +24,13 @@ viscous ones, B/J ~ 0.1 1/s, the fastest the controller's, ~ lambda = 25 1/s
 and the atan smoothing), so an explicit high-order method is both the most
 accurate and the cheapest per digit; its 7th-order dense output lets scipy
 locate event roots (brentq, xtol ~ 4 eps) on a polynomial whose error is of
-the same order as the step's (~1e-11 relative), and it is an *implicit-free*
-method of a different family than the compiled engine's (closed form for
-sampled data, DOPRI5 for continuous control), so agreement is meaningful.
-Radau/LSODA would add Jacobian work for a problem without stiffness.
+the same order as the step's (~1e-11 relative). It is neither of the
+compiled engines' methods (closed form for sampled data, DOPRI5 with its
+4th-order dense output for continuous control): a different order, step
+sequence and event location, so agreement is meaningful. Radau/LSODA would
+add Jacobian work for a problem without stiffness (``gearplay.bench`` runs
+this module with other methods through :data:`METHOD`, :data:`RTOL`,
+:data:`ATOL`).
 
 Event functions (an event is a crossing to > 0, ``direction = +1``)::
 
@@ -86,7 +89,20 @@ after it; every sample interval is a separate integration. Continuous
 side with the supervisor decision frozen per segment; a change of the
 decision is a terminal event; the integration is also split at the
 reference's discontinuity times (the law is evaluated 1e-12 s inside each
-piece at its ends, so that no stage sees the other side of a jump).
+piece at its ends, so that no stage sees the other side of a jump). At a
+plant event the torque of the reset rules is the law in force just before
+it; the decision is taken again from the state after it. A supervisor that
+switches back and forth on its surface (200 switches < 1e-9 s apart: a
+sliding regime of the switching rule, which the frozen-decision model
+cannot resolve) stops the run with a :class:`SimulationError`.
+
+Controllers: the scenario's packed kernels
+(:func:`gearplay.control.kernels.supervise` / ``law`` / ``post_sample``), or
+a user object following :class:`gearplay.control.Controller` (``mode``,
+``torque``, optionally ``post_sample(t, x, u, mode)``) passed as
+``simulate_reference(scenario, controller=obj)``; for it, and for any kind
+other than paper-smc, a supervisor switch is found by bisection of the
+decision itself.
 """
 
 from __future__ import annotations
