@@ -303,7 +303,7 @@ def run_bench(quick: bool = False, log=print) -> dict:
     _engine_run(test1(0.01, 10000.0), True)  # compile the exact-path entry point
     w_exact, r_exact = _timed(lambda: _engine_run(sc_s, True), max(1, reps // 2))
     rows.append(_row("gearplay sampled, exact path only", "sampled 10 kHz", w_exact, w_fast, _compare(r_exact, r_fast),
-                     "every sample through the exact event search (the pre-optimisation algorithm); accuracy: vs the fast path"))
+                     "every sample on the exact path (the original per-sample algorithm, bit-identical to the original engine); accuracy: vs the fast path"))
     rows[0]["acc_exact"] = _compare(r_fast, r_exact)
 
     def sampled_ref():
@@ -513,6 +513,8 @@ def to_markdown(rep: dict) -> str:
                  f"arrays: {mem['data_mb']:.1f} MB")
     elif st.get("memory_error"):
         L.append(f"* memory: {st['memory_error']}")
+    L.append("")
+    L.append("What bounds each figure, and the targets: docs/performance.md.")
     L.append("")
     L.append(f"Benchmark wall time: {rep['elapsed']:.0f} s.")
     L.append("")

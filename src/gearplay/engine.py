@@ -21,25 +21,32 @@ solution (to ~1e-13 s).
 
 How a sample is advanced (docs/performance.md)
 ----------------------------------------------
-*Fast path* (almost every sample): the decay factors of each mode for the
-fixed step h (exp(-a h) and its integrals, the particular solution of the
-sinusoidal load torque) are computed once per run, sin/cos(W t) of the load
-torque is advanced by a rotation (re-anchored on sin/cos every
-``TRIG_ANCHOR`` samples), and a rigorous a-priori bound (:func:`_no_event_s`:
-|gap motion| <= |relative speed| h + 1/2 max|relative acceleration| h^2,
-the accelerations bounded from the torque, the damping and the load-torque
-amplitude; the analogous bounds on omega_m and T_g in contact) shows that
-no event function can cross zero within the sample. A full sample then
-costs a few dozen flops plus the controller kernels.
+*Fast path* (almost every sample): the coefficients of the closed form of
+each mode for the step h (exp(-a h) and its integrals, the particular
+solution of the sinusoidal load torque) are computed once per run and
+corrected to first order for the actual step t_{k+1} - t_k (which differs
+from h by the rounding of the time grid); sin/cos(W t) of the load torque
+is advanced by a rotation, re-anchored on sin/cos every ``TRIG_ANCHOR``
+samples; a rigorous a-priori bound (:func:`_no_event_s`: sigma delta(tau)
+<= sigma delta0 + max(sigma v0, 0) tau + 1/2 M tau^2, M bounding the
+relative acceleration from the torque, the damping and the load-torque
+rate; the analogous bounds on omega_m and T_g in contact) shows that no
+event function can cross zero within the sample. An output row due at the
+end of the sample takes its x1d, x3d from the next sample's law call (the
+same call, as x and CS have not changed; evaluated separately if the time
+or the controller mode differ). A sample then costs a few dozen flops plus
+the controller kernels.
 
 *Exact path* (:func:`_sample_general`): every other sample -- the bound
 fails (an event may happen), an output time falls strictly inside the
 sample, the first and the last sample -- runs the original per-sample
 algorithm: :func:`_find_exact` on the closed form, event resets, output
-rows at their exact times. The bound is only used to skip searches that
-cannot find anything, so event times are exactly those of the exact
-search; the two paths differ by rounding (~1e-12, checked by
-``tests/test_bench.py`` against :func:`_run_sampled_exact`).
+rows at their exact times, with the same bound used only to skip searches
+that cannot find anything. Run on every sample
+(:func:`_run_sampled_exact`) it reproduces the original engine bit for bit
+(benchmarks/check_baseline.py); the fast path agrees with it to rounding
+(paper tests: states 5e-13, event times 1e-14 s over 100 s;
+tests/test_bench.py).
 
 Compilation: the per-sample loop :func:`_sampled_core` is compiled without
 numba's reference counting (``_nrt=False``), with the controller kernels
@@ -48,10 +55,14 @@ small helpers *inlined* into it (:func:`inline_clone`). Each call of a
 separately compiled numba function that takes arrays costs two atomic
 reference-count updates per array argument at every level of the call
 chain; for the paper controller that alone was ~0.25 us per sample, 10x
-the arithmetic. Consequence for kernel authors: the controller kernels
-called per sample (``supervise``, ``law``, ``post_sample``) must not
-allocate arrays (set ``GEARPLAY_ENGINE_PLAIN=1`` to run them as ordinary
-calls, slower, if one has to). Compiled code is cached under a name that
+the arithmetic. (Numba functions the loop still calls, e.g. the event
+search, inherit ``_nrt=False`` if they are first compiled from it; numba
+keeps one version per signature, and either version is correct for code
+that does not allocate.) Consequences for kernel authors: the controller
+kernels called per sample (``supervise``, ``law``, ``post_sample``) must
+not allocate arrays (set ``GEARPLAY_ENGINE_PLAIN=1`` to run them as
+ordinary calls, slower, if one has to), and ``supervise`` must not write
+CS (the discrete state is ``post_sample``'s). Compiled code is cached under a name that
 includes a hash of the source files it depends on (numba's cache only
 checks the file the function is defined in), so editing a controller or the
 plant recompiles the loop instead of silently reusing a stale one.

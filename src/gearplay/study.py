@@ -387,7 +387,10 @@ def main(args) -> int:
 
     sc = load_scenario(args.scenario, getattr(args, "overrides", None) or None)
     if not sc.uncertainty.rel:
-        raise ValueError(f"{args.scenario}: the scenario has no [uncertainty.rel] table: nothing to draw")
+        raise ValueError(
+            f"{args.scenario}: the scenario has no [uncertainty.rel] table: nothing to draw "
+            f"(e.g. `gearplay show {args.scenario} > mc.toml`, add [uncertainty.rel] with motor_inertia = 0.2, ...)"
+        )
     t0 = time.perf_counter()
     res = monte_carlo(sc, draws=args.draws, seed=args.seed, workers=args.workers)
     wall = time.perf_counter() - t0
