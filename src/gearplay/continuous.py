@@ -22,11 +22,14 @@ The event resets are those of :mod:`gearplay.engine` (shared code).
 from __future__ import annotations
 
 import math
+import types as _pytypes
 
 import numpy as np
 
 from ._jit import njit
 from .control.kernels import law, supervise
+from .engine import _PLAIN, _code_names, _dependency_tag, _is_dispatcher, _tagged_njit, inline_clone
+from ._jit import JIT
 from .engine import (
     G_CLOSE,
     G_EXIT_SPEED,
@@ -120,6 +123,13 @@ def _g_state(kind, sigma, P, D, C, CS, R, RT, RV, t, x, mode, cmode):
 
 
 @njit
+def _set_fail(fail, t, x):
+    fail[0] = t
+    for i in range(4):
+        fail[1 + i] = x[i]
+
+
+@njit
 def _event_fn(j, mode, exitk):
     """(kind, sigma) of the j-th event function watched in ``mode`` (j = 0, 1)."""
     if mode == FREE:
@@ -129,24 +139,9 @@ def _event_fn(j, mode, exitk):
     return -1, 0
 
 
-@njit
-def run_continuous(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol):
-    """Continuous-time closed loop; same outputs and statuses as ``run_sampled``."""
-    x = x0.copy()
-    y1 = np.empty(4)
-    yt = np.empty(4)
-    k1 = np.empty(4)
-    k2 = np.empty(4)
-    k3 = np.empty(4)
-    k4 = np.empty(4)
-    k5 = np.empty(4)
-    k6 = np.empty(4)
-    k7 = np.empty(4)
-    r1 = np.empty(4)
-    r2 = np.empty(4)
-    r3 = np.empty(4)
-    r4 = np.empty(4)
-    r5 = np.empty(4)
+def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol,
+                     y1, yt, k1, k2, k3, k4, k5, k6, k7, r1, r2, r3, r4, r5):
+    """The DOPRI5 loop on preallocated work arrays (no allocation: compiled without NRT)."""
     n_out = OUT.shape[0]
     n_ev = 0
     j = 0
@@ -171,8 +166,7 @@ def run_continuous(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_ev
             break
         steps += 1
         if steps > MAX_STEPS:
-            fail[0] = t
-            fail[1:5] = x
+            _set_fail(fail, t, x)
             return STATUS_STEP_BUDGET, j, n_ev
         while ib < nb and bps[ib] <= t + 1e-13 * (1.0 + t):
             ib += 1
@@ -189,8 +183,7 @@ def run_continuous(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_ev
                 cmode = supervise(C, CS, t, x)
                 need_k1 = True
                 continue
-            fail[0] = t
-            fail[1:5] = x
+            _set_fail(fail, t, x)
             return STATUS_STEP_BUDGET, j, n_ev
         t_eval_max = t + h
         if hit_lim:
@@ -347,8 +340,7 @@ def run_continuous(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_ev
                 u, _, _, _ = _torque(C, CS, t, x, cmode, R, RT, RV)
                 mode, exitk, n_ev = _handle_event(ev_kind, ev_sig, P, D, t, x, u, mode, exitk, EV, n_ev)
                 if n_ev > max_events:
-                    fail[0] = t
-                    fail[1:5] = x
+                    _set_fail(fail, t, x)
                     return STATUS_EVENT_BUDGET, j, n_ev
             cmode = supervise(C, CS, t, x)
             need_k1 = True
@@ -368,7 +360,31 @@ def run_continuous(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_ev
             fac = 0.9 * err ** (-0.2) if err > 0.0 else 5.0
             h *= min(5.0, max(0.2, fac))
         if not _finite(x):
-            fail[0] = t
-            fail[1:5] = x
+            _set_fail(fail, t, x)
             return STATUS_NONFINITE, j, n_ev
     return STATUS_OK, j, n_ev
+
+
+_memo: dict = {}
+if JIT and not _PLAIN:
+    # every kernel the loop calls is a private inlined copy without reference counting
+    # (see gearplay.engine.inline_clone): the per-call cost of the control law drops ~10x
+    _g = dict(globals())
+    for _name in _code_names(_continuous_core.__code__):
+        if _is_dispatcher(_g.get(_name)):
+            _g[_name] = inline_clone(_g[_name], _memo)
+    _core_py = _pytypes.FunctionType(_continuous_core.__code__, _g, "_continuous_core")
+    _core_py.__qualname__ = "_continuous_core"
+    _core = _tagged_njit(_core_py, _dependency_tag([_rhs, _g_state, _handle_event, _initial_mode, supervise], [__file__]),
+                         _nrt=False)
+else:
+    _core = njit(_continuous_core)
+
+
+@njit
+def run_continuous(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol):
+    """Continuous-time closed loop; same outputs and statuses as ``run_sampled``."""
+    x = x0.copy()
+    w = np.empty((14, 4))
+    return _core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol,
+                 w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7], w[8], w[9], w[10], w[11], w[12], w[13])
