@@ -37,7 +37,7 @@ def _paper(reference, contact, reading, rate, duration, restitution=0.0, disturb
     )
 
 
-def assert_same_run(a, b, *, t_tol, rtol, atol):
+def assert_same_run(a, b, *, t_tol, rtol, atol, v_atol=1e-8):
     """Same event sequence, event times within t_tol, states within rtol (or atol)."""
     ea, eb = a.events_raw, b.events_raw
     assert [e["type"] for e in a.events] == [e["type"] for e in b.events]
@@ -46,7 +46,7 @@ def assert_same_run(a, b, *, t_tol, rtol, atol):
     np.testing.assert_allclose(ea[:, 0], eb[:, 0], rtol=0, atol=t_tol)
     # v_rel: the compiled engine locates an impact at its rounding guard g, late by g/v; for the
     # 3.5e-6 rad/s re-impact of the rigid model that is 2e-10 s and 1.3e-9 rad/s (rel 4e-4)
-    np.testing.assert_allclose(ea[:, 3], eb[:, 3], rtol=1e-6, atol=1e-8)
+    np.testing.assert_allclose(ea[:, 3], eb[:, 3], rtol=1e-6, atol=v_atol)
     np.testing.assert_allclose(ea[:, 4], eb[:, 4], rtol=1e-6, atol=1e-12)  # energy lost
     assert a.data.shape == b.data.shape
     np.testing.assert_allclose(a.t, b.t, rtol=0, atol=1e-12)
@@ -389,8 +389,12 @@ def test_reference_reversal_in_contact(contact, rate):
     b = simulate_reference(sc)
     assert [e["type"] for e in b.events] == ["impact", "contact"]
     assert b.omega_m[-1] < 0 and np.all(b.plant_mode[1:] == 1)
-    # both meet the zero-speed start on the flank at their guard (~8e-9 s, 1e-11 s apart)
-    assert_same_run(a, b, t_tol=1e-10, rtol=1e-9, atol=1e-11)
+    # the true contact time is 0 (the run starts on the flank at zero relative speed). The
+    # reference and the continuous loop meet it at their rounding guard (~8e-9 s, 1e-11 s apart);
+    # the sampled loop moves a guarded closure back to the unguarded flank crossing (~1.6e-9 s)
+    assert b.events[0]["time"] < 1e-8 and a.events[0]["time"] < 1e-8
+    # (so the reported speeds of that zero-speed touch are 3.9e-8 and 7.8e-9 rad/s; truth: 0)
+    assert_same_run(a, b, t_tol=1e-8 if rate > 0 else 1e-10, rtol=1e-9, atol=1e-11, v_atol=5e-8 if rate > 0 else 1e-8)
 
 
 @pytest.mark.parametrize("kind", ["hybrid-smc", "pid"])

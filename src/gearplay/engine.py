@@ -305,6 +305,55 @@ def _find_exact(kind, sigma, P, D, x0, t0, u, mode, h, buf):
             hi = mid
         else:
             lo = mid
+    if kind == G_CLOSE:
+        return _unguarded_closure(sigma, P, D, x0, t0, u, mode, hi, buf)
+    return hi
+
+
+@_jit
+def _gap_excess(sigma, P, D, x0, t0, u, mode, tau, buf):
+    """sigma delta - beta at t0 + tau, without the rounding guard, and its rate."""
+    state_at(P, D, x0, t0, u, mode, tau, buf)
+    N = P[P_N]
+    return sigma * (buf[0] - N * buf[2]) - P[P_BETA], sigma * (buf[1] - N * buf[3])
+
+
+@_jit
+def _unguarded_closure(sigma, P, D, x0, t0, u, mode, hi, buf):
+    """Move a closure detected by the guarded function back to where the gap reaches the flank.
+
+    The guard (a penetration of a few ulp of theta_m) decides *whether* the
+    teeth met; locating the impact there would hand the energy of that
+    overshoot back at every bounce (bounces would never come to rest), so the
+    impact is placed at the zero of the unguarded gap, found by bisection on
+    [hi - w, hi] with w grown until the gap is open at its left end. If the
+    gap is not open anywhere back to the start of the step (a restart on the
+    flank at rounding level), ``hi`` is kept.
+    """
+    g_hi, v = _gap_excess(sigma, P, D, x0, t0, u, mode, hi, buf)
+    if g_hi <= 0.0:
+        return hi
+    w = 4.0 * g_hi / max(abs(v), 1e-300)
+    lo = hi
+    for _ in range(60):
+        lo = hi - w
+        if lo <= 0.0:
+            lo = 0.0
+        g_lo, _ = _gap_excess(sigma, P, D, x0, t0, u, mode, lo, buf)
+        if g_lo <= 0.0:
+            break
+        if lo == 0.0:
+            return hi
+        w *= 4.0
+    for _ in range(200):
+        if hi - lo <= 1e-14 * (1.0 + t0):
+            break
+        mid = 0.5 * (lo + hi)
+        gm, _ = _gap_excess(sigma, P, D, x0, t0, u, mode, mid, buf)
+        if gm > 0.0:
+            hi = mid
+        else:
+            lo = mid
     return hi
 
 
