@@ -168,19 +168,7 @@ DESIGN_DEFAULTS = {
     "step_profile": True,  # shape step references into torque-feasible profiles
     "design_torque": None,  # [N m] planned torque if controller.torque_limit is None
 }
-DESIGN_TYPES = {
-    "bandwidth": float,
-    "observer_bandwidth": float,
-    "gap_bandwidth": float,
-    "landing_speed": float,
-    "creep_speed": float,
-    "torque_margin": float,
-    "preview": float,
-    "flank_hysteresis": float,
-    "coast_tolerance": float,
-    "step_profile": bool,
-    "design_torque": float,
-}
+# the accepted [controller.design] keys and their types: gearplay.control.design_keys.DESIGN_KEYS
 
 
 @dataclass(frozen=True)

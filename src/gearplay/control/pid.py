@@ -59,8 +59,7 @@ DESIGN_DEFAULTS = {
     "torque_margin": 0.85,  # profile acceleration as a fraction of the worst case
     "design_torque": None,  # [N m] torque the step profile plans with if torque_limit is None
 }
-DESIGN_TYPES = {"speed_bandwidth": float, "position_factor": float, "step_profile": bool, "torque_margin": float,
-                "design_torque": float}
+# the accepted [controller.design] keys and their types: gearplay.control.design_keys.DESIGN_KEYS
 
 
 @dataclass(frozen=True)
