@@ -540,7 +540,8 @@ def scenario_from_dict(data: dict, overrides: dict | None = None, *, name: str =
     try:
         model = _ScenarioModel.model_validate(raw)
     except ValidationError as exc:
-        errs = exc.errors(include_url=False)
+        # name the most telling problem first: a wrong key or value before a missing one
+        errs = sorted(exc.errors(include_url=False), key=lambda e: e.get("type") == "missing")
         more = f" (and {len(errs) - 1} more problem{'s' if len(errs) > 2 else ''})" if len(errs) > 1 else ""
         raise ScenarioError(_one_line(_format_error(errs[0]) + more)) from None
     try:
