@@ -319,6 +319,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--draws", type=int, default=None, metavar="N")
     sp.add_argument("--workers", type=int, default=None, metavar="W")
     sp.add_argument("--seed", type=int, default=None, metavar="S")
+    set_opt(sp)
     sp.add_argument("--out", required=True, metavar="DIR")
     sp.set_defaults(func=_delegate("study"))
     return p

@@ -383,9 +383,10 @@ def main(args) -> int:
     import sys
     import time
 
-    from .scenario import load_scenario
+    from .scenario import load_scenario, parse_overrides
 
-    sc = load_scenario(args.scenario, getattr(args, "overrides", None) or None)
+    overrides = getattr(args, "overrides", None) or parse_overrides(getattr(args, "set", None) or [])
+    sc = load_scenario(args.scenario, overrides or None)
     if not sc.uncertainty.rel:
         raise ValueError(
             f"{args.scenario}: the scenario has no [uncertainty.rel] table: nothing to draw "
