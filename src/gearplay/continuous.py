@@ -139,6 +139,33 @@ def _event_fn(j, mode, exitk):
     return -1, 0
 
 
+@njit
+def _bisect(kind, sig, th_hi, P, D, C, CS, R, RT, RV, t, h, mode, cmode, r1, r2, r3, r4, r5, yt):
+    """One-sided bisection on the dense output over [0, th_hi] (fractions of the step h).
+
+    ``kind >= 0``: the first crossing of event function ``kind`` to > 0; ``kind = -1``: the
+    first change of the supervisor's decision from ``cmode``. Returns (lo, hi), hi the
+    first point found on the far side.
+    """
+    lo = 0.0
+    hi = th_hi
+    for _ in range(200):
+        if (hi - lo) * h <= 1e-13 * (1.0 + t):
+            break
+        mid = 0.5 * (lo + hi)
+        _dense(r1, r2, r3, r4, r5, mid, yt)
+        _project(P, yt, mode)
+        if kind < 0:
+            crossed = supervise(C, CS, t + mid * h, yt) != cmode
+        else:
+            crossed = _g_state(kind, sig, P, D, C, CS, R, RT, RV, t + mid * h, yt, mode, cmode) > 0.0
+        if crossed:
+            hi = mid
+        else:
+            lo = mid
+    return lo, hi
+
+
 def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol,
                      y1, yt, k1, k2, k3, k4, k5, k6, k7, r1, r2, r3, r4, r5):
     """The DOPRI5 loop on preallocated work arrays (no allocation: compiled without NRT)."""
@@ -278,20 +305,7 @@ def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_e
         is_plant = False
         if th_hi > 0.0:
             # refine plant event
-            lo = 0.0
-            hi = th_hi
-            kind = ev_kind
-            sig = ev_sig
-            for _ in range(200):
-                if (hi - lo) * h <= 1e-13 * (1.0 + t):
-                    break
-                mid = 0.5 * (lo + hi)
-                _dense(r1, r2, r3, r4, r5, mid, yt)
-                _project(P, yt, mode)
-                if _g_state(kind, sig, P, D, C, CS, R, RT, RV, t + mid * h, yt, mode, cmode) > 0.0:
-                    hi = mid
-                else:
-                    lo = mid
+            lo, hi = _bisect(ev_kind, ev_sig, th_hi, P, D, C, CS, R, RT, RV, t, h, mode, cmode, r1, r2, r3, r4, r5, yt)
             th_cut = hi
             is_plant = True
             # the supervisor may change its decision between the last probe and the event
@@ -305,18 +319,7 @@ def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_e
             th_cut = 0.0
             is_plant = True
         if sup_hi > 0.0 and (th_cut < 0.0 or sup_hi <= th_cut):
-            lo = 0.0
-            hi = sup_hi
-            for _ in range(200):
-                if (hi - lo) * h <= 1e-13 * (1.0 + t):
-                    break
-                mid = 0.5 * (lo + hi)
-                _dense(r1, r2, r3, r4, r5, mid, yt)
-                _project(P, yt, mode)
-                if supervise(C, CS, t + mid * h, yt) != cmode:
-                    hi = mid
-                else:
-                    lo = mid
+            lo, hi = _bisect(-1, 0, sup_hi, P, D, C, CS, R, RT, RV, t, h, mode, cmode, r1, r2, r3, r4, r5, yt)
             if th_cut < 0.0 or hi < th_cut:
                 th_cut = hi
                 is_plant = False
