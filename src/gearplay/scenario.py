@@ -256,6 +256,15 @@ def _num_text(x) -> str:
     return f"{x:g}" if isinstance(x, float) else str(x)
 
 
+# pydantic's bound errors: (operator, context key of the bound)
+_BOUND_WORDS = {
+    "greater_than": (">", "gt"),
+    "greater_than_equal": (">=", "ge"),
+    "less_than": ("<", "lt"),
+    "less_than_equal": ("<=", "le"),
+}
+
+
 def _format_error(err: dict) -> str:
     loc = tuple(err.get("loc", ()))
     where = _loc(loc)
@@ -272,14 +281,9 @@ def _format_error(err: dict) -> str:
         return f"{where}: {_TYPE_WORDS[typ]}{got}"
     if typ == "finite_number":
         return f"{where}: must be finite{got}"
-    if typ == "greater_than":
-        return f"{where}: must be > {_num_text(ctx.get('gt'))}{got}"
-    if typ == "greater_than_equal":
-        return f"{where}: must be >= {_num_text(ctx.get('ge'))}{got}"
-    if typ == "less_than":
-        return f"{where}: must be < {_num_text(ctx.get('lt'))}{got}"
-    if typ == "less_than_equal":
-        return f"{where}: must be <= {_num_text(ctx.get('le'))}{got}"
+    if typ in _BOUND_WORDS:
+        op, key = _BOUND_WORDS[typ]
+        return f"{where}: must be {op} {_num_text(ctx.get(key))}{got}"
     if typ == "literal_error":
         return f"{where}: must be one of {ctx.get('expected')}{got}"
     return f"{where}: {err.get('msg', 'invalid value')}{got}"
