@@ -1,10 +1,46 @@
-"""The one place that decides whether numba compiles the hot loop.
+"""The one place that decides whether (and how) numba compiles the kernels.
 
 Set ``GEARPLAY_NOJIT=1`` to run every kernel as plain Python (slow, but
 debuggable, and a check that the kernels are ordinary Python).
+
+Cache names carry a hash of the package's sources
+-------------------------------------------------
+numba's on-disk cache (``cache=True``) checks only the time stamp of the file
+a function is defined in. A kernel that calls a function of another module
+(``law`` -> ``paper_law`` -> ``load_reference`` -> ``sincos``) would be
+loaded from the cache, with the old callee compiled into it, after an edit of
+the callee's file alone -- or after an upgrade of gearplay that changed only
+that file (pip leaves numba's cache files behind). So every cached function
+is cached under ``<qualname>_<TAG>``, ``TAG`` a hash of all the package's
+``.py`` files: any change of the sources gives new cache entries. Entries of
+other tags are removed by :func:`prune_stale_caches` once they are an hour
+old (another process may still be loading them).
 """
 
+import hashlib
 import os
+import re
+import time
+
+_PKG_DIR = os.path.dirname(os.path.abspath(__file__))
+STALE_CACHE_AGE = 3600.0  # [s] cache files of other source tags older than this are removed
+
+
+def _source_tag() -> str:
+    """Short hash of every ``.py`` file of the package (path and contents)."""
+    h = hashlib.sha1()
+    for dirpath, dirnames, filenames in os.walk(_PKG_DIR):
+        dirnames[:] = sorted(d for d in dirnames if d != "__pycache__")
+        for name in sorted(filenames):
+            if name.endswith(".py"):
+                path = os.path.join(dirpath, name)
+                h.update(os.path.relpath(path, _PKG_DIR).encode() + b"\0")
+                with open(path, "rb") as fh:
+                    h.update(fh.read())
+    return h.hexdigest()[:12]
+
+
+_CACHE_DIRS: set = set()
 
 if os.environ.get("GEARPLAY_NOJIT", "") not in ("", "0"):
 
@@ -17,14 +53,62 @@ if os.environ.get("GEARPLAY_NOJIT", "") not in ("", "0"):
         return range(*a)
 
     JIT = False
+    TAG = ""
 else:
     from numba import njit as _njit, prange  # noqa: F401
 
+    JIT = True
+    TAG = _source_tag()
+
+    def _compile(fn, kwargs):
+        if kwargs.get("cache"):
+            fn.__qualname__ = f"{fn.__qualname__}_{TAG}"
+        disp = _njit(**kwargs)(fn)
+        cache = getattr(disp, "_cache", None)
+        path = getattr(cache, "cache_path", None)
+        if path:
+            _CACHE_DIRS.add(path)
+        return disp
+
     def njit(*args, **kwargs):
+        """``numba.njit`` with ``cache=True, nogil=True`` by default and the source tag in the cache name."""
         kwargs.setdefault("cache", True)
         kwargs.setdefault("nogil", True)
         if len(args) == 1 and callable(args[0]):
-            return _njit(**kwargs)(args[0])
-        return _njit(*args, **kwargs)
+            return _compile(args[0], kwargs)
+        if args:
+            return _njit(*args, **kwargs)
+        return lambda fn: _compile(fn, kwargs)
 
-    JIT = True
+
+_STALE = re.compile(r"^[A-Za-z0-9_]+\.[A-Za-z0-9_.<>]+_([0-9a-f]{12})-\d+\.py\d+\.(?:\d+\.)?nb[ic]$")
+
+
+def prune_stale_caches(now: float | None = None) -> int:
+    """Remove cache files of this package compiled from other versions of its sources.
+
+    Only files named ``<module>.<function>_<tag>-<line>.py<ver>[.<n>].nb[ic]``
+    with a tag other than :data:`TAG` and older than :data:`STALE_CACHE_AGE`
+    are touched. Returns how many were removed.
+    """
+    if not JIT:
+        return 0
+    now = time.time() if now is None else now
+    removed = 0
+    for cache_dir in sorted(_CACHE_DIRS):
+        try:
+            names = os.listdir(cache_dir)
+        except OSError:
+            continue
+        for name in names:
+            m = _STALE.match(name)
+            if m is None or m.group(1) == TAG:
+                continue
+            path = os.path.join(cache_dir, name)
+            try:
+                if now - os.path.getmtime(path) > STALE_CACHE_AGE:
+                    os.remove(path)
+                    removed += 1
+            except OSError:
+                pass
+    return removed

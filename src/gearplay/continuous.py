@@ -28,7 +28,7 @@ import numpy as np
 
 from ._jit import njit
 from .control.kernels import law, supervise
-from .engine import _PLAIN, _code_names, _dependency_tag, _is_dispatcher, _tagged_njit, inline_clone
+from .engine import _PLAIN, _code_names, _is_dispatcher, inline_clone
 from ._jit import JIT
 from .engine import (
     G_CLOSE,
@@ -185,9 +185,7 @@ def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_e
     while True:
         # outputs due now
         while j < n_out and j * out_dt <= t + 1e-12 * (1.0 + t):
-            u, s, x1d, x3d = _torque(C, CS, t, x, cmode, R, RT, RV)
-            TL, _ = load_torque(D, t)
-            _write_out(OUT, j, j * out_dt if j * out_dt <= t else t, x, u, mode, cmode, s, x1d, x3d, TL)
+            _write_row_state(OUT, j, j * out_dt if j * out_dt <= t else t, x, mode, cmode)
             j += 1
         if t >= duration * (1.0 - 1e-15) or j >= n_out and t >= duration - 1e-12:
             break
@@ -331,9 +329,7 @@ def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_e
             to = min(j * out_dt, t_new)
             _dense(r1, r2, r3, r4, r5, (to - t) / h, yt)
             _project(P, yt, mode)
-            u, s, x1d, x3d = _torque(C, CS, to, yt, cmode, R, RT, RV)
-            TL, _ = load_torque(D, to)
-            _write_out(OUT, j, to, yt, u, mode, cmode, s, x1d, x3d, TL)
+            _write_row_state(OUT, j, to, yt, mode, cmode)
             j += 1
         if th_cut >= 0.0:
             _dense(r1, r2, r3, r4, r5, th_cut, x)
@@ -368,6 +364,33 @@ def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_e
     return STATUS_OK, j, n_ev
 
 
+@njit
+def _write_row_state(OUT, j, t, x, mode, cmode):
+    """Row j's time, state and modes; :func:`_fill_rows` adds the rest."""
+    OUT[j, 0] = t
+    for i in range(4):
+        OUT[j, 1 + i] = x[i]
+    OUT[j, 6] = mode
+    OUT[j, 7] = cmode
+
+
+def _fill_rows(P, D, R, RT, RV, C, CS, OUT, n, x):
+    """Torque, sliding variable, references and T_L of rows 0..n-1 from their (t, state, cmode).
+
+    The law is a pure function of them in continuous mode (CS stays at its
+    initial value), so evaluating it after the integration gives the values
+    it would give inside; as a tight loop of independent rows it overlaps
+    their latency (about 3x cheaper per row than inside the step loop).
+    """
+    for jj in range(n):
+        t = OUT[jj, 0]
+        for i in range(4):
+            x[i] = OUT[jj, 1 + i]
+        u, s, x1d, x3d = _torque(C, CS, t, x, int(OUT[jj, 7]), R, RT, RV)
+        TL, _ = load_torque(D, t)
+        _write_out(OUT, jj, t, x, u, int(OUT[jj, 6]), int(OUT[jj, 7]), s, x1d, x3d, TL)
+
+
 _memo: dict = {}
 if JIT and not _PLAIN:
     # every kernel the loop calls is a private inlined copy without reference counting
@@ -378,10 +401,17 @@ if JIT and not _PLAIN:
             _g[_name] = inline_clone(_g[_name], _memo)
     _core_py = _pytypes.FunctionType(_continuous_core.__code__, _g, "_continuous_core")
     _core_py.__qualname__ = "_continuous_core"
-    _core = _tagged_njit(_core_py, _dependency_tag([_rhs, _g_state, _handle_event, _initial_mode, supervise], [__file__]),
-                         _nrt=False)
+    _core = njit(_nrt=False)(_core_py)
+    _g2 = dict(globals())
+    for _name in _code_names(_fill_rows.__code__):
+        if _is_dispatcher(_g2.get(_name)):
+            _g2[_name] = inline_clone(_g2[_name], _memo)
+    _fill_py = _pytypes.FunctionType(_fill_rows.__code__, _g2, "_fill_rows")
+    _fill_py.__qualname__ = "_fill_rows"
+    _fill = njit(_nrt=False)(_fill_py)
 else:
     _core = njit(_continuous_core)
+    _fill = njit(_fill_rows)
 
 
 @njit
@@ -389,5 +419,7 @@ def run_continuous(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_ev
     """Continuous-time closed loop; same outputs and statuses as ``run_sampled``."""
     x = x0.copy()
     w = np.empty((14, 4))
-    return _core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol,
-                 w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7], w[8], w[9], w[10], w[11], w[12], w[13])
+    status, n, n_ev = _core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol,
+                            w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7], w[8], w[9], w[10], w[11], w[12], w[13])
+    _fill(P, D, R, RT, RV, C, CS, OUT, n, w[0])
+    return status, n, n_ev

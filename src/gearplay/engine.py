@@ -63,21 +63,21 @@ kernels called per sample (``supervise``, ``law``, ``post_sample``) must
 not allocate arrays (set ``GEARPLAY_ENGINE_PLAIN=1`` to run them as
 ordinary calls, slower, if one has to), and ``supervise`` must not write
 CS (the discrete state is ``post_sample``'s). Compiled code is cached under a name that
-includes a hash of the source files it depends on (numba's cache only
-checks the file the function is defined in), so editing a controller or the
-plant recompiles the loop instead of silently reusing a stale one.
+includes a hash of the package's sources (:mod:`gearplay._jit`; numba's
+cache only checks the file the function is defined in), so editing a
+controller or the plant recompiles the loop instead of silently reusing a
+stale one.
 """
 
 from __future__ import annotations
 
-import hashlib
 import math
 import os
 import types as _pytypes
 
 import numpy as np
 
-from ._jit import JIT, njit
+from ._jit import JIT, njit, prune_stale_caches
 from .control.kernels import law, post_sample, supervise
 from .plant import (
     CONTACT_PAPER,
@@ -102,6 +102,8 @@ from .plant import (
     state_at,
 )
 from .control.paper_smc import K_LIMIT
+from .reference import R_TMEMO, SINE, set_sine_memo
+from .trig import sincos
 
 OUT_COLS = 12  # t, theta_m, omega_m, theta_l, omega_l, torque, plant_mode, controller_mode, s, x1d, x3d, T_L
 EV_COLS = 6  # t, type, side, v_rel, energy_lost, bounced
@@ -114,6 +116,7 @@ TOL_SPEED = 1e-13  # rad/s
 TOL_TORQUE = 1e-15  # N m, relative to 1 + |T_m|
 
 TRIG_ANCHOR = 256  # fast path: sin/cos(W t) recomputed directly every this many samples
+REF_TABLE = 256  # reference sine: sin/cos(W t_k) from an anchor every REF_TABLE samples and a table
 BOUND_SAFETY = 1e-12  # relative margin of the no-event bound over rounding of the closed form
 
 
@@ -169,54 +172,9 @@ def inline_clone(fn, _memo=None):
     return out
 
 
-def _source_files(fns) -> list:
-    """The source files of ``fns`` and of every numba function they reach through globals."""
-    seen = set()
-    files = set()
-    stack = list(fns)
-    while stack:
-        f = stack.pop()
-        py = getattr(f, "py_func", f)
-        code = getattr(py, "__code__", None)
-        if code is None or id(code) in seen:
-            continue
-        seen.add(id(code))
-        files.add(code.co_filename)
-        glb = getattr(py, "__globals__", {})
-        for name in _code_names(code):
-            v = glb.get(name)
-            if _is_dispatcher(v):
-                stack.append(v)
-    return sorted(files)
-
-
-def _dependency_tag(fns, extra_files=()) -> str:
-    """Short hash of the sources of ``fns``, of all the numba functions they call and of ``extra_files``."""
-    h = hashlib.sha1()
-    for path in sorted(set(_source_files(fns)) | set(extra_files)):
-        try:
-            with open(path, "rb") as fh:
-                h.update(os.path.basename(path).encode() + b"\0" + fh.read())
-        except OSError:
-            h.update(os.path.basename(path).encode())
-    return h.hexdigest()[:12]
-
-
-def _tagged_njit(fn, tag, **kwargs):
-    """``njit(**kwargs)(fn)`` cached under ``<qualname>_<tag>``."""
-    if JIT:
-        fn.__qualname__ = f"{fn.__qualname__}_{tag}"
-    return njit(**kwargs)(fn)
-
-
-# every compiled function of this module is cached under a name tagged with the
-# sources it depends on: this file, the plant, the reference and the controllers
-_TAG = _dependency_tag([_e1e2, contact_gear_torque, free_accelerations, gear_torque, impact, load_torque, state_at,
-                        law, post_sample, supervise], [__file__])
-
-
-def _jit(fn):
-    return _tagged_njit(fn, _TAG)
+# cache names carry the package's source tag (gearplay._jit): an edit of the plant, the
+# reference or a controller recompiles the loop instead of reusing one with the old kernels in it
+_jit = njit
 
 
 # ----------------------------------------------------------------------------
@@ -478,7 +436,7 @@ def _bound_consts(P, D):
     B = P[P_BM] + P[P_BL] / (N * N)
     AW = abs(D[1] * D[2])
     return (N, P[P_BETA], P[P_BM], P[P_BL], 1.0 / Jm, 1.0 / Jl, B, 1.0 / J, AW / Jl, AW / (N * J), AW,
-            Jl / N, P[P_BL] / N, B / J)
+            Jl / N, P[P_BL] / N, B / J, 1.0 / N)
 
 
 @_jit
@@ -497,7 +455,7 @@ def _no_event_s(mode, exitk, tau, thm, wm, thl, wl, u, TL, K):
     contact: |omega_m'| <= |omega_m'(0)| + tau AW/(N J) =: A_max bounds the
     change of omega_m, and |dT_g/dtau| <= J_l/N (a A_max + AW/(N J)) + B_l/N A_max + AW.
     """
-    N, beta, Bm, Bl, iJm, iJl, B, iJ, AWl, AWc, AW, JlN, BlN, a = K
+    N, beta, Bm, Bl, iJm, iJl, B, iJ, AWl, AWc, AW, JlN, BlN, a, iN = K
     if mode == FREE:
         wdm = (u - Bm * wm) * iJm
         wdl = (-Bl * wl - TL) * iJl
@@ -507,7 +465,7 @@ def _no_event_s(mode, exitk, tau, thm, wm, thl, wl, u, TL, K):
         q = 0.5 * M * tau * tau
         lim = beta - BOUND_SAFETY * (abs(thm) + N * abs(thl) + beta)
         return d + max(v, 0.0) * tau + q < lim and -d + max(-v, 0.0) * tau + q < lim
-    wdm = (u - B * wm - TL / N) * iJ
+    wdm = (u - B * wm - TL * iN) * iJ
     amax = abs(wdm) + tau * AWc
     if exitk == G_EXIT_SPEED:
         return mode * wm - tau * amax > BOUND_SAFETY * abs(wm)
@@ -592,8 +550,9 @@ def _sample_general(P, D, R, RT, RV, C, CS, x, buf, t, t_end, u, s, cmode, mode,
 _PLAIN = os.environ.get("GEARPLAY_ENGINE_PLAIN", "") not in ("", "0")
 _memo: dict = {}
 if _PLAIN or not JIT:
-    _k_supervise, _k_law, _k_post_sample, _k_saturate, _k_write_out, _k_no_event, _k_bound_consts, _k_finite = (
-        supervise, law, post_sample, _saturate, _write_out, _no_event_s, _bound_consts, _finite)
+    (_k_supervise, _k_law, _k_post_sample, _k_saturate, _k_write_out, _k_no_event, _k_bound_consts, _k_finite,
+     _k_set_sine_memo, _k_sincos) = (supervise, law, post_sample, _saturate, _write_out, _no_event_s, _bound_consts,
+                                     _finite, set_sine_memo, sincos)
     _CORE_FLAGS: dict = {}
 else:
     _k_supervise = inline_clone(supervise, _memo)
@@ -604,17 +563,20 @@ else:
     _k_no_event = inline_clone(_no_event_s, _memo)
     _k_bound_consts = inline_clone(_bound_consts, _memo)
     _k_finite = inline_clone(_finite, _memo)
+    _k_set_sine_memo = inline_clone(set_sine_memo, _memo)
+    _k_sincos = inline_clone(sincos, _memo)
     _CORE_FLAGS = {"_nrt": False}
 
 
 # ----------------------------------------------------------------------------
 # sampled-data loop
 # ----------------------------------------------------------------------------
-def _sampled_core(P, D, R, RT, RV, C, CS, x, buf, duration, h, out_dt, OUT, EV, max_events, fail, exact):
+def _sampled_core(P, D, R, RT, RV, C, CS, x, buf, rtab, duration, h, out_dt, OUT, EV, max_events, fail, exact):
     """The sampled loop on preallocated ``x`` (state, updated) and ``buf``; see :func:`run_sampled`.
 
     ``exact``: run every sample through :func:`_sample_general` (the
-    reference algorithm the fast path is checked against).
+    reference algorithm the fast path is checked against). ``rtab``:
+    :func:`_ref_table`.
     """
     N = P[P_N]
     beta = P[P_BETA]
@@ -655,6 +617,12 @@ def _sampled_core(P, D, R, RT, RV, C, CS, x, buf, duration, h, out_dt, OUT, EV, 
     Qpc = (ac * ccc - W * csc) / den if sin_c else 0.0
     cWh = math.cos(W * h)
     sWh = math.sin(W * h)
+    # reciprocals for the fast path (a division per use would cost more than the rest of the step)
+    iN = 1.0 / N
+    iW = 1.0 / W if W != 0.0 else 0.0
+    iJm = 1.0 / Jm
+    c0c_off = off / N
+    iJ = 1.0 / J
 
     n_out = OUT.shape[0]
     n_ev = 0
@@ -672,11 +640,24 @@ def _sampled_core(P, D, R, RT, RV, C, CS, x, buf, duration, h, out_dt, OUT, EV, 
     pend = -1  # output row written by the fast path whose x1d, x3d are still to fill in
     pend_t = 0.0
     pend_cm = 0
+    # a sine reference: sin/cos(W_r t_k + phase) handed to the law (reference.set_sine_memo),
+    # rotated from an anchor sincos(W_r (m h) + phase), m = k - k % REF_TABLE, by a table of
+    # sin/cos(W_r b h), b < REF_TABLE: one rotation, so within 2 ulp of the direct value
+    ref_sine = R[0] == SINE and R[2] != 0.0
+    Wr = R[2]
+    phr = R[3]
+    sra = 0.0
+    cra = 1.0
     for k in range(n_samples):
         tk = k * h
         t_end = min((k + 1) * h, duration)
         if k == n_samples - 1:
             t_end = duration
+        if ref_sine:
+            b = k % REF_TABLE
+            if b == 0:
+                sra, cra = _k_sincos(Wr * tk + phr)
+            _k_set_sine_memo(R, tk, sra * rtab[b, 1] + cra * rtab[b, 0], cra * rtab[b, 1] - sra * rtab[b, 0])
         cmode = _k_supervise(C, CS, tk, x)
         ur, s, x1d, x3d = _k_law(C, CS, tk, x, cmode, R, RT, RV)
         if pend >= 0:
@@ -730,7 +711,7 @@ def _sampled_core(P, D, R, RT, RV, C, CS, x, buf, duration, h, out_dt, OUT, EV, 
             e1 = e1m + dh * exm
             e2 = e2m + dh * e1m
             ex = 1.0 - am * e1
-            c0 = u / Jm
+            c0 = u * iJm
             x[0] = x[0] + x[1] * e1 + c0 * e2
             x[1] = x[1] * ex + c0 * e1
             e1 = e1l + dh * exl
@@ -742,7 +723,7 @@ def _sampled_core(P, D, R, RT, RV, C, CS, x, buf, duration, h, out_dt, OUT, EV, 
                 wp0 = Ppl * sw0 + Qpl * cw0
                 wp1 = Ppl * sw1 + Qpl * cw1
                 w += wp1 - wp0 * ex
-                dth = (-Ppl * (cw1 - cw0) + Qpl * (sw1 - sw0)) / W
+                dth = (-Ppl * (cw1 - cw0) + Qpl * (sw1 - sw0)) * iW
                 th += dth - wp0 * e1
             elif ccl != 0.0:
                 th += ccl * e2
@@ -753,22 +734,22 @@ def _sampled_core(P, D, R, RT, RV, C, CS, x, buf, duration, h, out_dt, OUT, EV, 
             e1 = e1c + dh * exc
             e2 = e2c + dh * e1c
             ex = 1.0 - ac * e1
-            c0 = (u - off / N) / J
+            c0 = (u - c0c_off) * iJ
             th = x[0] + x[1] * e1 + c0 * e2
             w = x[1] * ex + c0 * e1
             if sin_c:
                 wp0 = Ppc * sw0 + Qpc * cw0
                 wp1 = Ppc * sw1 + Qpc * cw1
                 w += wp1 - wp0 * ex
-                dth = (-Ppc * (cw1 - cw0) + Qpc * (sw1 - sw0)) / W
+                dth = (-Ppc * (cw1 - cw0) + Qpc * (sw1 - sw0)) * iW
                 th += dth - wp0 * e1
             elif ccc != 0.0:
                 th += ccc * e2
                 w += ccc * e1
             x[0] = th
             x[1] = w
-            x[2] = (th - mode * beta) / N
-            x[3] = w / N
+            x[2] = (th - mode * beta) * iN
+            x[3] = w * iN
         sw0 = sw1
         cw0 = cw1
         since += 1
@@ -789,7 +770,18 @@ def _sampled_core(P, D, R, RT, RV, C, CS, x, buf, duration, h, out_dt, OUT, EV, 
     return STATUS_OK, j, n_ev
 
 
-_sampled_core = _tagged_njit(_sampled_core, _TAG, **_CORE_FLAGS)
+_sampled_core = njit(**_CORE_FLAGS)(_sampled_core)
+
+
+@_jit
+def _ref_table(R, h):
+    """sin and cos (columns 1, 0) of W_r b h, b < REF_TABLE, for a sine reference R."""
+    tab = np.zeros((REF_TABLE, 2))
+    for b in range(REF_TABLE):
+        sb, cb = sincos(R[2] * (b * h))
+        tab[b, 0] = sb
+        tab[b, 1] = cb
+    return tab
 
 
 @_jit
@@ -802,7 +794,9 @@ def run_sampled(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_ev
     x = x0.copy()
     buf = np.empty(4)
     exact = x0.shape[0] < 0  # False, as a run-time value: one compiled core for both entry points
-    return _sampled_core(P, D, R, RT, RV, C, CS, x, buf, duration, h, out_dt, OUT, EV, max_events, fail, exact)
+    res = _sampled_core(P, D, R, RT, RV, C, CS, x, buf, _ref_table(R, h), duration, h, out_dt, OUT, EV, max_events, fail, exact)
+    R[R_TMEMO] = np.nan  # leave R as packed
+    return res
 
 
 @_jit
@@ -811,41 +805,10 @@ def _run_sampled_exact(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV,
     x = x0.copy()
     buf = np.empty(4)
     exact = x0.shape[0] >= 0  # True, as a run-time value (see run_sampled)
-    return _sampled_core(P, D, R, RT, RV, C, CS, x, buf, duration, h, out_dt, OUT, EV, max_events, fail, exact)
-
-
-STALE_CACHE_AGE = 3600.0  # [s] cache files of other dependency tags older than this are removed
-
-
-def _prune_stale_caches() -> None:
-    """Remove this module's cache files compiled for other versions of its sources.
-
-    Each edit of a dependency gives new cache names (:func:`_dependency_tag`);
-    the old files are left to other processes that may still be loading them
-    for an hour, then removed.
-    """
-    import re
-    import time
-
-    try:
-        cache_dir = run_sampled._cache.cache_path
-        names = os.listdir(cache_dir)
-    except (AttributeError, OSError):
-        return
-    pat = re.compile(r"^engine\.[A-Za-z0-9_]+_([0-9a-f]{12})-\d+\.py\d+\..*nb[ic]$")
-    now = time.time()
-    for name in names:
-        m = pat.match(name)
-        if m is None or m.group(1) == _TAG:
-            continue
-        path = os.path.join(cache_dir, name)
-        try:
-            if now - os.path.getmtime(path) > STALE_CACHE_AGE:
-                os.remove(path)
-        except OSError:
-            pass
+    res = _sampled_core(P, D, R, RT, RV, C, CS, x, buf, _ref_table(R, h), duration, h, out_dt, OUT, EV, max_events, fail, exact)
+    R[R_TMEMO] = np.nan  # leave R as packed
+    return res
 
 
 if JIT:
-    _prune_stale_caches()
-
+    prune_stale_caches()

@@ -47,6 +47,7 @@ import numpy as np
 from ._jit import njit
 from .config import DisturbanceConfig
 from .params import PlantParams
+from .trig import sincos
 
 # P layout
 P_JM, P_JL, P_BM, P_BL, P_N, P_BETA, P_E, P_CONTACT, P_VSTICK = range(9)
@@ -92,8 +93,8 @@ def pack_disturbance(d: DisturbanceConfig) -> np.ndarray:
 @njit
 def load_torque(D, t):
     """T_L(t) [N m] and its derivative."""
-    arg = D[2] * t + D[3]
-    return D[0] + D[1] * math.sin(arg), D[1] * D[2] * math.cos(arg)
+    s, c = sincos(D[2] * t + D[3])
+    return D[0] + D[1] * s, D[1] * D[2] * c
 
 
 @njit

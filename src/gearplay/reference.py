@@ -30,12 +30,16 @@ import numpy as np
 
 from ._jit import njit
 from .config import ReferenceConfig
+from .trig import sincos
 
 SINE, STEPS, P2P = 0, 1, 2
 KIND_CODE = {"sine": SINE, "steps": STEPS, "point-to-point": P2P}
 
-# R layout: kind, amplitude, omega, phase, offset, transition, n_levels, x3d_initial
-R_SIZE = 8
+# R layout: kind, amplitude, omega, phase, offset, transition, n_levels, x3d_initial,
+# then a memo of one evaluation of the sine: t_memo (NaN = empty), sin, cos of (omega t_memo + phase)
+R_TMEMO, R_SMEMO, R_CMEMO = 8, 9, 10
+R_SIZE = 11
+COS_ZERO = 1e-14  # |cos(W t + phase)| <= COS_ZERO max(1, |W t + phase|) is a zero of the sine's velocity
 
 
 def pack(ref: ReferenceConfig, initial_load_angle: float = 0.0):
@@ -51,7 +55,24 @@ def pack(ref: ReferenceConfig, initial_load_angle: float = 0.0):
     values = np.asarray(ref.values if ref.values else (0.0,), dtype=np.float64)
     R[6] = len(values)
     R[7] = initial_load_angle
+    R[R_TMEMO] = math.nan
     return R, times, values
+
+
+@njit
+def set_sine_memo(R, t, s, c):
+    """Give :func:`load_reference` the value (s, c) of sin and cos of (omega t + phase) at t.
+
+    For a sampled loop, which generates the sine on its sample grid by a
+    table rotation (``gearplay.engine``: within 2 ulp of the direct value,
+    no accumulation) instead of evaluating it in the law at every sample.
+    ``load_reference`` at exactly this t uses (s, c); at any other t it
+    evaluates the sine itself. ``pack`` leaves the memo empty (t = NaN), and
+    the sampled engine empties it when it returns.
+    """
+    R[R_SMEMO] = s
+    R[R_CMEMO] = c
+    R[R_TMEMO] = t
 
 
 @njit
@@ -83,14 +104,20 @@ def load_reference(R, times, values, t, literal):
         A = R[1]
         W = R[2]
         arg = W * t + R[3]
-        s = math.sin(arg)
-        c = math.cos(arg)
+        if t == R[R_TMEMO]:
+            s = R[R_SMEMO]
+            c = R[R_CMEMO]
+        else:
+            s, c = sincos(arg)
         x = R[4] + A * s
         v = A * W * c
         a = -A * W * W * s
-        side = _sgn(v)
+        # at a zero of the velocity the side is already the next motion's: |cos| within
+        # COS_ZERO of the argument's magnitude counts as zero, so that the rounding of the
+        # argument (or of a rotated sine) cannot decide a reversal that falls on a sample time
+        side = _sgn(a) if abs(c) <= COS_ZERO * max(1.0, abs(arg)) else _sgn(v)
         if side == 0.0:
-            side = _sgn(a)
+            side = _sgn(v)
         return x, v, a, side
     n = int(R[6])
     i = _level_index(t, times, n)

@@ -40,6 +40,7 @@ from .paper_smc import (
     K_RATE,
     K_READING,
     K_SMOOTH,
+    store_nominal,
 )
 
 SMOOTH_CODE = {"atan": 0, "sign": 1, "sat": 2, "tanh": 3}
@@ -94,6 +95,7 @@ def pack_controller(sc: Scenario):
     C[K_DAC], C[K_DBC], C[K_DC] = b.da_c, b.db_c, b.d_c
     C[K_DA1], C[K_DA2], C[K_DBB], C[K_DB] = b.da_1, b.da_2, b.db_b, b.d_b
     C[K_GAPTOL] = float(c.option("gap_tolerance", 1e-9 * max(1.0, nom.backlash)))
+    store_nominal(C)
     if c.gains == "rigorous":
         g = design_gains(nom, b)
         if g.rho_c >= 1 or g.rho_b >= 1:

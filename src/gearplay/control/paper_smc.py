@@ -50,6 +50,9 @@ K_KIND, K_RATE, K_LIMIT, K_SMOOTH, K_GAMMA, K_BL, K_LCM, K_LBM, K_READING, K_GAI
 K_JM, K_JL, K_BM, K_BLD, K_N, K_BETA = range(10, 16)
 K_DAC, K_DBC, K_DC, K_DA1, K_DA2, K_DBB, K_DB = range(16, 23)
 K_GAPTOL = 23
+# the nominal model, computed once by pack_controller (no division per sample):
+# a_cn, 1/b_cn = J_n, a_1n, a_2n, 1/b_bn = J_mn
+K_ACN, K_JN, K_A1N, K_A2N, K_JMN = range(24, 29)
 K_EXTRA = 32  # kind-specific parameters start here
 C_SIZE = 64
 
@@ -78,9 +81,12 @@ def smooth_sign(kind, s, gamma, width):
     return 0.0
 
 
-@njit
 def nominal_coefficients(C):
-    """(a_cn, b_cn, a_1n, a_2n, b_bn) of the nominal model, sign per reading."""
+    """(a_cn, b_cn, a_1n, a_2n, b_bn) of the nominal model, sign per reading (plain Python).
+
+    ``pack_controller`` stores them (with 1/b_cn and 1/b_bn) in ``C[K_ACN:K_JMN+1]``
+    for the kernels.
+    """
     Jm = C[K_JM]
     Jl = C[K_JL]
     N = C[K_N]
@@ -88,6 +94,16 @@ def nominal_coefficients(C):
     B = C[K_BM] + C[K_BLD] / (N * N)
     sgn = 1.0 if C[K_READING] == 1.0 else -1.0  # literal: Table 4's positive values
     return sgn * B / J, 1.0 / J, sgn * C[K_BM] / Jm, sgn * C[K_BLD] / Jl, 1.0 / Jm
+
+
+def store_nominal(C):
+    """Fill ``C[K_ACN], C[K_JN], C[K_A1N], C[K_A2N], C[K_JMN]`` from the nominal plant in C."""
+    a_cn, _, a_1n, a_2n, _ = nominal_coefficients(C)
+    C[K_ACN] = a_cn
+    C[K_JN] = C[K_JM] + C[K_JL] / (C[K_N] * C[K_N])
+    C[K_A1N] = a_1n
+    C[K_A2N] = a_2n
+    C[K_JMN] = C[K_JM]
 
 
 @njit
@@ -112,7 +128,7 @@ def paper_supervise(C, t, x):
 def paper_gain_c(C, x2, u_n):
     k = C[K_DAC] * abs(x2) + C[K_DC]
     if C[K_GAINS] == 1.0:
-        rho = C[K_DBC] * (C[K_JM] + C[K_JL] / (C[K_N] * C[K_N]))
+        rho = C[K_DBC] * C[K_JN]
         k = (k + rho * abs(u_n)) / (1.0 - rho)
     return k
 
@@ -121,7 +137,7 @@ def paper_gain_c(C, x2, u_n):
 def paper_gain_b(C, x2, x4, u_n):
     k = C[K_DA1] * abs(x2) + C[K_N] * (C[K_DA2] * abs(x4) + C[K_DB])
     if C[K_GAINS] == 1.0:
-        rho = C[K_DBB] * C[K_JM]
+        rho = C[K_DBB] * C[K_JMN]
         k = (k + rho * abs(u_n)) / (1.0 - rho)
     return k
 
@@ -133,7 +149,6 @@ def paper_law(C, t, x, cmode, R, RT, RV):
     beta = C[K_BETA]
     literal = C[K_READING] == 1.0
     x1d, v1d, a1d, x3d, v3d, side = motor_reference(R, RT, RV, t, N, beta, literal)
-    a_cn, b_cn, a_1n, a_2n, b_bn = nominal_coefficients(C)
     smooth = int(C[K_SMOOTH])
     gamma = C[K_GAMMA]
     width = C[K_BL]
@@ -142,18 +157,18 @@ def paper_law(C, t, x, cmode, R, RT, RV):
         e = x[0] - x1d
         de = x[1] - v1d
         s = de + lam * e
-        u_n = -a_cn * x[1] + a1d - lam * de
+        u_n = -C[K_ACN] * x[1] + a1d - lam * de
         k = paper_gain_c(C, x[1], u_n)
-        u = (u_n - k * smooth_sign(smooth, s, gamma, width)) / b_cn
+        u = (u_n - k * smooth_sign(smooth, s, gamma, width)) * C[K_JN]
         return u, s, x1d, x3d
     lam = C[K_LBM]
     e = x[0] - N * x[2] - beta * side
     de = x[1] - N * x[3]
     s = de + lam * e
     if literal:
-        u_n = -a_1n * x[1] + N * a_2n * x[3] - lam * e
+        u_n = -C[K_A1N] * x[1] + N * C[K_A2N] * x[3] - lam * e
     else:
-        u_n = -a_1n * x[1] + N * a_2n * x[3] - lam * de
+        u_n = -C[K_A1N] * x[1] + N * C[K_A2N] * x[3] - lam * de
     k = paper_gain_b(C, x[1], x[3], u_n)
-    u = (u_n - k * smooth_sign(smooth, s, gamma, width)) / b_bn
+    u = (u_n - k * smooth_sign(smooth, s, gamma, width)) * C[K_JMN]
     return u, s, x1d, x3d
