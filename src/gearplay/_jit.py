@@ -22,6 +22,8 @@ import os
 import re
 import time
 
+import numpy as np
+
 _PKG_DIR = os.path.dirname(os.path.abspath(__file__))
 STALE_CACHE_AGE = 3600.0  # [s] cache files of other source tags older than this are removed
 
@@ -41,6 +43,14 @@ def _source_tag() -> str:
 
 
 _CACHE_DIRS: set = set()
+
+# Constants passed to a numba function are typed as literals (Literal[int](0)), and numba
+# compiles the callee once for the literal types before unifying them with int64: one
+# wasted compile per literal argument pattern (25 of the 147 compiles of both loops).
+# Kernels write ``_i64(0)`` / ``_bool(False)`` where a constant is passed on (a call, typed
+# int64 / bool; a numpy scalar *global* would make the function uncachable).
+_i64 = np.int64
+_bool = np.bool_
 
 if os.environ.get("GEARPLAY_NOJIT", "") not in ("", "0"):
 

@@ -26,7 +26,7 @@ import types as _pytypes
 
 import numpy as np
 
-from ._jit import njit
+from ._jit import _i64, njit
 from .control.kernels import law, supervise
 from .engine import _PLAIN, _code_names, _is_dispatcher, inline_clone
 from ._jit import JIT
@@ -37,6 +37,7 @@ from .engine import (
     STATUS_NONFINITE,
     STATUS_OK,
     STATUS_STEP_BUDGET,
+    REF_TABLE,
     TOL_SPEED,
     TOL_TORQUE,
     _cubic_crit,
@@ -45,7 +46,10 @@ from .engine import (
     _initial_mode,
     _saturate,
     _write_out,
+    rotation_table,
 )
+from .reference import R_TMEMO, SINE, set_sine_memo
+from .trig import sincos
 from .plant import FREE, P_BETA, P_BL, P_BM, P_JL, P_JM, P_N, contact_gear_torque, load_torque
 
 N_PROBE = 6
@@ -66,6 +70,17 @@ D4 = -10690763975.0 / 1880347072.0
 D5 = 701980252875.0 / 199316789632.0
 D6 = -1453857185.0 / 822651844.0
 D7 = 69997945.0 / 29380423.0
+# the tableau as flat tuples for the stage loop: A[s][j] = _DP_A[7 s + j], c_s = _DP_C[s]
+_DP_A = (
+    0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    A21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    A31, A32, 0.0, 0.0, 0.0, 0.0, 0.0,
+    A41, A42, A43, 0.0, 0.0, 0.0, 0.0,
+    A51, A52, A53, A54, 0.0, 0.0, 0.0,
+    A61, A62, A63, A64, A65, 0.0, 0.0,
+    A71, 0.0, A73, A74, A75, A76, 0.0,
+)
+_DP_C = (0.0, C2, C3, C4, C5, 1.0, 1.0)
 
 
 @njit
@@ -167,11 +182,14 @@ def _bisect(kind, sig, th_hi, P, D, C, CS, R, RT, RV, t, h, mode, cmode, r1, r2,
 
 
 def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol,
-                     y1, yt, k1, k2, k3, k4, k5, k6, k7, r1, r2, r3, r4, r5):
-    """The DOPRI5 loop on preallocated work arrays (no allocation: compiled without NRT)."""
+                     y1, yt, k1, k2, k3, k4, k5, k6, k7, r1, r2, r3, r4, r5, K):
+    """The DOPRI5 loop on preallocated work arrays (no allocation: compiled without NRT).
+
+    ``K`` is the (7, 4) array whose rows are k1..k7.
+    """
     n_out = OUT.shape[0]
-    n_ev = 0
-    j = 0
+    n_ev = _i64(0)
+    j = _i64(0)
     t = 0.0
     cmode = supervise(C, CS, t, x)
     u0, _, _, _ = _torque(C, CS, t, x, cmode, R, RT, RV)
@@ -216,24 +234,16 @@ def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_e
         if need_k1:
             _rhs(P, D, C, CS, R, RT, RV, t, x, mode, cmode, k1)
             need_k1 = False
-        for i in range(4):
-            yt[i] = x[i] + h * A21 * k1[i]
-        _rhs(P, D, C, CS, R, RT, RV, min(t + C2 * h, t_eval_max), yt, mode, cmode, k2)
-        for i in range(4):
-            yt[i] = x[i] + h * (A31 * k1[i] + A32 * k2[i])
-        _rhs(P, D, C, CS, R, RT, RV, min(t + C3 * h, t_eval_max), yt, mode, cmode, k3)
-        for i in range(4):
-            yt[i] = x[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i])
-        _rhs(P, D, C, CS, R, RT, RV, min(t + C4 * h, t_eval_max), yt, mode, cmode, k4)
-        for i in range(4):
-            yt[i] = x[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i])
-        _rhs(P, D, C, CS, R, RT, RV, min(t + C5 * h, t_eval_max), yt, mode, cmode, k5)
-        for i in range(4):
-            yt[i] = x[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i])
-        _rhs(P, D, C, CS, R, RT, RV, min(t + h, t_eval_max), yt, mode, cmode, k6)
-        for i in range(4):
-            y1[i] = x[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i])
-        _rhs(P, D, C, CS, R, RT, RV, min(t + h, t_eval_max), y1, mode, cmode, k7)
+        # stages 2..7 (the 7th at the 5th-order solution y1): one call site of the right-hand side,
+        # so the law is compiled into the loop once
+        for st in range(1, 7):
+            dst = y1 if st == 6 else yt
+            for i in range(4):
+                acc = 0.0
+                for jj in range(st):
+                    acc += _DP_A[7 * st + jj] * K[jj, i]
+                dst[i] = x[i] + h * acc
+            _rhs(P, D, C, CS, R, RT, RV, min(t + _DP_C[st] * h, t_eval_max), dst, mode, cmode, K[st])
         err = 0.0
         for i in range(4):
             ei = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])
@@ -256,8 +266,8 @@ def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_e
             r5[i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i])
         # --- events inside the step: earliest plant event or supervisor switch
         th_hi = -1.0
-        ev_kind = -1
-        ev_sig = 0
+        ev_kind = _i64(-1)
+        ev_sig = _i64(0)
         for jf in range(2):
             kind, sig = _event_fn(jf, mode, exitk)
             if kind < 0:
@@ -317,7 +327,7 @@ def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_e
             th_cut = 0.0
             is_plant = True
         if sup_hi > 0.0 and (th_cut < 0.0 or sup_hi <= th_cut):
-            lo, hi = _bisect(-1, 0, sup_hi, P, D, C, CS, R, RT, RV, t, h, mode, cmode, r1, r2, r3, r4, r5, yt)
+            lo, hi = _bisect(_i64(-1), _i64(0), sup_hi, P, D, C, CS, R, RT, RV, t, h, mode, cmode, r1, r2, r3, r4, r5, yt)
             if th_cut < 0.0 or hi < th_cut:
                 th_cut = hi
                 is_plant = False
@@ -374,31 +384,59 @@ def _write_row_state(OUT, j, t, x, mode, cmode):
     OUT[j, 7] = cmode
 
 
-def _fill_rows(P, D, R, RT, RV, C, CS, OUT, n, x):
+def _fill_rows(P, D, R, RT, RV, C, CS, OUT, n, x, out_dt, rtab_r, rtab_l):
     """Torque, sliding variable, references and T_L of rows 0..n-1 from their (t, state, cmode).
 
     The law is a pure function of them in continuous mode (CS stays at its
     initial value), so evaluating it after the integration gives the values
-    it would give inside; as a tight loop of independent rows it overlaps
-    their latency (about 3x cheaper per row than inside the step loop).
+    it would give inside. Rows on the output grid (t = j out_dt, all but
+    rows cut short at the end) take the sines of a sine reference and of the
+    load torque from a rotation (:func:`gearplay.engine.rotation_table`,
+    ``rtab_r``/``rtab_l``) instead of evaluating them: the same values to
+    the rounding of their argument.
     """
+    ref_sine = R[0] == SINE and R[2] != 0.0
+    load_sine = D[1] != 0.0 and D[2] != 0.0
+    blk = -1
+    sra = 0.0
+    cra = 1.0
+    sla = 0.0
+    cla = 1.0
     for jj in range(n):
         t = OUT[jj, 0]
         for i in range(4):
             x[i] = OUT[jj, 1 + i]
+        on_grid = t == jj * out_dt
+        b = jj % REF_TABLE
+        if on_grid and jj // REF_TABLE != blk:
+            blk = jj // REF_TABLE
+            ta = (jj - b) * out_dt
+            sra, cra = sincos(R[2] * ta + R[3])
+            sla, cla = sincos(D[2] * ta + D[3])
+        if on_grid and ref_sine:
+            set_sine_memo(R, t, sra * rtab_r[b, 1] + cra * rtab_r[b, 0], cra * rtab_r[b, 1] - sra * rtab_r[b, 0])
         u, s, x1d, x3d = _torque(C, CS, t, x, int(OUT[jj, 7]), R, RT, RV)
-        TL, _ = load_torque(D, t)
+        if on_grid and load_sine:
+            TL = D[0] + D[1] * (sla * rtab_l[b, 1] + cla * rtab_l[b, 0])
+        else:
+            TL, _ = load_torque(D, t)
         _write_out(OUT, jj, t, x, u, int(OUT[jj, 6]), int(OUT[jj, 7]), s, x1d, x3d, TL)
+    R[R_TMEMO] = math.nan
 
 
 _memo: dict = {}
 if JIT and not _PLAIN:
     # every kernel the loop calls is a private inlined copy without reference counting
     # (see gearplay.engine.inline_clone): the per-call cost of the control law drops ~10x
+    # the right-hand side has one call site (the stage loop); the kernels called at event
+    # handling and in the bisection (rare) are ordinary calls, with the law inlined into each
+    # once: inlined at each of their call sites they made the first compile much longer
+    for _fn in (_torque, _bisect):
+        inline_clone(_fn, _memo, inline=False)
     _g = dict(globals())
     for _name in _code_names(_continuous_core.__code__):
         if _is_dispatcher(_g.get(_name)):
-            _g[_name] = inline_clone(_g[_name], _memo)
+            _g[_name] = _memo.get((_g[_name], False)) or inline_clone(_g[_name], _memo)
     _core_py = _pytypes.FunctionType(_continuous_core.__code__, _g, "_continuous_core")
     _core_py.__qualname__ = "_continuous_core"
     _core = njit(_nrt=False)(_core_py)
@@ -420,6 +458,7 @@ def run_continuous(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_ev
     x = x0.copy()
     w = np.empty((14, 4))
     status, n, n_ev = _core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol,
-                            w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7], w[8], w[9], w[10], w[11], w[12], w[13])
-    _fill(P, D, R, RT, RV, C, CS, OUT, n, w[0])
+                            w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7], w[8], w[9], w[10], w[11], w[12], w[13],
+                            w[2:9])
+    _fill(P, D, R, RT, RV, C, CS, OUT, n, w[0], out_dt, rotation_table(R[2], out_dt), rotation_table(D[2], out_dt))
     return status, n, n_ev

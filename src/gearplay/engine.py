@@ -77,7 +77,7 @@ import types as _pytypes
 
 import numpy as np
 
-from ._jit import JIT, njit, prune_stale_caches
+from ._jit import JIT, _bool, _i64, njit, prune_stale_caches
 from .control.kernels import law, post_sample, supervise
 from .plant import (
     CONTACT_PAPER,
@@ -139,7 +139,7 @@ def _is_dispatcher(obj) -> bool:
     return isinstance(obj, Dispatcher)
 
 
-def inline_clone(fn, _memo=None):
+def inline_clone(fn, _memo=None, inline=True):
     """A private copy of the numba function ``fn`` compiled for inlining without reference counting.
 
     The copy is compiled with ``forceinline=True`` (LLVM ``alwaysinline``)
@@ -151,12 +151,18 @@ def inline_clone(fn, _memo=None):
     are not cached themselves: they are compiled only when the function that
     calls them is, and cached inside it. ``fn`` itself is untouched. Without
     numba (``GEARPLAY_NOJIT``) returns ``fn``.
+
+    ``inline=False``: the copy itself is an ordinary (not inlined) call, still
+    without reference counting, with its callees inlined into it -- for a
+    kernel called from many places of a loop that runs it rarely enough: one
+    copy of its code instead of one per call site (compile time).
     """
     if not _is_dispatcher(fn):
         return fn
     memo = {} if _memo is None else _memo
-    if fn in memo:
-        return memo[fn]
+    key = (fn, inline)
+    if key in memo:
+        return memo[key]
     import numba
 
     py = fn.py_func
@@ -167,8 +173,8 @@ def inline_clone(fn, _memo=None):
     f2 = _pytypes.FunctionType(py.__code__, g, py.__name__, py.__defaults__, py.__closure__)
     f2.__qualname__ = py.__qualname__
     f2.__doc__ = py.__doc__
-    out = numba.njit(forceinline=True, _nrt=False, nogil=True)(f2)
-    memo[fn] = out
+    out = numba.njit(forceinline=inline, _nrt=False, nogil=True)(f2)
+    memo[key] = out
     return out
 
 
@@ -354,12 +360,12 @@ def _handle_event(kind, sigma, P, D, t, x, u, mode, exitk, EV, n_ev):
     beta = P[P_BETA]
     if kind == G_CLOSE:
         vrel, eloss, bounced = impact(P, x, sigma)
-        n_ev = _record(EV, n_ev, t, EV_IMPACT, sigma, vrel, eloss, bounced)
+        n_ev = _record(EV, n_ev, t, _i64(EV_IMPACT), sigma, vrel, eloss, bounced)
         if bounced:
             return FREE, exitk, n_ev
         m, ek = _enter_after_contact(P, D, t, x, u, sigma)
         if m != FREE:
-            n_ev = _record(EV, n_ev, t, EV_CONTACT, sigma, 0.0, 0.0, False)
+            n_ev = _record(EV, n_ev, t, _i64(EV_CONTACT), sigma, 0.0, 0.0, _bool(False))
         return m, ek, n_ev
     # separation from flank sigma = mode
     x[2] = (x[0] - mode * beta) / N
@@ -370,9 +376,9 @@ def _handle_event(kind, sigma, P, D, t, x, u, mode, exitk, EV, n_ev):
             # the free motion would push through the wall: the wall holds
             return mode, G_EXIT_TORQUE, n_ev
     if beta == 0.0:
-        n_ev = _record(EV, n_ev, t, EV_FLIP, -mode, 0.0, 0.0, False)
+        n_ev = _record(EV, n_ev, t, _i64(EV_FLIP), -mode, 0.0, 0.0, _bool(False))
         return -mode, G_EXIT_TORQUE, n_ev
-    n_ev = _record(EV, n_ev, t, EV_SEPARATION, mode, 0.0, 0.0, False)
+    n_ev = _record(EV, n_ev, t, _i64(EV_SEPARATION), mode, 0.0, 0.0, _bool(False))
     return FREE, exitk, n_ev
 
 
@@ -385,8 +391,8 @@ def _initial_mode(P, D, t, x, u):
         x[2] = x[0] / N
         x[3] = x[1] / N
         tg = contact_gear_torque(P, D, t, x, u)
-        return (1 if tg >= 0.0 else -1), G_EXIT_TORQUE
-    return FREE, G_EXIT_TORQUE
+        return _i64(1 if tg >= 0.0 else -1), _i64(G_EXIT_TORQUE)
+    return _i64(FREE), _i64(G_EXIT_TORQUE)
 
 
 @_jit
@@ -500,8 +506,8 @@ def _sample_general(P, D, R, RT, RV, C, CS, x, buf, t, t_end, u, s, cmode, mode,
         tau = stop - t
         # earliest event in (0, tau]
         best = -1.0
-        bkind = -1
-        bsig = 0
+        bkind = _i64(-1)
+        bsig = _i64(0)
         if tau > 0.0:
             TL0, _ = load_torque(D, t)
             if not _k_no_event(mode, exitk, tau, x[0], x[1], x[2], x[3], u, TL0, K):
@@ -576,7 +582,7 @@ def _sampled_core(P, D, R, RT, RV, C, CS, x, buf, rtab, duration, h, out_dt, OUT
 
     ``exact``: run every sample through :func:`_sample_general` (the
     reference algorithm the fast path is checked against). ``rtab``:
-    :func:`_ref_table`.
+    :func:`rotation_table` of the reference's W and h.
     """
     N = P[P_N]
     beta = P[P_BETA]
@@ -625,13 +631,13 @@ def _sampled_core(P, D, R, RT, RV, C, CS, x, buf, rtab, duration, h, out_dt, OUT
     iJ = 1.0 / J
 
     n_out = OUT.shape[0]
-    n_ev = 0
-    j = 0
-    mode = FREE
-    exitk = G_EXIT_TORQUE
+    n_ev = _i64(0)
+    j = _i64(0)
+    mode = _i64(FREE)
+    exitk = _i64(G_EXIT_TORQUE)
     n_samples = int(math.ceil(duration / h - 1e-9))
     u = 0.0
-    cmode = 0
+    cmode = _i64(0)
     s = 0.0
     trig_ok = False
     since = 0
@@ -639,7 +645,7 @@ def _sampled_core(P, D, R, RT, RV, C, CS, x, buf, rtab, duration, h, out_dt, OUT
     cw0 = 1.0
     pend = -1  # output row written by the fast path whose x1d, x3d are still to fill in
     pend_t = 0.0
-    pend_cm = 0
+    pend_cm = _i64(0)
     # a sine reference: sin/cos(W_r t_k + phase) handed to the law (reference.set_sine_memo),
     # rotated from an anchor sincos(W_r (m h) + phase), m = k - k % REF_TABLE, by a table of
     # sin/cos(W_r b h), b < REF_TABLE: one rotation, so within 2 ulp of the direct value
@@ -774,11 +780,16 @@ _sampled_core = njit(**_CORE_FLAGS)(_sampled_core)
 
 
 @_jit
-def _ref_table(R, h):
-    """sin and cos (columns 1, 0) of W_r b h, b < REF_TABLE, for a sine reference R."""
+def rotation_table(W, h):
+    """sin and cos (columns 0, 1) of W b h for b < REF_TABLE [W in rad/s, h in s].
+
+    With an anchor sincos(W m h + phase) every REF_TABLE points of a grid t = k h,
+    one rotation by row k - m gives sin/cos(W k h + phase) without evaluating them:
+    within the rounding of the argument (3e-15 for arguments up to 10 rad).
+    """
     tab = np.zeros((REF_TABLE, 2))
     for b in range(REF_TABLE):
-        sb, cb = sincos(R[2] * (b * h))
+        sb, cb = sincos(W * (b * h))
         tab[b, 0] = sb
         tab[b, 1] = cb
     return tab
@@ -794,7 +805,7 @@ def run_sampled(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_ev
     x = x0.copy()
     buf = np.empty(4)
     exact = x0.shape[0] < 0  # False, as a run-time value: one compiled core for both entry points
-    res = _sampled_core(P, D, R, RT, RV, C, CS, x, buf, _ref_table(R, h), duration, h, out_dt, OUT, EV, max_events, fail, exact)
+    res = _sampled_core(P, D, R, RT, RV, C, CS, x, buf, rotation_table(R[2], h), duration, h, out_dt, OUT, EV, max_events, fail, exact)
     R[R_TMEMO] = np.nan  # leave R as packed
     return res
 
@@ -805,7 +816,7 @@ def _run_sampled_exact(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV,
     x = x0.copy()
     buf = np.empty(4)
     exact = x0.shape[0] >= 0  # True, as a run-time value (see run_sampled)
-    res = _sampled_core(P, D, R, RT, RV, C, CS, x, buf, _ref_table(R, h), duration, h, out_dt, OUT, EV, max_events, fail, exact)
+    res = _sampled_core(P, D, R, RT, RV, C, CS, x, buf, rotation_table(R[2], h), duration, h, out_dt, OUT, EV, max_events, fail, exact)
     R[R_TMEMO] = np.nan  # leave R as packed
     return res
 

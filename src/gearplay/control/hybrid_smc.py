@@ -102,7 +102,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from .._jit import njit
+from .._jit import _bool, njit
 from ..reference import STEPS, _level_index, load_reference
 from .paper_smc import (
     BM,
@@ -445,7 +445,7 @@ def rest_to_rest(x0, x1, tau, a, tc, cdamp):
 @njit
 def shaped_reference(C, R, RT, RV, t):
     """The load reference the controller tracks: (x3r, v3r, a3r, raw x3d)."""
-    x, v, a, side = load_reference(R, RT, RV, t, False)
+    x, v, a, side = load_reference(R, RT, RV, t, _bool(False))
     if C[H_PROFILE] == 0.0 or int(R[0]) != STEPS:
         return x, v, a, x
     n = int(R[6])
