@@ -338,13 +338,25 @@ def run_bench(quick: bool = False, log=print) -> dict:
 
     rows.append(_try_row("gearplay continuous (DOPRI5)", "continuous", ours_cont))
 
+    def ours_cont_sparse():
+        sc10 = replace(sc_c, simulation=replace(sc_c.simulation, output_rate=10.0))
+        simulate(sc10)
+        w, _ = _timed(lambda: simulate(sc10), reps)
+        return _row("gearplay continuous (DOPRI5), output at 10 Hz", "continuous", w, cont.get("w"), None,
+                    "the same integration; 1,001 output rows instead of 100,001 (each row evaluates the law "
+                    "and the load torque)")
+
+    rows.append(_try_row("gearplay continuous (DOPRI5), output at 10 Hz", "continuous", ours_cont_sparse))
+
     def tight_cont():
         from .reference_engine import simulate_reference
 
         w, r = _timed(lambda: simulate_reference(sc_c))
         cont["ref"] = r
         if "r" in cont:
-            rows[-1]["acc"] = _compare(cont["r"], r)
+            for row in rows:
+                if row["method"] == "gearplay continuous (DOPRI5)":
+                    row["acc"] = _compare(cont["r"], r)
         return _row("scipy DOP853 rtol 1e-11 (reference_engine)", "continuous", w, cont.get("w"), None, "tight reference for the continuous rows")
 
     rows.append(_try_row("scipy DOP853 rtol 1e-11 (reference_engine)", "continuous", tight_cont))
@@ -385,23 +397,24 @@ def run_bench(quick: bool = False, log=print) -> dict:
     # -- batch ----------------------------------------------------------------------------------------
     workers = default_workers()
     bdur = 5.0 if quick else 100.0
-    for rate in (10000.0, 0.0):
+    for rate, orate in ((10000.0, 1000.0), (0.0, 1000.0), (0.0, 100.0)):
         base = test1(bdur, rate)
+        base = replace(base, simulation=replace(base.simulation, output_rate=orate))
         scs = [replace(base, plant=replace(base.plant, motor_inertia=base.plant.motor_inertia * (0.9 + 0.2 * i / max(1, n_batch - 1))))
                for i in range(n_batch)]
         backends = ("thread",) if quick or rate == 0.0 else ("thread", "process")
+        mode = "sampled 10 kHz" if rate else "continuous"
         for backend in backends:
-            log(f"[bench] batch of {n_batch} x {bdur:g} s ({'sampled 10 kHz' if rate else 'continuous'}, {backend}) ...")
+            log(f"[bench] batch of {n_batch} x {bdur:g} s ({mode}, output {orate:g} Hz, {backend}) ...")
+            entry = {"mode": mode, "runs": n_batch, "duration": bdur, "output_rate": orate, "workers": workers,
+                     "backend": backend}
             try:
                 t0 = time.perf_counter()
                 out = simulate_batch(scs, workers=workers, backend=backend)
-                w = time.perf_counter() - t0
-                rep["batch"].append({"mode": "sampled 10 kHz" if rate else "continuous", "runs": n_batch, "duration": bdur,
-                                     "workers": workers, "backend": backend, "wall": w, "failed": len(failures(out))})
+                entry.update(wall=time.perf_counter() - t0, failed=len(failures(out)))
             except Exception as exc:
-                rep["batch"].append({"mode": "sampled 10 kHz" if rate else "continuous", "runs": n_batch, "duration": bdur,
-                                     "workers": workers, "backend": backend, "wall": None,
-                                     "error": f"{type(exc).__name__}: {' '.join(str(exc).split())[:160]}"})
+                entry.update(wall=None, error=f"{type(exc).__name__}: {' '.join(str(exc).split())[:160]}")
+            rep["batch"].append(entry)
 
     # -- start-up and memory -----------------------------------------------------------------------
     st = rep["startup"]
@@ -483,14 +496,15 @@ def to_markdown(rep: dict) -> str:
     L.append("")
     L.append("Batches (`gearplay.batch.simulate_batch`, Test 1 with J_m spread over +/-10 %):")
     L.append("")
-    L.append("| mode | runs x duration | workers | backend | wall | per run | runs/s | failed |")
-    L.append("|---|---|---|---|---|---|---|---|")
+    L.append("| mode | runs x duration | output | workers | backend | wall | per run | runs/s | failed |")
+    L.append("|---|---|---|---|---|---|---|---|---|")
     for b in rep["batch"]:
+        head = (f"| {b['mode']} | {b['runs']} x {b['duration']:g} s | {b.get('output_rate', 1000.0):g} Hz | "
+                f"{b['workers']} | {b['backend']} |")
         if b.get("wall") is None:
-            L.append(f"| {b['mode']} | {b['runs']} x {b['duration']:g} s | {b['workers']} | {b['backend']} | - | - | - | {b.get('error')} |")
+            L.append(f"{head} - | - | - | {b.get('error')} |")
             continue
-        L.append(f"| {b['mode']} | {b['runs']} x {b['duration']:g} s | {b['workers']} | {b['backend']} | {b['wall']:.2f} s | "
-                 f"{_ms(b['wall'] / b['runs'])} | {b['runs'] / b['wall']:.1f} | {b['failed']} |")
+        L.append(f"{head} {b['wall']:.2f} s | {_ms(b['wall'] / b['runs'])} | {b['runs'] / b['wall']:.1f} | {b['failed']} |")
     L.append("")
     st = rep["startup"]
     L.append("Start-up and memory (fresh subprocesses):")
