@@ -291,3 +291,34 @@ def test_real_run_step_metrics(real):
     for s in st:
         assert s["overshoot_pct"] >= 0.0
         assert s["settling_time_2pct"] is None or 0.0 <= s["settling_time_2pct"] <= s["end"] - s["time"]
+
+
+@pytest.mark.parametrize("with_nan", [False, True])
+def test_series_stats_match_numpy(with_nan):
+    """The one-pass compiled statistics equal numpy's over the strided columns (NaN -> None in metrics)."""
+    from gearplay.metrics import _series_stats
+
+    rng = np.random.default_rng(3)
+    n = 5003
+    data = rng.normal(size=(n, 12))
+    data[:, 0] = np.linspace(0.0, 10.0, n)
+    data[:, 7] = rng.integers(0, 2, n)
+    if with_nan:
+        data[4000, 3] = np.nan  # the load angle late in the run
+        data[10, 5] = np.nan  # the torque early
+    late = data[:, 0] >= 5.0
+    e = data[:, 3] - data[:, 10]
+    T = data[:, 5]
+    s = data[:, 8]
+    se, me, sel, mel, nl, mT, sT, tv, ssl, msl, sw = _series_stats(data, 5.0)
+    np.testing.assert_allclose([se, sel, sT, ssl], [np.sum(e * e), np.sum(e[late] ** 2), np.sum(T * T), np.sum(s[late] ** 2)],
+                               rtol=1e-12)
+    assert nl == int(late.sum())
+    for got, want in ((me, np.max(np.abs(e))), (mel, np.max(np.abs(e[late]))), (mT, np.max(np.abs(T))),
+                      (msl, np.max(np.abs(s[late])))):
+        if np.isnan(want):
+            assert np.isnan(got)
+        else:
+            assert got == want
+    np.testing.assert_allclose(tv, np.sum(np.abs(np.diff(T))), rtol=1e-12)
+    assert sw == int(np.count_nonzero(np.diff(data[:, 7])))

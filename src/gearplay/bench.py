@@ -321,10 +321,6 @@ def run_bench(quick: bool = False, log=print) -> dict:
         return _row("scipy DOP853 rtol 1e-11 (reference_engine)", "sampled 10 kHz", w, w_ours, None, note,
                     scenario=f"Test 1 (paper contact), {ref_dur_sampled:g} s")
 
-    log("[bench] sampled reference (scipy DOP853, one solve_ivp per sample) ...")
-    rows.append(_try_row("scipy DOP853 rtol 1e-11 (reference_engine)", "sampled 10 kHz", sampled_ref,
-                         scenario=f"Test 1 (paper contact), {ref_dur_sampled:g} s"))
-
     # -- continuous-time control ---------------------------------------------------------------
     sc_c = test1(dur, 0.0)
     log(f"[bench] continuous, {dur:g} s ...")
@@ -347,6 +343,33 @@ def run_bench(quick: bool = False, log=print) -> dict:
                     "and the load torque)")
 
     rows.append(_try_row("gearplay continuous (DOPRI5), output at 10 Hz", "continuous", ours_cont_sparse))
+
+    # -- batch ----------------------------------------------------------------------------------------
+    workers = default_workers()
+    bdur = 5.0 if quick else 100.0
+    for rate, orate in ((10000.0, 1000.0), (0.0, 1000.0), (0.0, 100.0)):
+        base = test1(bdur, rate)
+        base = replace(base, simulation=replace(base.simulation, output_rate=orate))
+        scs = [replace(base, plant=replace(base.plant, motor_inertia=base.plant.motor_inertia * (0.9 + 0.2 * i / max(1, n_batch - 1))))
+               for i in range(n_batch)]
+        backends = ("thread",) if quick or rate == 0.0 else ("thread", "process")
+        mode = "sampled 10 kHz" if rate else "continuous"
+        for backend in backends:
+            log(f"[bench] batch of {n_batch} x {bdur:g} s ({mode}, output {orate:g} Hz, {backend}) ...")
+            entry = {"mode": mode, "runs": n_batch, "duration": bdur, "output_rate": orate, "workers": workers,
+                     "backend": backend}
+            try:
+                t0 = time.perf_counter()
+                out = simulate_batch(scs, workers=workers, backend=backend)
+                entry.update(wall=time.perf_counter() - t0, failed=len(failures(out)))
+            except Exception as exc:
+                entry.update(wall=None, error=f"{type(exc).__name__}: {' '.join(str(exc).split())[:160]}")
+            rep["batch"].append(entry)
+
+    # the slow references after all of our timings (their minutes of Python leave the process slower)
+    log("[bench] sampled reference (scipy DOP853, one solve_ivp per sample) ...")
+    rows.append(_try_row("scipy DOP853 rtol 1e-11 (reference_engine)", "sampled 10 kHz", sampled_ref,
+                         scenario=f"Test 1 (paper contact), {ref_dur_sampled:g} s"))
 
     def tight_cont():
         from .reference_engine import simulate_reference
@@ -394,28 +417,6 @@ def run_bench(quick: bool = False, log=print) -> dict:
     rows.append(_try_row("python-control input_output_response", "continuous", pc_row,
                          scenario=f"Test 1, rigid contact, {pc_dur:g} s"))
 
-    # -- batch ----------------------------------------------------------------------------------------
-    workers = default_workers()
-    bdur = 5.0 if quick else 100.0
-    for rate, orate in ((10000.0, 1000.0), (0.0, 1000.0), (0.0, 100.0)):
-        base = test1(bdur, rate)
-        base = replace(base, simulation=replace(base.simulation, output_rate=orate))
-        scs = [replace(base, plant=replace(base.plant, motor_inertia=base.plant.motor_inertia * (0.9 + 0.2 * i / max(1, n_batch - 1))))
-               for i in range(n_batch)]
-        backends = ("thread",) if quick or rate == 0.0 else ("thread", "process")
-        mode = "sampled 10 kHz" if rate else "continuous"
-        for backend in backends:
-            log(f"[bench] batch of {n_batch} x {bdur:g} s ({mode}, output {orate:g} Hz, {backend}) ...")
-            entry = {"mode": mode, "runs": n_batch, "duration": bdur, "output_rate": orate, "workers": workers,
-                     "backend": backend}
-            try:
-                t0 = time.perf_counter()
-                out = simulate_batch(scs, workers=workers, backend=backend)
-                entry.update(wall=time.perf_counter() - t0, failed=len(failures(out)))
-            except Exception as exc:
-                entry.update(wall=None, error=f"{type(exc).__name__}: {' '.join(str(exc).split())[:160]}")
-            rep["batch"].append(entry)
-
     # -- start-up and memory -----------------------------------------------------------------------
     st = rep["startup"]
     log("[bench] start-up (subprocesses) ...")
@@ -443,6 +444,7 @@ def run_bench(quick: bool = False, log=print) -> dict:
         st["memory"]["duration"] = dur
     except Exception as exc:
         st["memory_error"] = f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
+    rows.sort(key=lambda r: r["mode"] != "sampled 10 kHz")  # stable: sampled rows first
     rep["elapsed"] = time.perf_counter() - t_start
     return rep
 

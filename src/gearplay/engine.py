@@ -27,7 +27,10 @@ solution of the sinusoidal load torque) are computed once per run and
 corrected to first order for the actual step t_{k+1} - t_k (which differs
 from h by the rounding of the time grid); sin/cos(W t) of the load torque
 is advanced by a rotation, re-anchored on sin/cos every ``TRIG_ANCHOR``
-samples; a rigorous a-priori bound (:func:`_no_event_s`: sigma delta(tau)
+samples; a sine reference's sin/cos(W_r t_k + phase) is handed to the law
+(:func:`gearplay.reference.set_sine_memo`) from an anchor every
+``REF_TABLE`` samples rotated by a table (:func:`rotation_table`), so the
+law evaluates no trigonometric function but its smoothing; a rigorous a-priori bound (:func:`_no_event_s`: sigma delta(tau)
 <= sigma delta0 + max(sigma v0, 0) tau + 1/2 M tau^2, M bounding the
 relative acceleration from the torque, the damping and the load-torque
 rate; the analogous bounds on omega_m and T_g in contact) shows that no

@@ -1,0 +1,57 @@
+"""gearplay._jit: cache names carry the package's source tag; stale cache files are pruned."""
+
+from __future__ import annotations
+
+import os
+import time
+
+import pytest
+
+from gearplay import _jit
+
+
+def test_tag_follows_the_sources(tmp_path, monkeypatch):
+    (tmp_path / "a.py").write_text("x = 1\n")
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "b.py").write_text("y = 2\n")
+    monkeypatch.setattr(_jit, "_PKG_DIR", str(tmp_path))
+    t0 = _jit._source_tag()
+    assert len(t0) == 12 and t0 == _jit._source_tag()
+    (tmp_path / "sub" / "b.py").write_text("y = 3\n")  # an edit of a callee's file alone
+    t1 = _jit._source_tag()
+    assert t1 != t0
+    (tmp_path / "notes.txt").write_text("not a source\n")
+    assert _jit._source_tag() == t1
+
+
+@pytest.mark.skipif(not _jit.JIT, reason="numba disabled")
+def test_cached_functions_are_named_with_the_tag():
+    from gearplay.control.kernels import law
+    from gearplay.engine import run_sampled
+
+    for fn in (law, run_sampled):
+        assert fn.py_func.__qualname__.endswith("_" + _jit.TAG)
+
+
+@pytest.mark.skipif(not _jit.JIT, reason="numba disabled")
+def test_prune_removes_only_old_files_of_other_tags(tmp_path, monkeypatch):
+    monkeypatch.setattr(_jit, "_CACHE_DIRS", {str(tmp_path)})
+    other = "0123456789ab" if _jit.TAG != "0123456789ab" else "ba9876543210"
+    names = {
+        f"engine.run_sampled_{other}-795.py311.nbi": True,  # other tag, old: removed
+        f"engine._sample_general_{other}-524.py311.2.nbc": True,
+        f"engine.run_sampled_{_jit.TAG}-795.py311.nbi": False,  # current tag: kept
+        "engine.run_sampled-795.py311.nbi": False,  # not ours to judge (no tag)
+        f"notes_{other}.txt": False,
+    }
+    old = time.time() - 2 * _jit.STALE_CACHE_AGE
+    for name in names:
+        p = tmp_path / name
+        p.write_text("x")
+        os.utime(p, (old, old))
+    young = tmp_path / f"paper_smc.paper_law_{other}-12.py311.1.nbc"
+    young.write_text("x")  # another process may be loading it
+    assert _jit.prune_stale_caches() == 2
+    for name, gone in names.items():
+        assert (tmp_path / name).exists() != gone, name
+    assert young.exists()
