@@ -11,13 +11,16 @@ from gearplay import _jit
 
 
 def test_tag_follows_the_sources(tmp_path, monkeypatch):
-    (tmp_path / "a.py").write_text("x = 1\n")
+    (tmp_path / "a.py").write_text("from ._jit import njit\nx = 1\n")
     (tmp_path / "sub").mkdir()
-    (tmp_path / "sub" / "b.py").write_text("y = 2\n")
+    (tmp_path / "sub" / "b.py").write_text("from .._jit import njit\ny = 2\n")
+    (tmp_path / "cli.py").write_text("print('no kernels here')\n")
     monkeypatch.setattr(_jit, "_PKG_DIR", str(tmp_path))
     t0 = _jit._source_tag()
     assert len(t0) == 12 and t0 == _jit._source_tag()
-    (tmp_path / "sub" / "b.py").write_text("y = 3\n")  # an edit of a callee's file alone
+    (tmp_path / "cli.py").write_text("print('still no kernels')\n")  # not a kernel source
+    assert _jit._source_tag() == t0
+    (tmp_path / "sub" / "b.py").write_text("from .._jit import njit\ny = 3\n")  # an edit of a callee's file alone
     t1 = _jit._source_tag()
     assert t1 != t0
     (tmp_path / "notes.txt").write_text("not a source\n")

@@ -11,8 +11,9 @@ a function is defined in. A kernel that calls a function of another module
 loaded from the cache, with the old callee compiled into it, after an edit of
 the callee's file alone -- or after an upgrade of gearplay that changed only
 that file (pip leaves numba's cache files behind). So every cached function
-is cached under ``<qualname>_<TAG>``, ``TAG`` a hash of all the package's
-``.py`` files: any change of the sources gives new cache entries. Entries of
+is cached under ``<qualname>_<TAG>``, ``TAG`` a hash of the package's
+kernel sources (the files that import this module): any change of them
+gives new cache entries. Entries of
 other tags are removed by :func:`prune_stale_caches` once they are an hour
 old (another process may still be loading them).
 """
@@ -29,16 +30,24 @@ STALE_CACHE_AGE = 3600.0  # [s] cache files of other source tags older than this
 
 
 def _source_tag() -> str:
-    """Short hash of every ``.py`` file of the package (path and contents)."""
+    """Short hash of the package's kernel sources (path and contents).
+
+    A kernel source is a ``.py`` file that imports this module (every numba
+    function of the package is compiled through :func:`njit`, so only those
+    files can contribute compiled code); editing the CLI or the report does
+    not recompile the engines.
+    """
     h = hashlib.sha1()
     for dirpath, dirnames, filenames in os.walk(_PKG_DIR):
         dirnames[:] = sorted(d for d in dirnames if d != "__pycache__")
         for name in sorted(filenames):
             if name.endswith(".py"):
                 path = os.path.join(dirpath, name)
-                h.update(os.path.relpath(path, _PKG_DIR).encode() + b"\0")
                 with open(path, "rb") as fh:
-                    h.update(fh.read())
+                    text = fh.read()
+                if b"_jit import" not in text:
+                    continue
+                h.update(os.path.relpath(path, _PKG_DIR).encode() + b"\0" + text)
     return h.hexdigest()[:12]
 
 

@@ -303,7 +303,7 @@ def run_bench(quick: bool = False, log=print) -> dict:
     _engine_run(test1(0.01, 10000.0), True)  # compile the exact-path entry point
     w_exact, r_exact = _timed(lambda: _engine_run(sc_s, True), max(1, reps // 2))
     rows.append(_row("gearplay sampled, exact path only", "sampled 10 kHz", w_exact, w_fast, _compare(r_exact, r_fast),
-                     "every sample on the exact path (the original per-sample algorithm, bit-identical to the original engine); accuracy: vs the fast path"))
+                     "every sample on the exact path (the original per-sample algorithm; benchmarks/check_baseline.py compares it with the original engine); accuracy: vs the fast path"))
     rows[0]["acc_exact"] = _compare(r_fast, r_exact)
 
     def sampled_ref():
