@@ -43,6 +43,14 @@ def _num(x):
 
 
 @njit
+def _running_max(m, nan, a):
+    """(max(m, a), whether a NaN has been seen): numpy's max propagates NaN, comparisons do not."""
+    if a > m:
+        return a, nan
+    return m, nan or a != a
+
+
+@njit
 def _series_stats(data, t_late):
     """One pass over a Result's (n, 12) array: the sample statistics of :func:`metrics`.
 
@@ -74,14 +82,8 @@ def _series_stats(data, t_late):
         aT = abs(T)
         se += e * e
         sT += T * T
-        if ae > me:
-            me = ae
-        elif ae != ae:
-            nan_e = True
-        if aT > mT:
-            mT = aT
-        elif aT != aT:
-            nan_T = True
+        me, nan_e = _running_max(me, nan_e, ae)
+        mT, nan_T = _running_max(mT, nan_T, aT)
         if i > 0:
             tv += abs(T - data[i - 1, 5])
             if data[i, 7] != data[i - 1, 7]:
@@ -92,14 +94,8 @@ def _series_stats(data, t_late):
             nl += 1
             sel += e * e
             ssl += sl * sl
-            if ae > mel:
-                mel = ae
-            elif ae != ae:
-                nan_el = True
-            if asl > msl:
-                msl = asl
-            elif asl != asl:
-                nan_sl = True
+            mel, nan_el = _running_max(mel, nan_el, ae)
+            msl, nan_sl = _running_max(msl, nan_sl, asl)
     nan = math.nan
     return (se, nan if nan_e else me, sel, nan if nan_el else mel, nl, nan if nan_T else mT, sT, tv, ssl,
             nan if nan_sl else msl, sw)
