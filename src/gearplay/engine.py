@@ -46,10 +46,11 @@ sample, the first and the last sample -- runs the original per-sample
 algorithm: :func:`_find_exact` on the closed form, event resets, output
 rows at their exact times, with the same bound used only to skip searches
 that cannot find anything. Run on every sample
-(:func:`_run_sampled_exact`) it reproduces the original engine bit for bit
-(benchmarks/check_baseline.py); the fast path agrees with it to rounding
-(paper tests: states 5e-13, event times 1e-14 s over 100 s;
-tests/test_bench.py).
+(:func:`_run_sampled_exact`) it reproduces the original engine to
+rounding (benchmarks/check_baseline.py: Test 2 to 1.6e-15; Test 1 moves by
+the one sample of the reversal tie-break, docs/errata.md E5); the fast path
+agrees with it to rounding (paper tests: states 7e-13, event times 2e-15 s
+over 100 s; tests/test_bench.py).
 
 Compilation: the per-sample loop :func:`_sampled_core` is compiled without
 numba's reference counting (``_nrt=False``), with the controller kernels
