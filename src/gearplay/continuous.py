@@ -46,6 +46,7 @@ from .engine import (
     _initial_mode,
     _saturate,
     _write_out,
+    rotate,
     rotation_table,
 )
 from .reference import R_TMEMO, SINE, set_sine_memo
@@ -414,10 +415,12 @@ def _fill_rows(P, D, R, RT, RV, C, CS, OUT, n, x, out_dt, rtab_r, rtab_l):
             sra, cra = sincos(R[2] * ta + R[3])
             sla, cla = sincos(D[2] * ta + D[3])
         if on_grid and ref_sine:
-            set_sine_memo(R, t, sra * rtab_r[b, 1] + cra * rtab_r[b, 0], cra * rtab_r[b, 1] - sra * rtab_r[b, 0])
+            sr, cr = rotate(sra, cra, rtab_r, b)
+            set_sine_memo(R, t, sr, cr)
         u, s, x1d, x3d = _torque(C, CS, t, x, int(OUT[jj, 7]), R, RT, RV)
         if on_grid and load_sine:
-            TL = D[0] + D[1] * (sla * rtab_l[b, 1] + cla * rtab_l[b, 0])
+            sl, _ = rotate(sla, cla, rtab_l, b)
+            TL = D[0] + D[1] * sl
         else:
             TL, _ = load_torque(D, t)
         _write_out(OUT, jj, t, x, u, int(OUT[jj, 6]), int(OUT[jj, 7]), s, x1d, x3d, TL)
@@ -431,12 +434,11 @@ if JIT and not _PLAIN:
     # the right-hand side has one call site (the stage loop); the kernels called at event
     # handling and in the bisection (rare) are ordinary calls, with the law inlined into each
     # once: inlined at each of their call sites they made the first compile much longer
-    for _fn in (_torque, _bisect):
-        inline_clone(_fn, _memo, inline=False)
+    _calls = {fn: inline_clone(fn, _memo, inline=False) for fn in (_torque, _bisect)}
     _g = dict(globals())
     for _name in _code_names(_continuous_core.__code__):
         if _is_dispatcher(_g.get(_name)):
-            _g[_name] = _memo.get((_g[_name], False)) or inline_clone(_g[_name], _memo)
+            _g[_name] = _calls.get(_g[_name]) or inline_clone(_g[_name], _memo)
     _core_py = _pytypes.FunctionType(_continuous_core.__code__, _g, "_continuous_core")
     _core_py.__qualname__ = "_continuous_core"
     _core = njit(_nrt=False)(_core_py)

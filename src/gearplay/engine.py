@@ -182,15 +182,10 @@ def inline_clone(fn, _memo=None, inline=True):
     return out
 
 
-# cache names carry the package's source tag (gearplay._jit): an edit of the plant, the
-# reference or a controller recompiles the loop instead of reusing one with the old kernels in it
-_jit = njit
-
-
 # ----------------------------------------------------------------------------
 # event functions on the exact (sampled-mode) solution
 # ----------------------------------------------------------------------------
-@_jit
+@njit
 def _g_exact(kind, sigma, P, D, x0, t0, u, mode, tau, buf):
     """(g, dg/dtau) of event function ``kind`` at t0 + tau."""
     wdm, wdl = state_at(P, D, x0, t0, u, mode, tau, buf)
@@ -213,7 +208,7 @@ def _g_exact(kind, sigma, P, D, x0, t0, u, mode, tau, buf):
     return -sigma * tg - TOL_TORQUE * (1.0 + abs(u)), -sigma * dtg
 
 
-@_jit
+@njit
 def _cubic_crit(g0, d0, g1, d1, h):
     """Critical points (in (0,1)) of the cubic Hermite through (0,g0,d0 h), (1,g1,d1 h)."""
     # p(s) = g0 + m0 s + c2 s^2 + c3 s^3
@@ -243,7 +238,7 @@ def _cubic_crit(g0, d0, g1, d1, h):
     return r1, r2
 
 
-@_jit
+@njit
 def _find_exact(kind, sigma, P, D, x0, t0, u, mode, h, buf):
     """First tau in (0, h] where g crosses to > 0, or -1.0 (exact solution)."""
     g0, d0 = _g_exact(kind, sigma, P, D, x0, t0, u, mode, 0.0, buf)
@@ -278,7 +273,7 @@ def _find_exact(kind, sigma, P, D, x0, t0, u, mode, h, buf):
     return hi
 
 
-@_jit
+@njit
 def _gap_excess(sigma, P, D, x0, t0, u, mode, tau, buf):
     """sigma delta - beta at t0 + tau, without the rounding guard, and its rate."""
     state_at(P, D, x0, t0, u, mode, tau, buf)
@@ -286,7 +281,7 @@ def _gap_excess(sigma, P, D, x0, t0, u, mode, tau, buf):
     return sigma * (buf[0] - N * buf[2]) - P[P_BETA], sigma * (buf[1] - N * buf[3])
 
 
-@_jit
+@njit
 def _unguarded_closure(sigma, P, D, x0, t0, u, mode, hi, buf):
     """Move a closure detected by the guarded function back to where the gap reaches the flank.
 
@@ -328,7 +323,7 @@ def _unguarded_closure(sigma, P, D, x0, t0, u, mode, hi, buf):
 # ----------------------------------------------------------------------------
 # mode logic shared by both loops
 # ----------------------------------------------------------------------------
-@_jit
+@njit
 def _enter_after_contact(P, D, t, x, u, sigma):
     """Mode after the bodies meet at zero relative speed on flank sigma.
 
@@ -345,7 +340,7 @@ def _enter_after_contact(P, D, t, x, u, sigma):
     return FREE, G_EXIT_TORQUE
 
 
-@_jit
+@njit
 def _record(EV, n_ev, t, typ, side, vrel, eloss, bounced):
     if n_ev < EV.shape[0]:
         EV[n_ev, 0] = t
@@ -357,7 +352,7 @@ def _record(EV, n_ev, t, typ, side, vrel, eloss, bounced):
     return n_ev + 1
 
 
-@_jit
+@njit
 def _handle_event(kind, sigma, P, D, t, x, u, mode, exitk, EV, n_ev):
     """Apply the reset of an event; returns (mode, exitk, n_ev)."""
     N = P[P_N]
@@ -386,7 +381,7 @@ def _handle_event(kind, sigma, P, D, t, x, u, mode, exitk, EV, n_ev):
     return FREE, exitk, n_ev
 
 
-@_jit
+@njit
 def _initial_mode(P, D, t, x, u):
     N = P[P_N]
     beta = P[P_BETA]
@@ -399,7 +394,7 @@ def _initial_mode(P, D, t, x, u):
     return _i64(FREE), _i64(G_EXIT_TORQUE)
 
 
-@_jit
+@njit
 def _saturate(C, u):
     lim = C[K_LIMIT]
     if u > lim:
@@ -409,7 +404,7 @@ def _saturate(C, u):
     return u
 
 
-@_jit
+@njit
 def _write_out(OUT, j, t, x, u, mode, cmode, s, x1d, x3d, TL):
     OUT[j, 0] = t
     OUT[j, 1] = x[0]
@@ -425,7 +420,7 @@ def _write_out(OUT, j, t, x, u, mode, cmode, s, x1d, x3d, TL):
     OUT[j, 11] = TL
 
 
-@_jit
+@njit
 def _finite(x):
     for i in range(4):
         if not math.isfinite(x[i]):
@@ -436,7 +431,7 @@ def _finite(x):
 # ----------------------------------------------------------------------------
 # a-priori bound: can an event happen within tau of this state?
 # ----------------------------------------------------------------------------
-@_jit
+@njit
 def _bound_consts(P, D):
     """Constants of :func:`_no_event_s` (reciprocals precomputed: the bound has a margin)."""
     N = P[P_N]
@@ -449,7 +444,7 @@ def _bound_consts(P, D):
             Jl / N, P[P_BL] / N, B / J, 1.0 / N)
 
 
-@_jit
+@njit
 def _no_event_s(mode, exitk, tau, thm, wm, thl, wl, u, TL, K):
     """True if no event function of ``mode`` can cross zero in (0, tau].
 
@@ -489,7 +484,7 @@ def _no_event_s(mode, exitk, tau, thm, wm, thl, wl, u, TL, K):
 # ----------------------------------------------------------------------------
 # sampled-data loop: the exact per-sample algorithm
 # ----------------------------------------------------------------------------
-@_jit
+@njit
 def _sample_general(P, D, R, RT, RV, C, CS, x, buf, t, t_end, u, s, cmode, mode, exitk, j, out_dt, OUT, EV, n_ev,
                     max_events, fail):
     """Advance from t to t_end under held input u: events by exact search, output rows at their times.
@@ -557,12 +552,34 @@ def _sample_general(P, D, R, RT, RV, C, CS, x, buf, t, t_end, u, s, cmode, mode,
     return STATUS_OK, j, n_ev, mode, exitk
 
 
+@njit
+def rotation_table(W, h):
+    """sin and cos (columns 0, 1) of W b h for b < REF_TABLE [W in rad/s, h in s].
+
+    With an anchor sincos(W m h + phase) every REF_TABLE points of a grid t = k h,
+    one rotation by row k - m gives sin/cos(W k h + phase) without evaluating them:
+    within the rounding of the argument (3e-15 for arguments up to 10 rad).
+    """
+    tab = np.zeros((REF_TABLE, 2))
+    for b in range(REF_TABLE):
+        sb, cb = sincos(W * (b * h))
+        tab[b, 0] = sb
+        tab[b, 1] = cb
+    return tab
+
+
+@njit
+def rotate(sa, ca, tab, b):
+    """sin/cos(a + W b h) from (sa, ca) = sin/cos(a) and row b of :func:`rotation_table`."""
+    return sa * tab[b, 1] + ca * tab[b, 0], ca * tab[b, 1] - sa * tab[b, 0]
+
+
 _PLAIN = os.environ.get("GEARPLAY_ENGINE_PLAIN", "") not in ("", "0")
 _memo: dict = {}
 if _PLAIN or not JIT:
     (_k_supervise, _k_law, _k_post_sample, _k_saturate, _k_write_out, _k_no_event, _k_bound_consts, _k_finite,
-     _k_set_sine_memo, _k_sincos) = (supervise, law, post_sample, _saturate, _write_out, _no_event_s, _bound_consts,
-                                     _finite, set_sine_memo, sincos)
+     _k_set_sine_memo, _k_sincos, _k_rotate) = (supervise, law, post_sample, _saturate, _write_out, _no_event_s,
+                                                _bound_consts, _finite, set_sine_memo, sincos, rotate)
     _CORE_FLAGS: dict = {}
 else:
     _k_supervise = inline_clone(supervise, _memo)
@@ -575,6 +592,7 @@ else:
     _k_finite = inline_clone(_finite, _memo)
     _k_set_sine_memo = inline_clone(set_sine_memo, _memo)
     _k_sincos = inline_clone(sincos, _memo)
+    _k_rotate = inline_clone(rotate, _memo)
     _CORE_FLAGS = {"_nrt": False}
 
 
@@ -652,7 +670,7 @@ def _sampled_core(P, D, R, RT, RV, C, CS, x, buf, rtab, duration, h, out_dt, OUT
     pend_cm = _i64(0)
     # a sine reference: sin/cos(W_r t_k + phase) handed to the law (reference.set_sine_memo),
     # rotated from an anchor sincos(W_r (m h) + phase), m = k - k % REF_TABLE, by a table of
-    # sin/cos(W_r b h), b < REF_TABLE: one rotation, so within 2 ulp of the direct value
+    # sin/cos(W_r b h), b < REF_TABLE: one rotation, within the rounding of the argument
     ref_sine = R[0] == SINE and R[2] != 0.0
     Wr = R[2]
     phr = R[3]
@@ -667,7 +685,8 @@ def _sampled_core(P, D, R, RT, RV, C, CS, x, buf, rtab, duration, h, out_dt, OUT
             b = k % REF_TABLE
             if b == 0:
                 sra, cra = _k_sincos(Wr * tk + phr)
-            _k_set_sine_memo(R, tk, sra * rtab[b, 1] + cra * rtab[b, 0], cra * rtab[b, 1] - sra * rtab[b, 0])
+            sr, cr = _k_rotate(sra, cra, rtab, b)
+            _k_set_sine_memo(R, tk, sr, cr)
         cmode = _k_supervise(C, CS, tk, x)
         ur, s, x1d, x3d = _k_law(C, CS, tk, x, cmode, R, RT, RV)
         if pend >= 0:
@@ -783,23 +802,7 @@ def _sampled_core(P, D, R, RT, RV, C, CS, x, buf, rtab, duration, h, out_dt, OUT
 _sampled_core = njit(**_CORE_FLAGS)(_sampled_core)
 
 
-@_jit
-def rotation_table(W, h):
-    """sin and cos (columns 0, 1) of W b h for b < REF_TABLE [W in rad/s, h in s].
-
-    With an anchor sincos(W m h + phase) every REF_TABLE points of a grid t = k h,
-    one rotation by row k - m gives sin/cos(W k h + phase) without evaluating them:
-    within the rounding of the argument (3e-15 for arguments up to 10 rad).
-    """
-    tab = np.zeros((REF_TABLE, 2))
-    for b in range(REF_TABLE):
-        sb, cb = sincos(W * (b * h))
-        tab[b, 0] = sb
-        tab[b, 1] = cb
-    return tab
-
-
-@_jit
+@njit
 def run_sampled(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail):
     """Sampled-data closed loop, torque held over each sample of length h [s].
 
@@ -814,7 +817,7 @@ def run_sampled(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_ev
     return res
 
 
-@_jit
+@njit
 def _run_sampled_exact(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail):
     """:func:`run_sampled` with every sample on the exact path (the check of the fast path)."""
     x = x0.copy()
