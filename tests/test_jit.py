@@ -29,11 +29,39 @@ def test_tag_follows_the_sources(tmp_path, monkeypatch):
 
 @pytest.mark.skipif(not _jit.JIT, reason="numba disabled")
 def test_cached_functions_are_named_with_the_tag():
+    from gearplay.continuous import _entry
     from gearplay.control.kernels import law
-    from gearplay.engine import run_sampled
+    from gearplay.engine import _entries
 
-    for fn in (law, run_sampled):
-        assert fn.py_func.__qualname__.endswith("_" + _jit.TAG)
+    assert law.py_func.__qualname__.endswith("_" + _jit.TAG)
+    # the per-kind copies of the loops: one cache entry per controller kind
+    for fn in (*_entries(2), _entry(2)):
+        assert fn.py_func.__qualname__.endswith("_k2_" + _jit.TAG), fn.py_func.__qualname__
+
+
+@pytest.mark.skipif(not _jit.JIT, reason="numba disabled")
+def test_kind_fixed_kernels_compile_only_their_controller():
+    import numpy as np
+
+    from gearplay.control import kernels
+    from gearplay.control.hybrid_smc import hybrid_law
+    from gearplay.control.paper_smc import paper_law
+    from gearplay.engine import inline_clone
+    from gearplay.params import paper_table2
+    from gearplay.config import ControllerConfig, Scenario
+    from gearplay.simulate import _packed
+
+    P, D, R, RT, RV, C, CS, x0 = _packed(Scenario("k", paper_table2(), ControllerConfig()))
+    memo: dict = {}
+    law_paper = inline_clone(kernels.law, memo, kind=kernels.KIND_CODE["paper-smc"])
+    assert law_paper.py_func.__globals__["FIXED_KIND"] == 0 and kernels.FIXED_KIND == -1
+    u, s, x1d, x3d = law_paper(C, CS, 0.0, x0, 1, R, RT, RV)
+    assert np.isfinite(u)
+    # the paper law's copy was compiled, the hybrid law's was not even typed (its branch pruned)
+    assert len(memo[(paper_law, True)].signatures) == 1
+    assert len(memo[(hybrid_law, True)].signatures) == 0
+    # the run-time dispatch (FIXED_KIND = -1) agrees
+    assert kernels.law(C, CS, 0.0, x0, 1, R, RT, RV) == (u, s, x1d, x3d)
 
 
 @pytest.mark.skipif(not _jit.JIT, reason="numba disabled")

@@ -22,13 +22,14 @@ The event resets are those of :mod:`gearplay.engine` (shared code).
 from __future__ import annotations
 
 import math
-import types as _pytypes
+import threading
 
 import numpy as np
 
 from ._jit import _i64, njit
 from .control.kernels import law, supervise
-from .engine import _PLAIN, _code_names, _is_dispatcher, inline_clone
+from .control.paper_smc import K_KIND
+from .engine import _PLAIN, _code_names, _is_dispatcher, inline_clone, kind_copy
 from ._jit import JIT
 from .engine import (
     G_CLOSE,
@@ -427,36 +428,13 @@ def _fill_rows(P, D, R, RT, RV, C, CS, OUT, n, x, out_dt, rtab_r, rtab_l):
     R[R_TMEMO] = math.nan
 
 
-_memo: dict = {}
-if JIT and not _PLAIN:
-    # every kernel the loop calls is a private inlined copy without reference counting
-    # (see gearplay.engine.inline_clone): the per-call cost of the control law drops ~10x
-    # the right-hand side has one call site (the stage loop); the kernels called at event
-    # handling and in the bisection (rare) are ordinary calls, with the law inlined into each
-    # once: inlined at each of their call sites they made the first compile much longer
-    _calls = {fn: inline_clone(fn, _memo, inline=False) for fn in (_torque, _bisect)}
-    _g = dict(globals())
-    for _name in _code_names(_continuous_core.__code__):
-        if _is_dispatcher(_g.get(_name)):
-            _g[_name] = _calls.get(_g[_name]) or inline_clone(_g[_name], _memo)
-    _core_py = _pytypes.FunctionType(_continuous_core.__code__, _g, "_continuous_core")
-    _core_py.__qualname__ = "_continuous_core"
-    _core = njit(_nrt=False)(_core_py)
-    _g2 = dict(globals())
-    for _name in _code_names(_fill_rows.__code__):
-        if _is_dispatcher(_g2.get(_name)):
-            _g2[_name] = inline_clone(_g2[_name], _memo)
-    _fill_py = _pytypes.FunctionType(_fill_rows.__code__, _g2, "_fill_rows")
-    _fill_py.__qualname__ = "_fill_rows"
-    _fill = njit(_nrt=False)(_fill_py)
-else:
-    _core = njit(_continuous_core)
-    _fill = njit(_fill_rows)
+_core = njit(_continuous_core)
+_fill = njit(_fill_rows)
 
 
 @njit
-def run_continuous(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol):
-    """Continuous-time closed loop; same outputs and statuses as ``run_sampled``."""
+def _run_continuous(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol):
+    """:func:`run_continuous` once compiled (for every controller kind, or one: :func:`_entry`)."""
     x = x0.copy()
     w = np.empty((14, 4))
     status, n, n_ev = _core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol,
@@ -464,3 +442,48 @@ def run_continuous(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_ev
                             w[2:9])
     _fill(P, D, R, RT, RV, C, CS, OUT, n, w[0], out_dt, rotation_table(R[2], out_dt), rotation_table(D[2], out_dt))
     return status, n, n_ev
+
+
+_ENTRIES: dict = {}
+_ENTRIES_LOCK = threading.Lock()
+
+
+def _entry(kind: int):
+    """The compiled continuous loop for controller ``kind`` (built once, thread-safe).
+
+    Every kernel the loop calls is a private inlined copy without reference
+    counting (:func:`gearplay.engine.inline_clone`; the per-call cost of the
+    control law drops ~10x), fixed to the one controller kind (so the loop
+    compiles no other controller). The right-hand side has one call site
+    (the stage loop); the kernels called at event handling and in the
+    bisection (rare) are ordinary calls, with the law inlined into each
+    once: inlined at each of their call sites they made the first compile
+    much longer. With ``GEARPLAY_ENGINE_PLAIN`` or without numba: the one
+    loop that dispatches on ``C`` at run time.
+    """
+    if _PLAIN or not JIT:
+        return _run_continuous
+    with _ENTRIES_LOCK:
+        e = _ENTRIES.get(kind)
+        if e is None:
+            memo: dict = {}
+            g = globals()
+            calls = {fn: inline_clone(fn, memo, inline=False, kind=kind) for fn in (_torque, _bisect)}
+            over = {name: calls.get(g[name]) or inline_clone(g[name], memo, kind=kind)
+                    for name in _code_names(_continuous_core.__code__) if _is_dispatcher(g.get(name))}
+            core = kind_copy(_continuous_core, kind, over, _nrt=False)
+            over = {name: inline_clone(g[name], memo, kind=kind)
+                    for name in _code_names(_fill_rows.__code__) if _is_dispatcher(g.get(name))}
+            fill = kind_copy(_fill_rows, kind, over, _nrt=False)
+            e = kind_copy(_run_continuous, kind, {"_core": core, "_fill": fill})
+            _ENTRIES[kind] = e
+    return e
+
+
+def run_continuous(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol):
+    """Continuous-time closed loop; same outputs and statuses as ``run_sampled``.
+
+    Runs the loop compiled for the controller kind packed in ``C`` (:func:`_entry`).
+    """
+    return _entry(int(C[K_KIND]))(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_events, fail, bps, rtol,
+                                  atol)

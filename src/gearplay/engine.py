@@ -77,11 +77,12 @@ from __future__ import annotations
 
 import math
 import os
+import threading
 import types as _pytypes
 
 import numpy as np
 
-from ._jit import JIT, _bool, _i64, njit, prune_stale_caches
+from ._jit import JIT, TAG, _bool, _i64, njit, prune_stale_caches
 from .control.kernels import law, post_sample, supervise
 from .plant import (
     CONTACT_PAPER,
@@ -105,7 +106,7 @@ from .plant import (
     load_torque,
     state_at,
 )
-from .control.paper_smc import K_LIMIT
+from .control.paper_smc import K_KIND, K_LIMIT
 from .reference import R_TMEMO, SINE, set_sine_memo
 from .trig import sincos
 
@@ -143,7 +144,7 @@ def _is_dispatcher(obj) -> bool:
     return isinstance(obj, Dispatcher)
 
 
-def inline_clone(fn, _memo=None, inline=True):
+def inline_clone(fn, _memo=None, inline=True, kind=None):
     """A private copy of the numba function ``fn`` compiled for inlining without reference counting.
 
     The copy is compiled with ``forceinline=True`` (LLVM ``alwaysinline``)
@@ -160,6 +161,12 @@ def inline_clone(fn, _memo=None, inline=True):
     without reference counting, with its callees inlined into it -- for a
     kernel called from many places of a loop that runs it rarely enough: one
     copy of its code instead of one per call site (compile time).
+
+    ``kind``: a controller kind (:data:`gearplay.control.kernels.KIND_CODE`);
+    every copied function with a global ``FIXED_KIND`` gets it set to
+    ``kind``, so the kernels' dispatch compiles that controller only. The
+    memo must then be one per kind (a copy of a caller depends on the kind
+    of everything below it).
     """
     if not _is_dispatcher(fn):
         return fn
@@ -171,15 +178,40 @@ def inline_clone(fn, _memo=None, inline=True):
 
     py = fn.py_func
     g = dict(py.__globals__)
+    if kind is not None and "FIXED_KIND" in g:
+        g["FIXED_KIND"] = kind
     for name in _code_names(py.__code__):
         if _is_dispatcher(g.get(name)):
-            g[name] = inline_clone(g[name], memo)
+            g[name] = inline_clone(g[name], memo, kind=kind)
     f2 = _pytypes.FunctionType(py.__code__, g, py.__name__, py.__defaults__, py.__closure__)
     f2.__qualname__ = py.__qualname__
     f2.__doc__ = py.__doc__
     out = numba.njit(forceinline=inline, _nrt=False, nogil=True)(f2)
     memo[key] = out
     return out
+
+
+def kind_copy(fn, kind, overrides, **flags):
+    """A cached copy of the module-level function ``fn`` for controller ``kind``.
+
+    ``fn``: the plain Python function (or a dispatcher: its ``py_func``);
+    ``overrides``: globals replaced in the copy (the kind-fixed kernels and
+    the kind copies of the functions it calls). Compiled by
+    :func:`gearplay._jit.njit` with ``flags`` (cached), under the name
+    ``<name>_k<kind>``: one cache entry per kind. Without numba returns ``fn``.
+    """
+    py = getattr(fn, "py_func", fn)
+    if not JIT:
+        return py
+    g = dict(py.__globals__)
+    g.update(overrides)
+    f2 = _pytypes.FunctionType(py.__code__, g, py.__name__, py.__defaults__, py.__closure__)
+    name = py.__qualname__
+    if TAG and name.endswith("_" + TAG):
+        name = name[: -len(TAG) - 1]
+    f2.__qualname__ = f"{name}_k{kind}"
+    f2.__doc__ = py.__doc__
+    return njit(**flags)(f2)
 
 
 # ----------------------------------------------------------------------------
@@ -803,12 +835,8 @@ _sampled_core = njit(**_CORE_FLAGS)(_sampled_core)
 
 
 @njit
-def run_sampled(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail):
-    """Sampled-data closed loop, torque held over each sample of length h [s].
-
-    Writes OUT rows at multiples of out_dt and events into EV. Returns
-    (status, n_out, n_events). On failure ``fail`` holds (t, x).
-    """
+def _run_sampled(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail):
+    """:func:`run_sampled` once compiled (for every controller kind, or one: :func:`_entries`)."""
     x = x0.copy()
     buf = np.empty(4)
     exact = x0.shape[0] < 0  # False, as a run-time value: one compiled core for both entry points
@@ -818,14 +846,59 @@ def run_sampled(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_ev
 
 
 @njit
-def _run_sampled_exact(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail):
-    """:func:`run_sampled` with every sample on the exact path (the check of the fast path)."""
+def _run_sampled_exact_c(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail):
+    """:func:`_run_sampled` with every sample on the exact path."""
     x = x0.copy()
     buf = np.empty(4)
-    exact = x0.shape[0] >= 0  # True, as a run-time value (see run_sampled)
+    exact = x0.shape[0] >= 0  # True, as a run-time value (see _run_sampled)
     res = _sampled_core(P, D, R, RT, RV, C, CS, x, buf, rotation_table(R[2], h), duration, h, out_dt, OUT, EV, max_events, fail, exact)
     R[R_TMEMO] = np.nan  # leave R as packed
     return res
+
+
+_ENTRIES: dict = {}
+_ENTRIES_LOCK = threading.Lock()
+
+
+def _entries(kind: int):
+    """(run, run_exact): the compiled sampled loop for controller ``kind`` (built once, thread-safe).
+
+    Each kind gets its own copies of the loop, of the exact path and of the
+    two entry points, with kind-fixed kernels (:func:`inline_clone` with
+    ``kind``, :func:`kind_copy`): a loop contains only the controller it
+    runs. With ``GEARPLAY_ENGINE_PLAIN`` or without numba: the one loop that
+    dispatches on ``C`` at run time.
+    """
+    if _PLAIN or not JIT:
+        return _run_sampled, _run_sampled_exact_c
+    with _ENTRIES_LOCK:
+        e = _ENTRIES.get(kind)
+        if e is None:
+            memo: dict = {}
+            ks = {"_k_supervise": inline_clone(supervise, memo, kind=kind),
+                  "_k_law": inline_clone(law, memo, kind=kind),
+                  "_k_post_sample": inline_clone(post_sample, memo, kind=kind)}
+            general = kind_copy(_sample_general, kind, ks)
+            core = kind_copy(_sampled_core, kind, {**ks, "_sample_general": general}, **_CORE_FLAGS)
+            e = (kind_copy(_run_sampled, kind, {"_sampled_core": core}),
+                 kind_copy(_run_sampled_exact_c, kind, {"_sampled_core": core}))
+            _ENTRIES[kind] = e
+    return e
+
+
+def run_sampled(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail):
+    """Sampled-data closed loop, torque held over each sample of length h [s].
+
+    Writes OUT rows at multiples of out_dt and events into EV. Returns
+    (status, n_out, n_events). On failure ``fail`` holds (t, x). Runs the
+    loop compiled for the controller kind packed in ``C`` (:func:`_entries`).
+    """
+    return _entries(int(C[K_KIND]))[0](P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail)
+
+
+def _run_sampled_exact(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail):
+    """:func:`run_sampled` with every sample on the exact path (the check of the fast path)."""
+    return _entries(int(C[K_KIND]))[1](P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail)
 
 
 if JIT:

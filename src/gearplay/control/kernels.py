@@ -12,6 +12,15 @@ Every built-in controller is three pure kernels:
 
 Kinds: 0 paper-smc (:mod:`.paper_smc`), 1 hybrid-smc (:mod:`.hybrid_smc`),
 2 pid (:mod:`.pid`), 3 none (zero torque).
+
+Kind-fixed copies. The compiled loops call copies of these three functions
+whose global ``FIXED_KIND`` is one kind (``gearplay.engine.inline_clone(...,
+kind=k)``). The tests ``FIXED_KIND == KIND_x`` then compare two compile-time
+constants, numba's dead-branch pruning removes the other kinds' branches
+before typing, and a loop compiled for the paper controller contains (and
+compiles) no other controller: about 7 s less first compile per engine.
+With ``FIXED_KIND = -1`` (these module-level functions) the kind is read
+from ``C`` at run time.
 """
 
 from __future__ import annotations
@@ -24,38 +33,36 @@ from .pid import pack_pid, pid_law, pid_post_sample, pid_supervise
 KIND_PAPER, KIND_HYBRID, KIND_PID, KIND_NONE = 0, 1, 2, 3
 KIND_CODE = {"paper-smc": KIND_PAPER, "hybrid-smc": KIND_HYBRID, "pid": KIND_PID, "none": KIND_NONE}
 CS_SIZE = 32
+FIXED_KIND = -1  # the kind of a kind-fixed copy (see the module docstring); -1: C[K_KIND] at run time
 
 
 @njit
 def supervise(C, CS, t, x):
-    kind = int(C[K_KIND])
-    if kind == KIND_PAPER:
+    if FIXED_KIND == KIND_PAPER or (FIXED_KIND < 0 and int(C[K_KIND]) == KIND_PAPER):
         return paper_supervise(C, t, x)
-    if kind == KIND_HYBRID:
+    if FIXED_KIND == KIND_HYBRID or (FIXED_KIND < 0 and int(C[K_KIND]) == KIND_HYBRID):
         return hybrid_supervise(C, CS, t, x)
-    if kind == KIND_PID:
+    if FIXED_KIND == KIND_PID or (FIXED_KIND < 0 and int(C[K_KIND]) == KIND_PID):
         return pid_supervise(C, CS, t, x)
     return CM
 
 
 @njit
 def law(C, CS, t, x, cmode, R, RT, RV):
-    kind = int(C[K_KIND])
-    if kind == KIND_PAPER:
+    if FIXED_KIND == KIND_PAPER or (FIXED_KIND < 0 and int(C[K_KIND]) == KIND_PAPER):
         return paper_law(C, t, x, cmode, R, RT, RV)
-    if kind == KIND_HYBRID:
+    if FIXED_KIND == KIND_HYBRID or (FIXED_KIND < 0 and int(C[K_KIND]) == KIND_HYBRID):
         return hybrid_law(C, CS, t, x, cmode, R, RT, RV)
-    if kind == KIND_PID:
+    if FIXED_KIND == KIND_PID or (FIXED_KIND < 0 and int(C[K_KIND]) == KIND_PID):
         return pid_law(C, CS, t, x, cmode, R, RT, RV)
     return 0.0, 0.0, 0.0, 0.0
 
 
 @njit
 def post_sample(C, CS, t, x, u, cmode):
-    kind = int(C[K_KIND])
-    if kind == KIND_HYBRID:
+    if FIXED_KIND == KIND_HYBRID or (FIXED_KIND < 0 and int(C[K_KIND]) == KIND_HYBRID):
         hybrid_post_sample(C, CS, t, x, u, cmode)
-    elif kind == KIND_PID:
+    elif FIXED_KIND == KIND_PID or (FIXED_KIND < 0 and int(C[K_KIND]) == KIND_PID):
         pid_post_sample(C, CS, t, x, u, cmode)
 
 
