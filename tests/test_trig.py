@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from gearplay.engine import REF_TABLE, rotation_table
-from gearplay.trig import sincos
+from gearplay.trig import sincos, sincos_kernel
 
 
 @pytest.mark.parametrize("lim", [1.0, 10.0, 1e3, 8e5])
@@ -22,6 +22,16 @@ def test_sincos_matches_libm(lim):
         worst = max(worst, abs(s - math.sin(x)), abs(c - math.cos(x)))
     # fdlibm kernels (< 1 ulp each) plus libm's own < 1 ulp: at most 2 ulp of 1
     assert worst <= 2.3e-16
+
+
+def test_sincos_kernel_on_its_interval():
+    """The polynomial kernel alone: within 2 ulp of libm for |r| <= pi/4, relative down to r -> 0."""
+    rng = np.random.default_rng(7)
+    rs = np.concatenate([rng.uniform(-math.pi / 4, math.pi / 4, 4000), rng.uniform(-1e-3, 1e-3, 1000), [0.0, 1e-300]])
+    for r in rs:
+        s, c = sincos_kernel(float(r))
+        assert abs(s - math.sin(r)) <= 2.3e-16 * abs(math.sin(r))
+        assert abs(c - math.cos(r)) <= 2.3e-16
 
 
 def test_sincos_quadrants_and_identity():

@@ -51,7 +51,7 @@ from .engine import (
     rotation_table,
 )
 from .reference import R_TMEMO, SINE, set_sine_memo
-from .trig import sincos
+from .trig import sincos, sincos_kernel
 from .plant import FREE, P_BETA, P_BL, P_BM, P_JL, P_JM, P_N, contact_gear_torque, load_torque
 
 N_PROBE = 6
@@ -92,10 +92,9 @@ def _torque(C, CS, t, x, cmode, R, RT, RV):
 
 
 @njit
-def _rhs(P, D, C, CS, R, RT, RV, t, x, mode, cmode, out):
-    """dx/dt of the closed loop in plant mode ``mode`` with frozen ``cmode``."""
+def _rhs(P, D, C, CS, R, RT, RV, t, x, mode, cmode, out, TL):
+    """dx/dt of the closed loop in plant mode ``mode`` with frozen ``cmode`` and load torque TL(t) [N m]."""
     u, _, _, _ = _torque(C, CS, t, x, cmode, R, RT, RV)
-    TL, _ = load_torque(D, t)
     N = P[P_N]
     out[0] = x[1]
     if mode == FREE:
@@ -109,6 +108,36 @@ def _rhs(P, D, C, CS, R, RT, RV, t, x, mode, cmode, out):
         out[1] = wd
         out[2] = x[1] / N
         out[3] = wd / N
+
+
+@njit
+def _stage_sines(R, D, t, ts, ref_sine, sr0, cr0, sl0, cl0):
+    """T_L(ts) [N m] from sin/cos at t rotated by ts - t; hands a sine reference its sin/cos(ts) too.
+
+    ``(sr0, cr0)``, ``(sl0, cl0)``: sin/cos(W t + phase) of the reference
+    (``ref_sine``) and of the load torque at the step's start t. A stage at
+    ts = t + c h needs them at ts: one rotation by W (ts - t), its sin/cos
+    from the polynomial kernel (:func:`gearplay.trig.sincos_kernel`, no
+    argument reduction) while |W (ts - t)| <= pi/4, else directly. The
+    same values to the rounding of the argument, two sincos fewer per stage.
+    """
+    if ref_sine:
+        d = R[2] * (ts - t)
+        if abs(d) <= 0.78:
+            sd, cd = sincos_kernel(d)
+            sr = sr0 * cd + cr0 * sd
+            cr = cr0 * cd - sr0 * sd
+        else:
+            sr, cr = sincos(R[2] * ts + R[3])
+        set_sine_memo(R, ts, sr, cr)
+    if D[1] == 0.0:
+        return D[0]
+    d = D[2] * (ts - t)
+    if abs(d) <= 0.78:
+        sd, cd = sincos_kernel(d)
+        return D[0] + D[1] * (sl0 * cd + cl0 * sd)
+    sl, _ = sincos(D[2] * ts + D[3])
+    return D[0] + D[1] * sl
 
 
 @njit
@@ -202,6 +231,13 @@ def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_e
     nb = bps.shape[0]
     steps = 0
     need_k1 = True
+    # sin/cos of the reference and of the load torque at the step's start (rotated to the stages)
+    ref_sine = R[0] == SINE and R[2] != 0.0
+    t_anc = math.nan
+    sr0 = 0.0
+    cr0 = 1.0
+    sl0 = 0.0
+    cl0 = 1.0
     while True:
         # outputs due now
         while j < n_out and j * out_dt <= t + 1e-12 * (1.0 + t):
@@ -233,8 +269,15 @@ def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_e
         t_eval_max = t + h
         if hit_lim:
             t_eval_max = t_lim - 1e-13 * (1.0 + t_lim)
+        if t != t_anc:
+            t_anc = t
+            if ref_sine:
+                sr0, cr0 = sincos(R[2] * t + R[3])
+            if D[1] != 0.0:
+                sl0, cl0 = sincos(D[2] * t + D[3])
         if need_k1:
-            _rhs(P, D, C, CS, R, RT, RV, t, x, mode, cmode, k1)
+            TLs = _stage_sines(R, D, t, t, ref_sine, sr0, cr0, sl0, cl0)
+            _rhs(P, D, C, CS, R, RT, RV, t, x, mode, cmode, k1, TLs)
             need_k1 = False
         # stages 2..7 (the 7th at the 5th-order solution y1): one call site of the right-hand side,
         # so the law is compiled into the loop once
@@ -245,7 +288,9 @@ def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_e
                 for jj in range(st):
                     acc += _DP_A[7 * st + jj] * K[jj, i]
                 dst[i] = x[i] + h * acc
-            _rhs(P, D, C, CS, R, RT, RV, min(t + _DP_C[st] * h, t_eval_max), dst, mode, cmode, K[st])
+            ts = min(t + _DP_C[st] * h, t_eval_max)
+            TLs = _stage_sines(R, D, t, ts, ref_sine, sr0, cr0, sl0, cl0)
+            _rhs(P, D, C, CS, R, RT, RV, ts, dst, mode, cmode, K[st], TLs)
         err = 0.0
         for i in range(4):
             ei = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])

@@ -50,12 +50,13 @@ _C6 = -1.13596475577881948265e-11
 
 
 @njit
-def sincos(x):
-    """(sin x, cos x) for a float x [rad]; see the module docstring for the error."""
-    if not abs(x) <= _REDUCE_MAX:  # also NaN / inf
-        return math.sin(x), math.cos(x)
-    k = math.floor(x * _TWO_OVER_PI + 0.5)
-    r = ((x - k * _PIO2_1) - k * _PIO2_2) - k * _PIO2_3
+def sincos_kernel(r):
+    """(sin r, cos r) for |r| <= pi/4 [rad]: fdlibm's polynomials without argument reduction.
+
+    Within 1 ulp of the correctly rounded values on that interval; for the
+    rotation of a sine by a small angle (the Runge-Kutta stages of
+    :mod:`gearplay.continuous`). Outside it the error grows: callers check.
+    """
     z = r * r
     sp = _S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))
     s = r + r * z * (_S1 + z * sp)
@@ -63,6 +64,17 @@ def sincos(x):
     hz = 0.5 * z
     w = 1.0 - hz
     c = w + (((1.0 - w) - hz) + z * cp)
+    return s, c
+
+
+@njit
+def sincos(x):
+    """(sin x, cos x) for a float x [rad]; see the module docstring for the error."""
+    if not abs(x) <= _REDUCE_MAX:  # also NaN / inf
+        return math.sin(x), math.cos(x)
+    k = math.floor(x * _TWO_OVER_PI + 0.5)
+    r = ((x - k * _PIO2_1) - k * _PIO2_2) - k * _PIO2_3
+    s, c = sincos_kernel(r)
     q = int(k) & 3
     if q == 0:
         return s, c
