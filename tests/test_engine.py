@@ -417,3 +417,37 @@ def test_sampled_converges_to_continuous_with_impact(contact):
             assert np.abs(r.theta_l - cont.theta_l).max() < 1e-6
     assert scaled[0] != 0.0
     np.testing.assert_allclose(scaled, scaled[0], rtol=0.05)
+
+
+@pytest.mark.parametrize("rate, orate, test", [(10000.0, 1000.0, "1"), (10000.0, 333.0, "2"), (0.0, 1000.0, "1"),
+                                               (0.0, 250.0, "2")])
+def test_engines_write_every_output_cell(rate, orate, test):
+    """simulate() hands the engines np.empty output: every cell of rows < n must be written.
+
+    The buffer is prefilled with NaN here; output times off the sample grid (333 Hz at
+    10 kHz) and Test 2's level steps take the exact paths. Guards the np.empty in simulate().
+    """
+    from gearplay.continuous import run_continuous
+    from gearplay.engine import EV_COLS, OUT_COLS, run_sampled
+    from gearplay.paper import scenario as paper_scenario
+    from gearplay.simulate import _breakpoints, _packed
+
+    sc = paper_scenario(f"test{test}", "paper-literal", duration=14.0 if test == "1" else 16.0)  # a reversal / a level step
+    sc = dataclasses.replace(sc, controller=dataclasses.replace(sc.controller, sample_rate=rate),
+                             simulation=dataclasses.replace(sc.simulation, output_rate=orate))
+    P, D, R, RT, RV, C, CS, x0 = _packed(sc)
+    sim = sc.simulation
+    n_out = int(np.floor(sim.duration * orate + 1e-9)) + 1
+    OUT = np.full((n_out, OUT_COLS), np.nan)
+    EV = np.zeros((sim.max_events + 1, EV_COLS))
+    fail = np.zeros(5)
+    if rate > 0:
+        status, n, n_ev = run_sampled(P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / rate, 1.0 / orate, OUT, EV,
+                                      sim.max_events, fail)
+    else:
+        status, n, n_ev = run_continuous(P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / orate, OUT, EV,
+                                         sim.max_events, fail, _breakpoints(sc), sim.rtol, sim.atol)
+    assert status == 0 and n == n_out and n_ev > 0
+    assert np.isfinite(OUT[:n]).all(), np.argwhere(~np.isfinite(OUT[:n]))[:5]
+    ref = simulate(sc)
+    np.testing.assert_array_equal(OUT[:n], ref.data)

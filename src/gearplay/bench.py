@@ -95,7 +95,7 @@ def _engine_run(sc, exact: bool):
     sim = sc.simulation
     P, D, R, RT, RV, C, CS, x0 = _packed(sc)
     n_out = int(np.floor(sim.duration * sim.output_rate + 1e-9)) + 1
-    OUT = np.zeros((n_out, engine.OUT_COLS))
+    OUT = np.empty((n_out, engine.OUT_COLS))  # as in simulate()
     EV = np.zeros((min(sim.max_events + 1, 1 << 20), engine.EV_COLS))
     fail = np.zeros(5)
     fn = engine._run_sampled_exact if exact else engine.run_sampled

@@ -64,7 +64,9 @@ def simulate(scenario: Scenario, *, engine: str | None = None) -> Result:
     P, D, R, RT, RV, C, CS, x0 = _packed(scenario)
     out_dt = 1.0 / sim.output_rate
     n_out = int(np.floor(sim.duration * sim.output_rate + 1e-9)) + 1
-    OUT = np.zeros((n_out, OUT_COLS))
+    # every row < n is written in full by the engines (tests/test_engine.py::test_engines_write_every_output_cell):
+    # np.empty spares the memset of calloc'ed memory (~1 ms per 9.6 MB, the 100 s run at 1 kHz)
+    OUT = np.empty((n_out, OUT_COLS))
     EV = np.zeros((min(sim.max_events + 1, 1 << 20), EV_COLS))
     fail = np.zeros(5)
     rate = scenario.controller.sample_rate
