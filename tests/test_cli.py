@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import os
 import shutil
 import subprocess
@@ -373,3 +374,27 @@ def test_missing_module_is_reported(capsys):
     assert run(None) == 2
     cap = capsys.readouterr()
     assert cap.err == "gearplay: 'no_such_module_xyz' is not available in this build\n"
+
+
+@pytest.mark.parametrize("argv, field", [
+    (["compile", "--engines", "fast"], "--engines: unknown 'fast'"),
+    (["compile", "--controllers", "paper-smc,lqr"], "--controllers: unknown 'lqr'"),
+    (["compile", "--controllers", ","], "--controllers: empty list"),
+    (["compile", "--workers", "0"], "--workers: must be a positive integer"),
+])
+def test_compile_rejects_bad_lists(capsys, argv, field):
+    assert main(argv) == 2
+    assert field in _one_error_line(capsys)
+
+
+def test_compile_warms_the_cache_and_skips_impossible_pairs(capsys):
+    """Runs the real entry points in subprocesses; a sampled-only design on the continuous engine is skipped."""
+    assert main(["compile", "--engines", "all", "--controllers", "none,pid", "--workers", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "4 loop(s), 2 at a time" in out
+    assert re.search(r"sampled\s+none\s+\d+\.\d s", out) and re.search(r"continuous\s+none\s+\d+\.\d s", out)
+    assert re.search(r"sampled\s+pid\s+\d+\.\d s", out)
+    assert re.search(r"continuous\s+pid\s+skipped: controller\.sample_rate: pid is a sampled-data design", out)
+    from gearplay.precompile import plan  # "all" expands in the documented order
+
+    assert plan("all", "none") == [("sampled", "none"), ("continuous", "none")]

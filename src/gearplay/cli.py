@@ -9,6 +9,7 @@ Subcommands::
     gearplay compare SCENARIO --controllers a,b,c [--set k=v ...] --out DIR
     gearplay bench [--quick] [--out FILE]
     gearplay study SCENARIO [--draws N] [--workers W] [--seed S] --out DIR
+    gearplay compile [--engines E,..|all] [--controllers K,..|all] [--workers W]
 
 Bad input (an invalid scenario or ``--set``, a failed simulation, an unusable
 ``--out``) is reported as one line ``gearplay: <message>`` on stderr with exit
@@ -322,6 +323,13 @@ def build_parser() -> argparse.ArgumentParser:
     set_opt(sp)
     sp.add_argument("--out", required=True, metavar="DIR")
     sp.set_defaults(func=_delegate("study"))
+
+    sp = sub.add_parser("compile", help="compile the engines ahead of their first run (numba cache)")
+    sp.add_argument("--engines", default="all", metavar="E,..", help="sampled, continuous or all (default)")
+    sp.add_argument("--controllers", default="paper-smc,hybrid-smc", metavar="K,..",
+                    help="controller kinds or all (default: paper-smc,hybrid-smc)")
+    sp.add_argument("--workers", type=int, default=None, metavar="W", help="parallel compiles (default: cores)")
+    sp.set_defaults(func=_delegate("precompile"))
     return p
 
 
