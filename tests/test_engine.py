@@ -422,7 +422,7 @@ def test_sampled_converges_to_continuous_with_impact(contact):
 @pytest.mark.parametrize("rate, orate, test", [(10000.0, 1000.0, "1"), (10000.0, 333.0, "2"), (0.0, 1000.0, "1"),
                                                (0.0, 250.0, "2")])
 def test_engines_write_every_output_cell(rate, orate, test):
-    """simulate() hands the engines np.empty output: every cell of rows < n must be written.
+    """simulate() hands the engines np.empty buffers: every cell of rows < n (events < n_ev) must be written.
 
     The buffer is prefilled with NaN here; output times off the sample grid (333 Hz at
     10 kHz) and Test 2's level steps take the exact paths. Guards the np.empty in simulate().
@@ -439,7 +439,7 @@ def test_engines_write_every_output_cell(rate, orate, test):
     sim = sc.simulation
     n_out = int(np.floor(sim.duration * orate + 1e-9)) + 1
     OUT = np.full((n_out, OUT_COLS), np.nan)
-    EV = np.zeros((sim.max_events + 1, EV_COLS))
+    EV = np.full((sim.max_events + 1, EV_COLS), np.nan)
     fail = np.zeros(5)
     if rate > 0:
         status, n, n_ev = run_sampled(P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / rate, 1.0 / orate, OUT, EV,
@@ -449,5 +449,8 @@ def test_engines_write_every_output_cell(rate, orate, test):
                                          sim.max_events, fail, _breakpoints(sc), sim.rtol, sim.atol)
     assert status == 0 and n == n_out and n_ev > 0
     assert np.isfinite(OUT[:n]).all(), np.argwhere(~np.isfinite(OUT[:n]))[:5]
+    assert np.isfinite(EV[:n_ev]).all() and np.isnan(EV[n_ev]).all()
     ref = simulate(sc)
     np.testing.assert_array_equal(OUT[:n], ref.data)
+    np.testing.assert_array_equal(EV[:n_ev], ref.events_raw)
+    assert ref.events_raw.base is None or ref.events_raw.base.shape[0] == n_ev  # not a view of the buffer

@@ -64,10 +64,12 @@ def simulate(scenario: Scenario, *, engine: str | None = None) -> Result:
     P, D, R, RT, RV, C, CS, x0 = _packed(scenario)
     out_dt = 1.0 / sim.output_rate
     n_out = int(np.floor(sim.duration * sim.output_rate + 1e-9)) + 1
-    # every row < n is written in full by the engines (tests/test_engine.py::test_engines_write_every_output_cell):
-    # np.empty spares the memset of calloc'ed memory (~1 ms per 9.6 MB, the 100 s run at 1 kHz)
+    # every row < n of OUT and < n_ev of EV is written in full by the engines
+    # (tests/test_engine.py::test_engines_write_every_output_cell): np.empty spares the memset of
+    # calloc'ed memory that the allocator reuses (~1.5 ms per 9.6 MB: the output of a 100 s run at
+    # 1 kHz, and the event buffer of the default 200,000-event budget, in every run)
     OUT = np.empty((n_out, OUT_COLS))
-    EV = np.zeros((min(sim.max_events + 1, 1 << 20), EV_COLS))
+    EV = np.empty((min(sim.max_events + 1, 1 << 20), EV_COLS))
     fail = np.zeros(5)
     rate = scenario.controller.sample_rate
     if rate > 0:
@@ -81,7 +83,8 @@ def simulate(scenario: Scenario, *, engine: str | None = None) -> Result:
         )
     if status != 0:
         raise SimulationError.from_status(status, fail, sim.max_events)
-    return Result.from_arrays(scenario, OUT[:n], EV[: min(n_ev, EV.shape[0])])
+    # the events copied out: a view would keep the whole event buffer alive with the result
+    return Result.from_arrays(scenario, OUT[:n], EV[: min(n_ev, EV.shape[0])].copy())
 
 
 def _breakpoints(sc: Scenario) -> np.ndarray:
