@@ -312,40 +312,44 @@ def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_e
             r4[i] = r2[i] - h * k7[i] - r3[i]
             r5[i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i])
         # --- events inside the step: earliest plant event or supervisor switch
+        # the plant's (up to two) event functions at the start of the step, then the event
+        # functions and the supervisor at the same N_PROBE points of the dense output: the
+        # earliest plant crossing (event function 0 first at a tie), the supervisor up to and
+        # including it; one dense evaluation per point serves both
         th_hi = -1.0
         ev_kind = _i64(-1)
         ev_sig = _i64(0)
-        for jf in range(2):
-            kind, sig = _event_fn(jf, mode, exitk)
-            if kind < 0:
-                continue
-            g0 = _g_state(kind, sig, P, D, C, CS, R, RT, RV, t, x, mode, cmode)
-            if g0 > 0.0:
-                th_hi = 0.0
-                ev_kind = kind
-                ev_sig = sig
-                break
-            for ip in range(1, N_PROBE + 1):
-                th = ip / N_PROBE
-                if th_hi >= 0.0 and th >= th_hi:
-                    break
-                _dense(r1, r2, r3, r4, r5, th, yt)
-                _project(P, yt, mode)
-                if _g_state(kind, sig, P, D, C, CS, R, RT, RV, min(t + th * h, t_eval_max), yt, mode, cmode) > 0.0:
-                    th_hi = th
-                    ev_kind = kind
-                    ev_sig = sig
-                    break
+        kind0, sig0 = _event_fn(0, mode, exitk)
+        kind1, sig1 = _event_fn(1, mode, exitk)
+        if kind0 >= 0 and _g_state(kind0, sig0, P, D, C, CS, R, RT, RV, t, x, mode, cmode) > 0.0:
+            th_hi = 0.0
+            ev_kind = kind0
+            ev_sig = sig0
+        elif kind1 >= 0 and _g_state(kind1, sig1, P, D, C, CS, R, RT, RV, t, x, mode, cmode) > 0.0:
+            th_hi = 0.0
+            ev_kind = kind1
+            ev_sig = sig1
         sup_hi = -1.0
         for ip in range(1, N_PROBE + 1):
             th = ip / N_PROBE
-            if th_hi >= 0.0 and th > th_hi:
+            plant = th_hi < 0.0  # plant events: every point up to the first crossing
+            sup = sup_hi < 0.0 and (th_hi < 0.0 or th <= th_hi)  # supervisor: up to the plant event
+            if not (plant or sup):
                 break
             _dense(r1, r2, r3, r4, r5, th, yt)
             _project(P, yt, mode)
-            if supervise(C, CS, min(t + th * h, t_eval_max), yt) != cmode:
+            tp = min(t + th * h, t_eval_max)
+            if plant:
+                if kind0 >= 0 and _g_state(kind0, sig0, P, D, C, CS, R, RT, RV, tp, yt, mode, cmode) > 0.0:
+                    th_hi = th
+                    ev_kind = kind0
+                    ev_sig = sig0
+                elif kind1 >= 0 and _g_state(kind1, sig1, P, D, C, CS, R, RT, RV, tp, yt, mode, cmode) > 0.0:
+                    th_hi = th
+                    ev_kind = kind1
+                    ev_sig = sig1
+            if sup and supervise(C, CS, tp, yt) != cmode:
                 sup_hi = th
-                break
         if mode == FREE:
             # supervisors decide on the gap: also probe its extrema inside the step (a brief visit
             # of a band near a flank between two probes would otherwise be missed)
