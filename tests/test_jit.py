@@ -29,13 +29,12 @@ def test_tag_follows_the_sources(tmp_path, monkeypatch):
 
 @pytest.mark.skipif(not _jit.JIT, reason="numba disabled")
 def test_cached_functions_are_named_with_the_tag():
-    from gearplay.continuous import _entry
+    from gearplay import continuous, engine
     from gearplay.control.kernels import law
-    from gearplay.engine import _entries
 
     assert law.py_func.__qualname__.endswith("_" + _jit.TAG)
     # the per-kind copies of the loops: one cache entry per controller kind
-    for fn in (*_entries(2), _entry(2)):
+    for fn in (engine._entry(2), continuous._entry(2)):
         assert fn.py_func.__qualname__.endswith("_k2_" + _jit.TAG), fn.py_func.__qualname__
 
 

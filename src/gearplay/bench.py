@@ -87,23 +87,10 @@ def _timed(fn, repeats: int = 1):
 
 
 def _engine_run(sc, exact: bool):
-    """Our sampled engine, fast path (``run_sampled``) or exact path only, packed as simulate() does."""
-    from . import engine
-    from .result import Result, SimulationError
-    from .simulate import _packed
+    """Our sampled engine, fast path (``run_sampled``) or exact path only, as simulate() runs it."""
+    from .simulate import _run_compiled
 
-    sim = sc.simulation
-    P, D, R, RT, RV, C, CS, x0 = _packed(sc)
-    n_out = int(np.floor(sim.duration * sim.output_rate + 1e-9)) + 1
-    OUT = np.empty((n_out, engine.OUT_COLS))  # as in simulate()
-    EV = np.empty((min(sim.max_events + 1, 1 << 20), engine.EV_COLS))
-    fail = np.zeros(5)
-    fn = engine._run_sampled_exact if exact else engine.run_sampled
-    status, n, n_ev = fn(P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / sc.controller.sample_rate,
-                         1.0 / sim.output_rate, OUT, EV, sim.max_events, fail)
-    if status != 0:
-        raise SimulationError.from_status(status, fail, sim.max_events)
-    return Result.from_arrays(sc, OUT[:n], EV[: min(n_ev, EV.shape[0])].copy())
+    return _run_compiled(sc, exact=exact)
 
 
 @contextlib.contextmanager

@@ -22,14 +22,13 @@ The event resets are those of :mod:`gearplay.engine` (shared code).
 from __future__ import annotations
 
 import math
-import threading
 
 import numpy as np
 
 from ._jit import _i64, njit
 from .control.kernels import law, supervise
 from .control.paper_smc import K_KIND
-from .engine import _PLAIN, _code_names, _is_dispatcher, inline_clone, kind_copy
+from .engine import _PLAIN, inline_clone, kernel_clones, kind_copy, per_kind
 from ._jit import JIT
 from .engine import (
     G_CLOSE,
@@ -111,6 +110,16 @@ def _rhs(P, D, C, CS, R, RT, RV, t, x, mode, cmode, out, TL):
 
 
 @njit
+def _rotated(s0, c0, W, phase, t, ts):
+    """sin/cos(W ts + phase) from (s0, c0) = sin/cos(W t + phase); see :func:`_stage_sines`."""
+    d = W * (ts - t)
+    if abs(d) <= 0.78:
+        sd, cd = sincos_kernel(d)
+        return s0 * cd + c0 * sd, c0 * cd - s0 * sd
+    return sincos(W * ts + phase)
+
+
+@njit
 def _stage_sines(R, D, t, ts, ref_sine, sr0, cr0, sl0, cl0):
     """T_L(ts) [N m] from sin/cos at t rotated by ts - t; hands a sine reference its sin/cos(ts) too.
 
@@ -122,21 +131,11 @@ def _stage_sines(R, D, t, ts, ref_sine, sr0, cr0, sl0, cl0):
     same values to the rounding of the argument, two sincos fewer per stage.
     """
     if ref_sine:
-        d = R[2] * (ts - t)
-        if abs(d) <= 0.78:
-            sd, cd = sincos_kernel(d)
-            sr = sr0 * cd + cr0 * sd
-            cr = cr0 * cd - sr0 * sd
-        else:
-            sr, cr = sincos(R[2] * ts + R[3])
+        sr, cr = _rotated(sr0, cr0, R[2], R[3], t, ts)
         set_sine_memo(R, ts, sr, cr)
     if D[1] == 0.0:
         return D[0]
-    d = D[2] * (ts - t)
-    if abs(d) <= 0.78:
-        sd, cd = sincos_kernel(d)
-        return D[0] + D[1] * (sl0 * cd + cl0 * sd)
-    sl, _ = sincos(D[2] * ts + D[3])
+    sl, _ = _rotated(sl0, cl0, D[2], D[3], t, ts)
     return D[0] + D[1] * sl
 
 
@@ -166,6 +165,16 @@ def _g_state(kind, sigma, P, D, C, CS, R, RT, RV, t, x, mode, cmode):
         return -sigma * x[1] - TOL_SPEED
     u, _, _, _ = _torque(C, CS, t, x, cmode, R, RT, RV)
     return -sigma * contact_gear_torque(P, D, t, x, u) - TOL_TORQUE * (1.0 + abs(u))
+
+
+@njit
+def _plant_crossing(kind0, sig0, kind1, sig1, P, D, C, CS, R, RT, RV, t, x, mode, cmode):
+    """(kind, sigma) of the first of the watched event functions that is > 0 at (t, x), else (-1, 0)."""
+    if kind0 >= 0 and _g_state(kind0, sig0, P, D, C, CS, R, RT, RV, t, x, mode, cmode) > 0.0:
+        return kind0, sig0
+    if kind1 >= 0 and _g_state(kind1, sig1, P, D, C, CS, R, RT, RV, t, x, mode, cmode) > 0.0:
+        return kind1, sig1
+    return _i64(-1), _i64(0)
 
 
 @njit
@@ -317,18 +326,11 @@ def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_e
         # earliest plant crossing (event function 0 first at a tie), the supervisor up to and
         # including it; one dense evaluation per point serves both
         th_hi = -1.0
-        ev_kind = _i64(-1)
-        ev_sig = _i64(0)
         kind0, sig0 = _event_fn(0, mode, exitk)
         kind1, sig1 = _event_fn(1, mode, exitk)
-        if kind0 >= 0 and _g_state(kind0, sig0, P, D, C, CS, R, RT, RV, t, x, mode, cmode) > 0.0:
+        ev_kind, ev_sig = _plant_crossing(kind0, sig0, kind1, sig1, P, D, C, CS, R, RT, RV, t, x, mode, cmode)
+        if ev_kind >= 0:
             th_hi = 0.0
-            ev_kind = kind0
-            ev_sig = sig0
-        elif kind1 >= 0 and _g_state(kind1, sig1, P, D, C, CS, R, RT, RV, t, x, mode, cmode) > 0.0:
-            th_hi = 0.0
-            ev_kind = kind1
-            ev_sig = sig1
         sup_hi = -1.0
         for ip in range(1, N_PROBE + 1):
             th = ip / N_PROBE
@@ -340,14 +342,10 @@ def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_e
             _project(P, yt, mode)
             tp = min(t + th * h, t_eval_max)
             if plant:
-                if kind0 >= 0 and _g_state(kind0, sig0, P, D, C, CS, R, RT, RV, tp, yt, mode, cmode) > 0.0:
+                ev_kind, ev_sig = _plant_crossing(kind0, sig0, kind1, sig1, P, D, C, CS, R, RT, RV, tp, yt, mode,
+                                                  cmode)
+                if ev_kind >= 0:
                     th_hi = th
-                    ev_kind = kind0
-                    ev_sig = sig0
-                elif kind1 >= 0 and _g_state(kind1, sig1, P, D, C, CS, R, RT, RV, tp, yt, mode, cmode) > 0.0:
-                    th_hi = th
-                    ev_kind = kind1
-                    ev_sig = sig1
             if sup and supervise(C, CS, tp, yt) != cmode:
                 sup_hi = th
         if mode == FREE:
@@ -493,12 +491,9 @@ def _run_continuous(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_e
     return status, n, n_ev
 
 
-_ENTRIES: dict = {}
-_ENTRIES_LOCK = threading.Lock()
-
-
+@per_kind
 def _entry(kind: int):
-    """The compiled continuous loop for controller ``kind`` (built once, thread-safe).
+    """The compiled continuous loop for controller ``kind`` (built once per kind).
 
     Every kernel the loop calls is a private inlined copy without reference
     counting (:func:`gearplay.engine.inline_clone`; the per-call cost of the
@@ -512,21 +507,11 @@ def _entry(kind: int):
     """
     if _PLAIN or not JIT:
         return _run_continuous
-    with _ENTRIES_LOCK:
-        e = _ENTRIES.get(kind)
-        if e is None:
-            memo: dict = {}
-            g = globals()
-            calls = {fn: inline_clone(fn, memo, inline=False, kind=kind) for fn in (_torque, _bisect)}
-            over = {name: calls.get(g[name]) or inline_clone(g[name], memo, kind=kind)
-                    for name in _code_names(_continuous_core.__code__) if _is_dispatcher(g.get(name))}
-            core = kind_copy(_continuous_core, kind, over, _nrt=False)
-            over = {name: inline_clone(g[name], memo, kind=kind)
-                    for name in _code_names(_fill_rows.__code__) if _is_dispatcher(g.get(name))}
-            fill = kind_copy(_fill_rows, kind, over, _nrt=False)
-            e = kind_copy(_run_continuous, kind, {"_core": core, "_fill": fill})
-            _ENTRIES[kind] = e
-    return e
+    memo: dict = {}
+    calls = {fn: inline_clone(fn, memo, inline=False, kind=kind) for fn in (_torque, _bisect)}
+    core = kind_copy(_continuous_core, kind, kernel_clones(_continuous_core, memo, kind, calls), _nrt=False)
+    fill = kind_copy(_fill_rows, kind, kernel_clones(_fill_rows, memo, kind), _nrt=False)
+    return kind_copy(_run_continuous, kind, {"_core": core, "_fill": fill})
 
 
 def run_continuous(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol):

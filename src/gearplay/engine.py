@@ -144,6 +144,33 @@ def _is_dispatcher(obj) -> bool:
     return isinstance(obj, Dispatcher)
 
 
+def _copy_function(py, g, qualname):
+    """The Python function ``py`` with globals ``g`` and qualified name ``qualname``."""
+    f2 = _pytypes.FunctionType(py.__code__, g, py.__name__, py.__defaults__, py.__closure__)
+    f2.__qualname__ = qualname
+    f2.__doc__ = py.__doc__
+    return f2
+
+
+def per_kind(build):
+    """``build(kind)`` memoized per controller kind, built under a lock (the threads of a batch).
+
+    Building makes dispatchers only (compiling happens at their first call);
+    the lock keeps two threads from making, and compiling, two copies.
+    """
+    built: dict = {}
+    lock = threading.Lock()
+
+    def get(kind: int):
+        with lock:
+            if kind not in built:
+                built[kind] = build(kind)
+            return built[kind]
+
+    get.__doc__ = build.__doc__
+    return get
+
+
 def inline_clone(fn, _memo=None, inline=True, kind=None):
     """A private copy of the numba function ``fn`` compiled for inlining without reference counting.
 
@@ -183,12 +210,21 @@ def inline_clone(fn, _memo=None, inline=True, kind=None):
     for name in _code_names(py.__code__):
         if _is_dispatcher(g.get(name)):
             g[name] = inline_clone(g[name], memo, kind=kind)
-    f2 = _pytypes.FunctionType(py.__code__, g, py.__name__, py.__defaults__, py.__closure__)
-    f2.__qualname__ = py.__qualname__
-    f2.__doc__ = py.__doc__
-    out = numba.njit(forceinline=inline, _nrt=False, nogil=True)(f2)
+    out = numba.njit(forceinline=inline, _nrt=False, nogil=True)(_copy_function(py, g, py.__qualname__))
     memo[key] = out
     return out
+
+
+def kernel_clones(py, memo, kind, calls=None):
+    """Globals for :func:`kind_copy` of ``py``: each numba function it calls, as an :func:`inline_clone`.
+
+    ``calls`` maps a function to the copy to use instead (e.g. an
+    ``inline=False`` clone); ``memo`` and ``kind`` as for :func:`inline_clone`.
+    """
+    calls = calls or {}
+    g = py.__globals__
+    return {name: calls.get(g[name]) or inline_clone(g[name], memo, kind=kind)
+            for name in _code_names(py.__code__) if _is_dispatcher(g.get(name))}
 
 
 def kind_copy(fn, kind, overrides, **flags):
@@ -203,15 +239,10 @@ def kind_copy(fn, kind, overrides, **flags):
     py = getattr(fn, "py_func", fn)
     if not JIT:
         return py
-    g = dict(py.__globals__)
-    g.update(overrides)
-    f2 = _pytypes.FunctionType(py.__code__, g, py.__name__, py.__defaults__, py.__closure__)
     name = py.__qualname__
     if TAG and name.endswith("_" + TAG):
         name = name[: -len(TAG) - 1]
-    f2.__qualname__ = f"{name}_k{kind}"
-    f2.__doc__ = py.__doc__
-    return njit(**flags)(f2)
+    return njit(**flags)(_copy_function(py, {**py.__globals__, **overrides}, f"{name}_k{kind}"))
 
 
 # ----------------------------------------------------------------------------
@@ -835,55 +866,37 @@ _sampled_core = njit(**_CORE_FLAGS)(_sampled_core)
 
 
 @njit
-def _run_sampled(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail):
-    """:func:`run_sampled` once compiled (for every controller kind, or one: :func:`_entries`)."""
+def _run_sampled(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail, exact):
+    """:func:`run_sampled` once compiled (for every controller kind, or one: :func:`_entry`).
+
+    ``exact`` (a run-time bool: one compiled loop for both): every sample on the exact path.
+    """
     x = x0.copy()
     buf = np.empty(4)
-    exact = x0.shape[0] < 0  # False, as a run-time value: one compiled core for both entry points
     res = _sampled_core(P, D, R, RT, RV, C, CS, x, buf, rotation_table(R[2], h), duration, h, out_dt, OUT, EV, max_events, fail, exact)
     R[R_TMEMO] = np.nan  # leave R as packed
     return res
 
 
-@njit
-def _run_sampled_exact_c(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail):
-    """:func:`_run_sampled` with every sample on the exact path."""
-    x = x0.copy()
-    buf = np.empty(4)
-    exact = x0.shape[0] >= 0  # True, as a run-time value (see _run_sampled)
-    res = _sampled_core(P, D, R, RT, RV, C, CS, x, buf, rotation_table(R[2], h), duration, h, out_dt, OUT, EV, max_events, fail, exact)
-    R[R_TMEMO] = np.nan  # leave R as packed
-    return res
-
-
-_ENTRIES: dict = {}
-_ENTRIES_LOCK = threading.Lock()
-
-
-def _entries(kind: int):
-    """(run, run_exact): the compiled sampled loop for controller ``kind`` (built once, thread-safe).
+@per_kind
+def _entry(kind: int):
+    """The compiled sampled loop for controller ``kind`` (built once per kind).
 
     Each kind gets its own copies of the loop, of the exact path and of the
-    two entry points, with kind-fixed kernels (:func:`inline_clone` with
+    entry point, with kind-fixed kernels (:func:`inline_clone` with
     ``kind``, :func:`kind_copy`): a loop contains only the controller it
     runs. With ``GEARPLAY_ENGINE_PLAIN`` or without numba: the one loop that
     dispatches on ``C`` at run time.
     """
     if _PLAIN or not JIT:
-        return _run_sampled, _run_sampled_exact_c
-    with _ENTRIES_LOCK:
-        e = _ENTRIES.get(kind)
-        if e is None:
-            memo: dict = {}
-            ks = {"_k_supervise": inline_clone(supervise, memo, kind=kind),
-                  "_k_law": inline_clone(law, memo, kind=kind),
-                  "_k_post_sample": inline_clone(post_sample, memo, kind=kind)}
-            general = kind_copy(_sample_general, kind, ks)
-            core = kind_copy(_sampled_core, kind, {**ks, "_sample_general": general}, **_CORE_FLAGS)
-            e = (kind_copy(_run_sampled, kind, {"_sampled_core": core}),
-                 kind_copy(_run_sampled_exact_c, kind, {"_sampled_core": core}))
-            _ENTRIES[kind] = e
-    return e
+        return _run_sampled
+    memo: dict = {}
+    ks = {"_k_supervise": inline_clone(supervise, memo, kind=kind),
+          "_k_law": inline_clone(law, memo, kind=kind),
+          "_k_post_sample": inline_clone(post_sample, memo, kind=kind)}
+    general = kind_copy(_sample_general, kind, ks)
+    core = kind_copy(_sampled_core, kind, {**ks, "_sample_general": general}, **_CORE_FLAGS)
+    return kind_copy(_run_sampled, kind, {"_sampled_core": core})
 
 
 def run_sampled(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail):
@@ -891,14 +904,14 @@ def run_sampled(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_ev
 
     Writes OUT rows at multiples of out_dt and events into EV. Returns
     (status, n_out, n_events). On failure ``fail`` holds (t, x). Runs the
-    loop compiled for the controller kind packed in ``C`` (:func:`_entries`).
+    loop compiled for the controller kind packed in ``C`` (:func:`_entry`).
     """
-    return _entries(int(C[K_KIND]))[0](P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail)
+    return _entry(int(C[K_KIND]))(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail, False)
 
 
 def _run_sampled_exact(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail):
     """:func:`run_sampled` with every sample on the exact path (the check of the fast path)."""
-    return _entries(int(C[K_KIND]))[1](P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail)
+    return _entry(int(C[K_KIND]))(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail, True)
 
 
 if JIT:

@@ -58,7 +58,12 @@ def simulate(scenario: Scenario, *, engine: str | None = None) -> Result:
         from .reference_engine import simulate_reference
 
         return simulate_reference(scenario)
-    from .engine import EV_COLS, OUT_COLS, run_sampled
+    return _run_compiled(scenario)
+
+
+def _run_compiled(scenario: Scenario, exact: bool = False) -> Result:
+    """The compiled engine of ``scenario``; ``exact``: a sampled run with every sample on the exact path."""
+    from .engine import EV_COLS, OUT_COLS, _run_sampled_exact, run_sampled
 
     sim = scenario.simulation
     P, D, R, RT, RV, C, CS, x0 = _packed(scenario)
@@ -73,7 +78,8 @@ def simulate(scenario: Scenario, *, engine: str | None = None) -> Result:
     fail = np.zeros(5)
     rate = scenario.controller.sample_rate
     if rate > 0:
-        status, n, n_ev = run_sampled(P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / rate, out_dt, OUT, EV, sim.max_events, fail)
+        run = _run_sampled_exact if exact else run_sampled
+        status, n, n_ev = run(P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / rate, out_dt, OUT, EV, sim.max_events, fail)
     else:
         from .continuous import run_continuous
 
