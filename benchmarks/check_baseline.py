@@ -41,8 +41,8 @@ ONE_SAMPLE = 1e-4 + 1e-9  # [s] Test 1: the tie-break moves the reversal sample 
 
 
 def scenarios():
-    from gearplay.config import ControllerConfig, ReferenceConfig, Scenario, SimulationConfig
-    from gearplay.params import paper_table2, paper_table4_bounds
+    from gearplay.model.config import ControllerConfig, ReferenceConfig, Scenario, SimulationConfig
+    from gearplay.model.params import paper_table2, paper_table4_bounds
 
     ctrl = ControllerConfig(reading="literal", bounds=paper_table4_bounds())
     t1 = Scenario("t1", paper_table2(contact="paper"), ctrl, simulation=SimulationConfig(duration=100.0))
@@ -52,7 +52,7 @@ def scenarios():
 
 
 def main() -> int:
-    from gearplay.bench import _engine_run
+    from gearplay.apps.bench import _engine_run
 
     base = np.load(os.path.join(HERE, "baseline_original_engine.npz"))
     worst = 0.0

@@ -25,7 +25,7 @@ import sys
 import numpy as np
 sys.path.insert(0, {here!r})
 from check_baseline import scenarios
-from gearplay.simulate import simulate
+from gearplay.sim.run import simulate
 import gearplay
 assert gearplay.__file__.startswith({tmp!r}), gearplay.__file__
 out = {{}}

@@ -7,7 +7,7 @@ import math
 import os
 
 import gearplay
-from gearplay.reference_engine import simulate_reference
+from gearplay.sim.scipy_engine import simulate_reference
 
 
 class LoadPD:

@@ -2,7 +2,7 @@
 import os
 
 import gearplay
-from gearplay.compare import compare
+from gearplay.studies.comparison import compare
 
 duration = float(os.environ.get("GEARPLAY_EXAMPLE_DURATION", "100"))
 sc = gearplay.load_scenario("physical-test2", overrides={"simulation.duration": duration})

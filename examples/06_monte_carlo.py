@@ -3,8 +3,8 @@ import dataclasses
 import os
 
 import gearplay
-from gearplay.config import UncertaintyConfig
-from gearplay.study import monte_carlo
+from gearplay.model.config import UncertaintyConfig
+from gearplay.studies.study import monte_carlo
 
 duration = float(os.environ.get("GEARPLAY_EXAMPLE_DURATION", "100"))
 draws = 8 if duration < 50 else 50

@@ -29,7 +29,8 @@ def test_tag_follows_the_sources(tmp_path, monkeypatch):
 
 @pytest.mark.skipif(not _jit.JIT, reason="numba disabled")
 def test_cached_functions_are_named_with_the_tag():
-    from gearplay import continuous, engine
+    from gearplay.sim import continuous
+    from gearplay.sim import sampled as engine
     from gearplay.control.kernels import law
 
     assert law.py_func.__qualname__.endswith("_" + _jit.TAG)
@@ -45,10 +46,10 @@ def test_kind_fixed_kernels_compile_only_their_controller():
     from gearplay.control import kernels
     from gearplay.control.hybrid_smc import hybrid_law
     from gearplay.control.paper_smc import paper_law
-    from gearplay.engine import inline_clone
-    from gearplay.params import paper_table2
-    from gearplay.config import ControllerConfig, Scenario
-    from gearplay.simulate import _packed
+    from gearplay.sim.sampled import inline_clone
+    from gearplay.model.params import paper_table2
+    from gearplay.model.config import ControllerConfig, Scenario
+    from gearplay.sim.packing import packed as _packed
 
     P, D, R, RT, RV, C, CS, x0 = _packed(Scenario("k", paper_table2(), ControllerConfig()))
     memo: dict = {}

@@ -7,7 +7,7 @@ hybrid-smc with |T_m| <= 0.4 N m at 10 kHz.
 import pathlib
 
 import gearplay
-from gearplay.plot import timeseries_figure
+from gearplay.results.plot import timeseries_figure
 
 here = pathlib.Path(__file__).parent
 paper = gearplay.simulate(gearplay.load_scenario("paper-test1", {"controller.reading": "literal"}))

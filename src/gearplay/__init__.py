@@ -15,13 +15,13 @@ __all__ = ["load_scenario", "simulate", "simulate_batch", "metrics", "Scenario",
 
 
 _LAZY = {
-    "load_scenario": ("scenario", "load_scenario"),
-    "simulate": ("simulate", "simulate"),
-    "metrics": ("metrics", "metrics"),
-    "Scenario": ("config", "Scenario"),
-    "Result": ("result", "Result"),
-    "SimulationError": ("result", "SimulationError"),
-    "simulate_batch": ("batch", "simulate_batch"),
+    "load_scenario": ("scenario.load", "load_scenario"),
+    "simulate": ("sim.run", "simulate"),
+    "metrics": ("results.measures", "metrics"),
+    "Scenario": ("model.config", "Scenario"),
+    "Result": ("results.result", "Result"),
+    "SimulationError": ("results.result", "SimulationError"),
+    "simulate_batch": ("studies.batch", "simulate_batch"),
 }
 
 
@@ -32,7 +32,5 @@ def __getattr__(name):  # lazy: keep `gearplay --help` fast
 
     mod, attr = _LAZY[name]
     obj = getattr(importlib.import_module(f"{__name__}.{mod}"), attr)
-    # importing gearplay.simulate / gearplay.metrics binds the *submodule* under the same
-    # name in this package; bind the function instead so later look-ups see it
     globals()[name] = obj
     return obj

@@ -1,108 +1,14 @@
-"""Controllers: packing a :class:`ControllerConfig` for the compiled engine.
+"""Controllers: one module per controller kind, and the registry that names them.
 
-The built-in laws live in :mod:`gearplay.control.paper_smc` (and siblings);
-:mod:`gearplay.control.kernels` dispatches on the kind. A user-defined
-controller for the reference engine follows :class:`Controller`.
+* :mod:`gearplay.control.registry` -- ``CONTROLLERS``: kind name -> spec
+  (design keys, pack function, kernels, describe());
+* :mod:`gearplay.control.packing` -- ``pack_controller(scenario) -> (C, CS)``
+  and the :class:`~gearplay.control.packing.Controller` protocol of
+  plain-Python controllers;
+* :mod:`.paper_smc` (the paper's section 4), :mod:`.hybrid_smc` (the working
+  controller, docs/hybrid-smc.md), :mod:`.pid` (cascade baseline),
+  :mod:`.gains` (eqs 27/38).
+
+This package's ``__init__`` imports nothing: the scenario loader reads the
+design keys without loading numba.
 """
-
-from __future__ import annotations
-
-import math
-from typing import Protocol
-
-import numpy as np
-
-from ..config import Scenario, resolved_bounds
-from .gains import SwitchingGains, design_gains  # noqa: F401
-from .paper_smc import (
-    C_SIZE,
-    K_BETA,
-    K_BL,
-    K_BLD,
-    K_BM,
-    K_DA1,
-    K_DA2,
-    K_DAC,
-    K_DB,
-    K_DBB,
-    K_DBC,
-    K_DC,
-    K_GAINS,
-    K_GAMMA,
-    K_GAPTOL,
-    K_JL,
-    K_JM,
-    K_KIND,
-    K_LBM,
-    K_LCM,
-    K_LIMIT,
-    K_N,
-    K_RATE,
-    K_READING,
-    K_SMOOTH,
-    store_nominal,
-)
-
-SMOOTH_CODE = {"atan": 0, "sign": 1, "sat": 2, "tanh": 3}
-
-_EXTRA_PACKERS = {}
-
-
-def register_packer(kind: str, fn) -> None:
-    """Register ``fn(scenario, C, CS)`` filling kind-specific slots of C and CS."""
-    _EXTRA_PACKERS[kind] = fn
-
-
-class Controller(Protocol):
-    """A controller the reference engine can run (plain Python).
-
-    ``mode(t, x)`` returns the active law (0 contact, 1 backlash);
-    ``torque(t, x, mode)`` returns (T_m [N m] before the actuator limit,
-    sliding variable, x1d, x3d). Both must be pure functions of their
-    arguments: the solver calls them at trial points.
-    """
-
-    def mode(self, t: float, x: np.ndarray) -> int: ...
-
-    def torque(self, t: float, x: np.ndarray, mode: int) -> tuple: ...
-
-
-def pack_controller(sc: Scenario):
-    """(C, CS): the packed controller parameters and its initial discrete state."""
-    from .kernels import CS_SIZE, KIND_CODE
-
-    c = sc.controller
-    nom = sc.nominal
-    b = resolved_bounds(sc)
-    C = np.zeros(C_SIZE)
-    CS = np.zeros(CS_SIZE)
-    C[K_KIND] = KIND_CODE[c.kind]
-    C[K_RATE] = c.sample_rate
-    C[K_LIMIT] = math.inf if c.torque_limit is None else c.torque_limit
-    C[K_SMOOTH] = SMOOTH_CODE[c.smoothing]
-    C[K_GAMMA] = c.gamma
-    C[K_BL] = c.boundary_layer
-    C[K_LCM] = c.lambda_cm
-    C[K_LBM] = c.lambda_bm
-    C[K_READING] = 1.0 if c.reading == "literal" else 0.0
-    C[K_GAINS] = 1.0 if c.gains == "rigorous" else 0.0
-    C[K_JM] = nom.motor_inertia
-    C[K_JL] = nom.load_inertia
-    C[K_BM] = nom.motor_damping
-    C[K_BLD] = nom.load_damping
-    C[K_N] = nom.gear_ratio
-    C[K_BETA] = nom.backlash
-    C[K_DAC], C[K_DBC], C[K_DC] = b.da_c, b.db_c, b.d_c
-    C[K_DA1], C[K_DA2], C[K_DBB], C[K_DB] = b.da_1, b.da_2, b.db_b, b.d_b
-    C[K_GAPTOL] = float(c.option("gap_tolerance", 1e-9 * max(1.0, nom.backlash)))
-    store_nominal(C)
-    if c.gains == "rigorous":
-        g = design_gains(nom, b)
-        if g.rho_c >= 1 or g.rho_b >= 1:
-            raise ValueError(
-                "controller.gains: 'rigorous' needs |Delta b|/b_n < 1 in both modes "
-                f"(got {g.rho_c:.3g}, {g.rho_b:.3g})"
-            )
-    if c.kind in _EXTRA_PACKERS:
-        _EXTRA_PACKERS[c.kind](sc, C, CS)
-    return C, CS

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..params import CoefficientBounds, PlantParams
+from gearplay.model.params import CoefficientBounds, PlantParams
 
 
 @dataclass(frozen=True)
@@ -78,7 +78,7 @@ def design_gains(nominal: PlantParams, bounds: CoefficientBounds) -> SwitchingGa
 
     Notes
     -----
-    With :func:`gearplay.params.paper_table4_bounds` this returns exactly
+    With :func:`gearplay.model.params.paper_table4_bounds` this returns exactly
     section 5's k_c = 0.0403|x2| + 0.00412 and
     k_b = 0.05|x2| + N(0.02121|x4| + 0.00303).
     """

@@ -102,9 +102,9 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from .._jit import _bool, njit
-from ..reference import STEPS, _level_index, load_reference
-from .paper_smc import (
+from gearplay._jit import _bool, njit
+from gearplay.model.reference import STEPS, _level_index, load_reference
+from gearplay.control.paper_smc import (
     BM,
     CM,
     K_BETA,
@@ -265,7 +265,7 @@ def design_hybrid(sc) -> HybridDesign:
     Raises ValueError if the scenario has no sample rate or no torque limit
     (the design is sampled-data and plans accelerations from the limit).
     """
-    from ..config import resolved_bounds
+    from gearplay.model.config import resolved_bounds
 
     c = sc.controller
     nom = sc.nominal

@@ -14,7 +14,7 @@ Kinds: 0 paper-smc (:mod:`.paper_smc`), 1 hybrid-smc (:mod:`.hybrid_smc`),
 2 pid (:mod:`.pid`), 3 none (zero torque).
 
 Kind-fixed copies. The compiled loops call copies of these three functions
-whose global ``FIXED_KIND`` is one kind (``gearplay.engine.inline_clone(...,
+whose global ``FIXED_KIND`` is one kind (``gearplay.sim.sampled.inline_clone(...,
 kind=k)``). The tests ``FIXED_KIND == KIND_x`` then compare two compile-time
 constants, numba's dead-branch pruning removes the other kinds' branches
 before typing, and a loop compiled for the paper controller contains (and
@@ -25,10 +25,10 @@ from ``C`` at run time.
 
 from __future__ import annotations
 
-from .._jit import njit
-from .hybrid_smc import hybrid_law, hybrid_post_sample, hybrid_supervise, pack_hybrid
-from .paper_smc import BM, CM, K_KIND, paper_law, paper_supervise
-from .pid import pack_pid, pid_law, pid_post_sample, pid_supervise
+from gearplay._jit import njit
+from gearplay.control.hybrid_smc import hybrid_law, hybrid_post_sample, hybrid_supervise, pack_hybrid
+from gearplay.control.paper_smc import BM, CM, K_KIND, paper_law, paper_supervise
+from gearplay.control.pid import pack_pid, pid_law, pid_post_sample, pid_supervise
 
 KIND_PAPER, KIND_HYBRID, KIND_PID, KIND_NONE = 0, 1, 2, 3
 KIND_CODE = {"paper-smc": KIND_PAPER, "hybrid-smc": KIND_HYBRID, "pid": KIND_PID, "none": KIND_NONE}
@@ -69,7 +69,7 @@ def post_sample(C, CS, t, x, u, cmode):
 def _register() -> None:
     # gearplay.control.pack_controller imports this module before it looks the
     # packers up, so registering here is enough (no edit of control/__init__.py).
-    from . import register_packer
+    from gearplay.control.packing import register_packer
 
     register_packer("hybrid-smc", pack_hybrid)
     register_packer("pid", pack_pid)

@@ -42,8 +42,8 @@ from __future__ import annotations
 
 import math
 
-from .._jit import njit
-from ..reference import motor_reference
+from gearplay._jit import njit
+from gearplay.model.reference import motor_reference
 
 # indices into the packed controller array C (see gearplay.control.pack)
 K_KIND, K_RATE, K_LIMIT, K_SMOOTH, K_GAMMA, K_BL, K_LCM, K_LBM, K_READING, K_GAINS = range(10)

@@ -42,9 +42,9 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from .._jit import njit
-from .hybrid_smc import H_AREF, H_CDAMP, H_H, H_PROFILE, H_TC, shaped_reference
-from .paper_smc import CM, K_EXTRA, K_LIMIT, K_N
+from gearplay._jit import njit
+from gearplay.control.hybrid_smc import H_AREF, H_CDAMP, H_H, H_PROFILE, H_TC, shaped_reference
+from gearplay.control.paper_smc import CM, K_EXTRA, K_LIMIT, K_N
 
 # C slots (the profile slots H_PROFILE, H_AREF, H_TC, H_CDAMP, H_H are shared
 # with hybrid-smc so that both use the same reference generator)
@@ -83,7 +83,7 @@ def _opt(c, key):
 
 def design_pid(sc) -> PIDDesign:
     """Cascade gains from the nominal rigid model and the sample rate."""
-    from ..config import resolved_bounds
+    from gearplay.model.config import resolved_bounds
 
     c = sc.controller
     nom = sc.nominal
@@ -113,7 +113,7 @@ def design_pid(sc) -> PIDDesign:
     prof = bool(_opt(c, "step_profile")) and sc.reference.kind == "steps"
     a_ref = 0.0
     if prof:
-        from .hybrid_smc import design_torque
+        from gearplay.control.hybrid_smc import design_torque
 
         a_ref = eta * design_torque(c, "pid (step_profile)") * bc_min / nom.gear_ratio
     return PIDDesign(wv, kv, ki, kp, a_ref, prof, h)

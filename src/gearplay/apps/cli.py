@@ -1,0 +1,380 @@
+"""The ``gearplay`` command-line interface.
+
+Subcommands::
+
+    gearplay scenarios                       list the built-in scenarios
+    gearplay show NAME|FILE [--set k=v ...]  print the resolved scenario (TOML)
+    gearplay run NAME|FILE [--set k=v ...] --out DIR [--no-plot]
+    gearplay paper --out DIR [--duration S] [--quick]
+    gearplay compare SCENARIO --controllers a,b,c [--set k=v ...] --out DIR
+    gearplay bench [--quick] [--out FILE]
+    gearplay study SCENARIO [--draws N] [--workers W] [--seed S] --out DIR
+    gearplay compile [--engines E,..|all] [--controllers K,..|all] [--workers W]
+
+Bad input (an invalid scenario or ``--set``, a failed simulation, an unusable
+``--out``) is reported as one line ``gearplay: <message>`` on stderr with exit
+status 2. Heavy modules (numpy, numba, matplotlib, the engine) are imported
+inside the command functions only, so ``gearplay --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+__all__ = ["main", "build_parser", "CLIError", "check_out_dir", "write_outputs"]
+
+RUN_FILES = ("trajectory.csv", "events.csv", "metrics.json", "scenario.toml", "summary.png")
+
+
+class CLIError(Exception):
+    """A user error detected by the CLI itself (reported as one line, exit 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line instead of usage + error
+        self.exit(2, f"gearplay: {message} (see '{self.prog} --help')\n")
+
+
+# ----------------------------------------------------------------------------
+# helpers
+# ----------------------------------------------------------------------------
+def _overrides(items) -> dict:
+    from gearplay.scenario.load import parse_overrides
+
+    return parse_overrides(items)
+
+
+def check_out_dir(path_text: str):
+    """Validate ``--out DIR`` before anything runs: a directory or creatable."""
+    from pathlib import Path
+
+    out = Path(path_text)
+    if out.exists() and not out.is_dir():
+        raise CLIError(f"--out {path_text}: exists and is not a directory")
+    anc = out.absolute()
+    while not (anc.exists() or anc.is_symlink()):
+        anc = anc.parent
+    if not anc.is_dir():
+        raise CLIError(f"--out {path_text}: {anc} is not a directory")
+    if not os.access(anc, os.W_OK | os.X_OK):
+        raise CLIError(f"--out {path_text}: {anc} is not writable")
+    return out
+
+
+def write_outputs(out, writer) -> list[str]:
+    """Run ``writer(tmpdir)`` and move what it wrote into ``out``, all or nothing.
+
+    The files are written into a temporary sibling folder of ``out``; only
+    when ``writer`` succeeded are they moved into place (``out`` itself is
+    renamed into place if it did not exist; otherwise each file replaces its
+    namesake, with rollback on failure). Files in ``out`` that ``writer``
+    does not produce are left alone; on any failure ``out`` is left exactly
+    as it was (folders created for it are removed again). Returns the names
+    written.
+    """
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    out = Path(out).absolute()
+    created: list[Path] = []  # missing ancestors we create (removed on failure)
+    p = out.parent
+    while not p.exists():
+        created.append(p)
+        p = p.parent
+    tmp = None
+    try:
+        for d in reversed(created):
+            d.mkdir()
+        try:
+            tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
+        except PermissionError:
+            if not out.is_dir():
+                raise
+            tmp = Path(tempfile.mkdtemp(prefix=".gearplay-", suffix=".tmp", dir=out))
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it 0700; it may become DIR
+        writer(tmp)
+        names = sorted(os.listdir(tmp))
+        if not out.exists():
+            os.rename(tmp, out)
+            tmp = None
+            return names
+        for n in names:
+            target = out / n
+            if target.is_dir() and not target.is_symlink():
+                raise CLIError(f"--out {out}: {target} is a directory, cannot replace it with a file")
+        backup = tmp / ".previous"
+        backup.mkdir()
+        moved: list[tuple[str, bool]] = []
+        try:
+            for n in names:
+                target = out / n
+                had = target.exists() or target.is_symlink()
+                if had:
+                    os.replace(target, backup / n)
+                moved.append((n, had))
+                os.replace(tmp / n, target)
+        except BaseException:
+            try:
+                for n, had in reversed(moved):
+                    target = out / n
+                    if not (tmp / n).exists() and (target.exists() or target.is_symlink()):
+                        os.replace(target, tmp / n)
+                    if had:
+                        os.replace(backup / n, target)
+            except BaseException:
+                keep, tmp = tmp, None  # never delete the backups
+                raise CLIError(f"--out {out}: could not restore the previous files; they are kept in {keep / '.previous'}")
+            raise
+        return names
+    except BaseException:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+            tmp = None
+        for d in created:  # innermost first
+            try:
+                d.rmdir()
+            except OSError:
+                pass
+        raise
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _json_clean(x):
+    import math
+
+    if isinstance(x, dict):
+        return {str(k): _json_clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_clean(v) for v in x]
+    if hasattr(x, "tolist") and not isinstance(x, (str, bytes)):
+        return _json_clean(x.tolist())
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return "n/a" if v is None else str(v)
+
+
+# ----------------------------------------------------------------------------
+# commands
+# ----------------------------------------------------------------------------
+def cmd_scenarios(args) -> int:
+    from gearplay.scenario.load import builtin_scenarios, load_scenario
+
+    names = builtin_scenarios()
+    width = max((len(n) for n in names), default=0)
+    for name in names:
+        desc = load_scenario(name).description.strip().splitlines()
+        print(f"{name:<{width}}  {desc[0] if desc else ''}".rstrip())
+    return 0
+
+
+def cmd_show(args) -> int:
+    from gearplay.scenario.load import load_scenario, scenario_to_toml
+
+    sc = load_scenario(args.scenario, _overrides(args.set))
+    sys.stdout.write(scenario_to_toml(sc))
+    return 0
+
+
+def _metrics_fn():
+    try:
+        from gearplay.results.measures import metrics
+    except ModuleNotFoundError as exc:
+        if exc.name == "gearplay.metrics":
+            raise CLIError("'metrics' is not available in this build") from None
+        raise
+    return metrics
+
+
+def cmd_run(args) -> int:
+    import json
+
+    overrides = _overrides(args.set)
+    out = check_out_dir(args.out)
+    from gearplay.scenario.load import load_scenario, scenario_to_toml
+    from gearplay.sim.run import simulate
+
+    sc = load_scenario(args.scenario, overrides)
+    metrics = _metrics_fn()
+    res = simulate(sc)
+    m = metrics(res)
+    toml_text = scenario_to_toml(sc)
+    json_text = json.dumps(_json_clean(m), indent=2, allow_nan=False) + "\n"
+
+    def writer(tmp):
+        res.to_csv(tmp / "trajectory.csv")
+        res.events_to_csv(tmp / "events.csv")
+        (tmp / "metrics.json").write_text(json_text)
+        (tmp / "scenario.toml").write_text(toml_text)
+        if not args.no_plot:
+            res.plot(tmp / "summary.png", title=sc.name)
+
+    names = write_outputs(out, writer)
+    lt = m.get("load_tracking") or {}
+    mt = m.get("motor_torque") or {}
+    print(f"gearplay run: {sc.name} ({sc.controller.kind}, {sc.simulation.duration:g} s, {len(res.t)} samples, {len(res.events_raw)} events)")
+    rows = [
+        ("load tracking error rms [rad]", lt.get("rms")),
+        ("load tracking error max [rad]", lt.get("max_abs")),
+        ("  after 5 s: rms [rad]", lt.get("rms_after_5s")),
+        ("motor torque peak [N m]", mt.get("peak_abs")),
+        ("time in backlash [s]", m.get("time_in_backlash")),
+        ("impacts", m.get("n_impacts")),
+    ]
+    for label, v in rows:
+        if v is not None or label.startswith("load tracking"):
+            print(f"  {label:<32} {_fmt(v)}")
+    print(f"  wrote {', '.join(names)} to {out}")
+    return 0
+
+
+# subcommand -> the module whose ``main(args)`` runs it (imported on use: `--help` stays fast)
+_COMMANDS = {
+    "paper": "gearplay.apps.paper.study",
+    "compare": "gearplay.studies.comparison",
+    "bench": "gearplay.apps.bench",
+    "study": "gearplay.studies.study",
+    "precompile": "gearplay.apps.precompile",
+}
+
+
+def _delegate(name: str):
+    def run(args) -> int:
+        import importlib
+
+        modname = _COMMANDS.get(name, f"gearplay.apps.{name}")
+        try:
+            mod = importlib.import_module(modname)
+        except ModuleNotFoundError as exc:
+            if exc.name != modname:
+                raise
+            mod = None
+        fn = getattr(mod, "main", None)
+        if fn is None:
+            print(f"gearplay: {name!r} is not available in this build", file=sys.stderr)
+            return 2
+        return fn(args)
+
+    run.__name__ = f"cmd_{name}"
+    return run
+
+
+# ----------------------------------------------------------------------------
+# parser and entry point
+# ----------------------------------------------------------------------------
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(
+        prog="gearplay",
+        description="Simulate and control gearbox-connected two-mass drives with backlash.",
+    )
+    from gearplay import __version__
+
+    p.add_argument("--version", action="version", version=f"gearplay {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    def set_opt(sp):
+        sp.add_argument(
+            "--set",
+            action="append",
+            default=[],
+            metavar="KEY=VALUE",
+            help="override a scenario field, e.g. plant.backlash=0.05 or controller.kind=pid (repeatable)",
+        )
+
+    sp = sub.add_parser("scenarios", help="list the built-in scenarios")
+    sp.set_defaults(func=cmd_scenarios)
+
+    sp = sub.add_parser("show", help="print a fully resolved scenario as TOML")
+    sp.add_argument("scenario", metavar="NAME|FILE", help="built-in scenario name or TOML file")
+    set_opt(sp)
+    sp.set_defaults(func=cmd_show)
+
+    sp = sub.add_parser("run", help="run one simulation and write its outputs")
+    sp.add_argument("scenario", metavar="NAME|FILE", help="built-in scenario name or TOML file")
+    set_opt(sp)
+    sp.add_argument("--out", required=True, metavar="DIR", help="output folder (created if needed)")
+    sp.add_argument("--no-plot", action="store_true", help="do not write summary.png")
+    sp.set_defaults(func=cmd_run)
+
+    sp = sub.add_parser("paper", help="reproduce the paper's figures and tables")
+    sp.add_argument("--out", required=True, metavar="DIR")
+    sp.add_argument("--duration", type=float, default=None, metavar="S", help="simulated time per test [s]")
+    sp.add_argument("--quick", action="store_true", help="skip the 10 kHz, sign(.), corner and comparison runs")
+    sp.set_defaults(func=_delegate("paper"))
+
+    sp = sub.add_parser("compare", help="run one scenario with several controllers")
+    sp.add_argument("scenario", metavar="SCENARIO")
+    sp.add_argument("--controllers", required=True, metavar="A,B,C", help="comma-separated controller kinds")
+    set_opt(sp)
+    sp.add_argument("--out", required=True, metavar="DIR")
+    sp.set_defaults(func=_delegate("compare"))
+
+    sp = sub.add_parser("bench", help="benchmark the engines")
+    sp.add_argument("--quick", action="store_true")
+    sp.add_argument("--out", default=None, metavar="FILE")
+    sp.set_defaults(func=_delegate("bench"))
+
+    sp = sub.add_parser("study", help="Monte Carlo robustness study over [uncertainty]")
+    sp.add_argument("scenario", metavar="SCENARIO")
+    sp.add_argument("--draws", type=int, default=None, metavar="N")
+    sp.add_argument("--workers", type=int, default=None, metavar="W")
+    sp.add_argument("--seed", type=int, default=None, metavar="S")
+    set_opt(sp)
+    sp.add_argument("--out", required=True, metavar="DIR")
+    sp.set_defaults(func=_delegate("study"))
+
+    sp = sub.add_parser("compile", help="compile the engines ahead of their first run (numba cache)")
+    sp.add_argument("--engines", default="all", metavar="E,..", help="sampled, continuous or all (default)")
+    sp.add_argument("--controllers", default="paper-smc,hybrid-smc", metavar="K,..",
+                    help="controller kinds or all (default: paper-smc,hybrid-smc)")
+    sp.add_argument("--workers", type=int, default=None, metavar="W", help="parallel compiles (default: cores)")
+    sp.set_defaults(func=_delegate("precompile"))
+    return p
+
+
+def _user_error(exc: BaseException) -> str | None:
+    """The one-line message for an input/environment error, else None."""
+    if isinstance(exc, (CLIError, ValueError)):
+        msg = str(exc)
+    elif "gearplay.results.result" in sys.modules and isinstance(exc, sys.modules["gearplay.results.result"].SimulationError):
+        msg = str(exc)
+    elif isinstance(exc, OSError):
+        msg = exc.strerror or str(exc)
+        if exc.filename is not None:
+            msg = f"{exc.filename}: {msg}"
+    else:
+        return None
+    return " ".join(msg.split()) or type(exc).__name__
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``gearplay`` console script; returns the exit status."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version, usage errors
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+    try:
+        return int(args.func(args) or 0)
+    except Exception as exc:
+        msg = _user_error(exc)
+        if msg is None:
+            raise
+        print(f"gearplay: {msg}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

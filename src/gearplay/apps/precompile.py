@@ -1,0 +1,112 @@
+"""``gearplay compile``: fill numba's cache for the loops a session will use, in parallel.
+
+A loop is compiled on its first call, per engine (sampled, continuous) and
+controller kind (docs/performance.md: 16-18 s each on a 2-core VM), and
+cached on disk (numba's ``__pycache__`` next to the sources, or
+``NUMBA_CACHE_DIR``). On a fresh machine, a container image or a cluster
+node, this command does those first calls ahead of time: one subprocess per
+(engine, kind), ``--workers`` at a time, each running a 1 ms simulation of
+that pair (the real entry points, so exactly what a later run loads). Items
+already cached take about a second (the load).
+
+    gearplay compile                          # both engines, paper-smc and hybrid-smc
+    gearplay compile --controllers all --engines sampled
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+
+__all__ = ["main", "warm", "plan"]
+
+ENGINES = ("sampled", "continuous")
+DEFAULT_KINDS = ("paper-smc", "hybrid-smc")
+
+_CHILD = (
+    "import json, sys, time; t0 = time.perf_counter(); "
+    "from gearplay.apps.precompile import warm; "
+    "skip = warm(sys.argv[1], sys.argv[2]); "
+    "print(json.dumps({'wall': time.perf_counter() - t0, 'skip': skip}))"
+)
+
+
+def warm(engine: str, kind: str) -> str | None:
+    """Run a 1 ms simulation of controller ``kind`` on ``engine`` (compiles or loads its loop).
+
+    Returns None, or why the pair does not exist (the scenario check's
+    message, e.g. a sampled-data design on the continuous engine).
+    """
+    from gearplay.model.config import ControllerConfig, Scenario, SimulationConfig
+    from gearplay.model.params import paper_table2
+    from gearplay.sim.run import simulate
+
+    rate = 10000.0 if engine == "sampled" else 0.0
+    # a torque limit: hybrid-smc plans from it; the loop compiled is the same with or without one
+    ctrl = ControllerConfig(kind=kind, sample_rate=rate, torque_limit=5.0)
+    try:
+        sc = Scenario(f"warm-{engine}-{kind}", paper_table2(), ctrl, simulation=SimulationConfig(duration=1e-3))
+        simulate(sc)
+    except ValueError as exc:
+        return " ".join(str(exc).split())
+    return None
+
+
+def plan(engines_text: str, kinds_text: str) -> list[tuple[str, str]]:
+    """The (engine, kind) pairs of ``--engines`` / ``--controllers``; ValueError naming the bad item."""
+    from gearplay.model.config import CONTROLLER_KINDS
+
+    def items(text, allowed, flag):
+        if text.strip() == "all":
+            return list(allowed)
+        out = [x.strip() for x in text.split(",") if x.strip()]
+        if not out:
+            raise ValueError(f"{flag}: empty list")
+        for x in out:
+            if x not in allowed:
+                raise ValueError(f"{flag}: unknown {x!r} (one of {', '.join(allowed)}, or all)")
+        return list(dict.fromkeys(out))
+
+    engines = items(engines_text, ENGINES, "--engines")
+    kinds = items(kinds_text, CONTROLLER_KINDS, "--controllers")
+    return [(e, k) for e in engines for k in kinds]
+
+
+def main(args) -> int:
+    jobs = plan(args.engines, args.controllers)
+    workers = args.workers
+    if workers is None:
+        from gearplay.studies.batch import default_workers
+
+        workers = default_workers()
+    if workers < 1:
+        raise ValueError(f"--workers: must be a positive integer, got {workers}")
+    cache = os.environ.get("NUMBA_CACHE_DIR") or "numba's default (__pycache__ next to the sources)"
+    print(f"gearplay compile: {len(jobs)} loop(s), {workers} at a time; cache: {cache}")
+    t0 = time.perf_counter()
+    pending = list(jobs)
+    running: list = []
+    failed = 0
+    while pending or running:
+        while pending and len(running) < workers:
+            e, k = pending.pop(0)
+            p = subprocess.Popen([sys.executable, "-c", _CHILD, e, k], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                 text=True)
+            running.append((e, k, p))
+        e, k, p = running.pop(0)
+        out, err = p.communicate()
+        if p.returncode == 0:
+            rep = json.loads(out.strip().splitlines()[-1])
+            if rep["skip"]:
+                print(f"  {e:<10} {k:<11} skipped: {rep['skip']}")
+            else:
+                print(f"  {e:<10} {k:<11} {rep['wall']:6.1f} s")
+        else:
+            failed += 1
+            last = (err.strip().splitlines() or ["no output"])[-1]
+            print(f"  {e:<10} {k:<11} FAILED: {last}", file=sys.stderr)
+    print(f"done in {time.perf_counter() - t0:.1f} s")
+    return 1 if failed else 0

@@ -1,0 +1,190 @@
+"""Frozen configuration objects that make up a :class:`Scenario`.
+
+A scenario is plant + controller + reference + disturbance + simulation
+settings (+ optional uncertainty for studies). ``gearplay.scenario`` reads
+and validates TOML into these objects; the engines only ever see these.
+Units: SI (rad, rad/s, N m, kg m^2, s, Hz).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Optional
+
+from gearplay.model.params import CoefficientBounds, PlantParams, paper_table4_bounds
+
+CONTROLLER_KINDS = ("paper-smc", "hybrid-smc", "pid", "none")
+SMOOTHINGS = ("atan", "sign", "sat", "tanh")
+READINGS = ("corrected", "literal")
+GAIN_RULES = ("paper", "rigorous")
+REFERENCE_KINDS = ("sine", "steps", "point-to-point")
+DISTURBANCE_KINDS = ("sine", "constant", "none")
+ENGINES = ("compiled", "reference")
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Controller settings.
+
+    Parameters
+    ----------
+    kind : ``paper-smc`` | ``hybrid-smc`` | ``pid`` | ``none``
+    sample_rate : float
+        [Hz]; zero-order hold at this rate. 0 = continuous-time control
+        evaluated inside the right-hand side (the paper's setting).
+    torque_limit : float or None
+        Actuator limit |T_m| <= torque_limit [N m]; None = unlimited.
+    smoothing : ``atan`` (eq 39) | ``sign`` | ``sat`` | ``tanh``
+    gamma : float
+        Slope of the atan / tanh smoothing [1/(rad/s)] (Table 3: 100).
+    boundary_layer : float
+        Width of the ``sat`` boundary layer [rad/s].
+    lambda_cm, lambda_bm : float
+        Sliding-surface slopes [1/s] (Table 3: 25).
+    reading : ``corrected`` | ``literal``
+        Which reading of the paper's ambiguous equations (docs/errata.md).
+    gains : ``paper`` | ``rigorous``
+        ``paper``: eqs 27/38 as in section 5 (the Delta b u term left out);
+        ``rigorous``: includes it.
+    nominal : PlantParams or None
+        The controller's model; None = the plant's own parameters.
+    bounds : CoefficientBounds or None
+        Uncertainty bounds for the gains; None = derived from
+        ``coeff_rel``/``load_torque_max`` and the nominal model.
+    coeff_rel, load_torque_max : float
+        Relative coefficient bound and |T_L| bound [N m] used when
+        ``bounds`` is None.
+    options : dict
+        Kind-specific design choices (hybrid-smc, pid), as a sorted tuple of
+        (key, value) pairs.
+    """
+
+    kind: str = "paper-smc"
+    sample_rate: float = 10000.0
+    torque_limit: Optional[float] = None
+    smoothing: str = "atan"
+    gamma: float = 100.0
+    boundary_layer: float = 0.01
+    lambda_cm: float = 25.0
+    lambda_bm: float = 25.0
+    reading: str = "corrected"
+    gains: str = "paper"
+    nominal: Optional[PlantParams] = None
+    bounds: Optional[CoefficientBounds] = None
+    coeff_rel: float = 0.5
+    load_torque_max: float = 0.0005
+    options: tuple = ()
+
+    def option(self, key: str, default=None):
+        return dict(self.options).get(key, default)
+
+
+@dataclass(frozen=True)
+class ReferenceConfig:
+    """Load-position reference x3d(t) [rad].
+
+    ``sine``: x3d = offset + amplitude sin(2 pi t / period + phase).
+    ``steps``: piecewise constant; ``values[i]`` holds on
+    (times[i], times[i+1]] with times[0] = 0 (section 5.3).
+    ``point-to-point``: the same levels joined by quintic (minimum-jerk)
+    blends of duration ``transition`` [s] starting at each time.
+    """
+
+    kind: str = "sine"
+    amplitude: float = 2.0
+    period: float = 50.0
+    phase: float = 0.0
+    offset: float = 0.0
+    times: tuple = ()
+    values: tuple = ()
+    transition: float = 1.0
+
+
+@dataclass(frozen=True)
+class DisturbanceConfig:
+    """Load torque T_L(t) = offset + amplitude sin(2 pi t / period + phase) [N m]."""
+
+    kind: str = "sine"
+    amplitude: float = 0.00035
+    period: float = 50.0
+    phase: float = 0.0
+    offset: float = 0.0
+
+
+@dataclass(frozen=True)
+class SimulationConfig:
+    """Run settings.
+
+    duration [s] > 0; output_rate [Hz] > 0; initial_state
+    (theta_m, omega_m, theta_l, omega_l); engine ``compiled`` | ``reference``;
+    rtol/atol for continuous-time runs; max_events: the event budget (a run
+    exceeding it stops with an error naming the time and state).
+    """
+
+    duration: float = 100.0
+    output_rate: float = 1000.0
+    initial_state: tuple = (0.0, 0.0, 0.0, 0.0)
+    engine: str = "compiled"
+    rtol: float = 1e-9
+    atol: float = 1e-11
+    max_events: int = 200000
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class UncertaintyConfig:
+    """Monte Carlo description of the *true* plant around the scenario's plant.
+
+    Each listed plant field is drawn uniformly in value*(1 +/- rel).
+    """
+
+    rel: tuple = ()  # ((field, rel), ...)
+    draws: int = 200
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    plant: PlantParams
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    reference: ReferenceConfig = field(default_factory=ReferenceConfig)
+    disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
+    simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    uncertainty: UncertaintyConfig = field(default_factory=UncertaintyConfig)
+    description: str = ""
+
+    # -- resolved helpers -----------------------------------------------------
+    @property
+    def nominal(self) -> PlantParams:
+        """The controller's nominal model (defaults to the plant)."""
+        return self.controller.nominal if self.controller.nominal is not None else self.plant
+
+    def replace(self, **sections) -> "Scenario":
+        return replace(self, **sections)
+
+
+def resolved_bounds(sc: Scenario) -> CoefficientBounds:
+    """The bounds the gain design uses for this scenario."""
+    from gearplay.model.params import relative_bounds
+
+    c = sc.controller
+    if c.bounds is not None:
+        return c.bounds
+    return relative_bounds(sc.nominal, c.coeff_rel, c.load_torque_max)
+
+
+def is_finite(x) -> bool:
+    return isinstance(x, (int, float)) and math.isfinite(x)
+
+
+__all__ = [
+    "ControllerConfig",
+    "ReferenceConfig",
+    "DisturbanceConfig",
+    "SimulationConfig",
+    "UncertaintyConfig",
+    "Scenario",
+    "resolved_bounds",
+    "paper_table4_bounds",
+]

@@ -1,0 +1,321 @@
+"""Performance metrics of a simulation :class:`~gearplay.results.result.Result`.
+
+:func:`metrics` returns one JSON-serialisable dict (plain ``float``/``int``/
+``list``/``dict``/``None``; never NaN or infinity: a value that does not
+exist is ``None``). Every key, its unit and its definition are listed in
+``docs/metrics.md``; the key names are an interface other tools rely on.
+
+Conventions
+-----------
+* Sample statistics (RMS, maxima, total variation) are taken over the
+  output samples (``simulation.output_rate``), which are uniformly spaced,
+  so the sample RMS is the time RMS up to the sampling error.
+* "after 5 s" means the samples with ``t >= 5`` s (the start-up transient,
+  including the first closing of the gap, is left out).
+* Mode intervals and impacts come from the *event list*, whose times are
+  exact (located to ~1e-13 s by the engine), not from the sampled modes.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gearplay._jit import njit
+
+__all__ = ["metrics", "backlash_intervals", "step_metrics", "TRANSIENT"]
+
+TRANSIENT = 5.0  # [s] start of the "after 5 s" statistics
+
+STEP_KINDS = ("steps", "point-to-point")
+
+
+# ----------------------------------------------------------------------------
+# helpers
+# ----------------------------------------------------------------------------
+def _num(x):
+    """A finite Python float, or None."""
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+@njit
+def _running_max(m, nan, a):
+    """(max(m, a), whether a NaN has been seen): numpy's max propagates NaN, comparisons do not."""
+    if a > m:
+        return a, nan
+    return m, nan or a != a
+
+
+@njit
+def _series_stats(data, t_late):
+    """One pass over a Result's (n, 12) array: the sample statistics of :func:`metrics`.
+
+    Returns (sum e^2, max|e|, sum e^2 and max|e| and count for t >= t_late, max|T|,
+    sum T^2, sum |dT|, sum s^2 and max|s| for t >= t_late, controller-mode switches),
+    e = theta_l - x3d. A NaN anywhere in a series makes its maximum NaN (as numpy's).
+    Numpy over the strided columns took 10-20 ms per 100 s run at 1 kHz; this ~0.5 ms.
+    """
+    n = data.shape[0]
+    se = 0.0
+    me = 0.0
+    sel = 0.0
+    mel = 0.0
+    nl = 0
+    mT = 0.0
+    sT = 0.0
+    tv = 0.0
+    ssl = 0.0
+    msl = 0.0
+    sw = 0
+    nan_e = False
+    nan_el = False
+    nan_T = False
+    nan_sl = False
+    for i in range(n):
+        e = data[i, 3] - data[i, 10]
+        ae = abs(e)
+        T = data[i, 5]
+        aT = abs(T)
+        se += e * e
+        sT += T * T
+        me, nan_e = _running_max(me, nan_e, ae)
+        mT, nan_T = _running_max(mT, nan_T, aT)
+        if i > 0:
+            tv += abs(T - data[i - 1, 5])
+            if data[i, 7] != data[i - 1, 7]:
+                sw += 1
+        if data[i, 0] >= t_late:
+            sl = data[i, 8]
+            asl = abs(sl)
+            nl += 1
+            sel += e * e
+            ssl += sl * sl
+            mel, nan_el = _running_max(mel, nan_el, ae)
+            msl, nan_sl = _running_max(msl, nan_sl, asl)
+    nan = math.nan
+    return (se, nan if nan_e else me, sel, nan if nan_el else mel, nl, nan if nan_T else mT, sT, tv, ssl,
+            nan if nan_sl else msl, sw)
+
+
+def _rms_of(sum_sq, n):
+    return _num(math.sqrt(sum_sq / n)) if n > 0 else None
+
+
+def _duration(result) -> float:
+    t = result.t
+    return float(t[-1] - t[0]) if t.size else 0.0
+
+
+# ----------------------------------------------------------------------------
+# backlash intervals and impacts (from the event list)
+# ----------------------------------------------------------------------------
+def backlash_intervals(result) -> list[dict]:
+    """Intervals of the plant's backlash mode (plant_mode == 0) [s].
+
+    Built from the event list: the run starts in backlash iff
+    ``plant_mode[0] == 0``; a ``separation`` opens an interval, a
+    ``contact`` or ``flank-change`` (contact to contact) closes it, an
+    ``impact`` happens in backlash (it opens an interval if the record says
+    the plant was in contact, which a consistent run never does) and leaves
+    the plant there unless a ``contact`` event follows at the same time (a
+    bounce or a plastic impact the teeth do not hold). An interval still
+    open at the end closes at the final output time. Zero-length intervals
+    (an opening and a closing at the same instant) are dropped.
+
+    Returns a list of ``{"start", "end", "duration"}`` dicts, in time order.
+    """
+    t = result.t
+    if t.size == 0:
+        return []
+    t_end = float(t[-1])
+    in_bl = int(result.plant_mode[0]) == 0
+    start = float(t[0]) if in_bl else None
+    out = []
+
+    def close(t1):
+        if t1 > start:
+            out.append({"start": start, "end": t1, "duration": t1 - start})
+
+    for ev in result.events:
+        te = min(float(ev["time"]), t_end)
+        typ = ev["type"]
+        if typ in ("separation", "impact"):
+            if not in_bl:
+                in_bl, start = True, te
+        elif typ in ("contact", "flank-change"):
+            if in_bl:
+                close(te)
+                in_bl, start = False, None
+    if in_bl:
+        close(t_end)
+    return out
+
+
+def _impacts(result) -> list[dict]:
+    return [
+        {
+            "time": float(e["time"]),
+            "relative_velocity": float(e["relative_velocity"]),
+            "side": int(e["side"]),
+            "energy_lost": float(e["energy_lost"]),
+            "bounced": bool(e["bounced"]),
+        }
+        for e in result.events
+        if e["type"] == "impact"
+    ]
+
+
+# ----------------------------------------------------------------------------
+# step responses
+# ----------------------------------------------------------------------------
+def _levels(result):
+    """(step time, previous level, target, end of level) for each level change."""
+    sc = result.scenario
+    ref = sc.reference
+    t = result.t
+    if ref.kind not in STEP_KINDS or t.size == 0 or not ref.values:
+        return []
+    times = list(ref.times) if ref.times else [0.0]
+    values = list(ref.values)
+    t0, t_end = float(t[0]), float(t[-1])
+    prev = float(sc.simulation.initial_state[2])
+    levels = []
+    n = len(values)
+    for i in range(n):
+        # values[i] holds on (times[i], times[i+1]]; values[0] from the start
+        ts = t0 if i == 0 else float(times[i])
+        te = float(times[i + 1]) if i + 1 < n and i + 1 < len(times) else t_end
+        target = float(values[i])
+        if ts >= t_end:
+            break
+        levels.append((i, ts, prev, target, min(te, t_end)))
+        prev = target
+    return levels
+
+
+def _settling(t, e, band, t_step):
+    """Time after t_step from which |e| <= band to the end of the window.
+
+    ``t``, ``e`` are the window's samples. The last crossing of the band is
+    located by linear interpolation between samples. None if the last sample
+    is outside the band.
+    """
+    out = np.abs(e) > band
+    if not out.any():
+        return 0.0 if t[0] <= t_step + 1e-12 else float(t[0] - t_step)
+    k = int(np.flatnonzero(out)[-1])
+    if k == len(t) - 1:
+        return None
+    # crossing of |e| = band between samples k (outside) and k+1 (inside)
+    ea, eb = e[k], e[k + 1]
+    lim = band if ea > 0 else -band
+    frac = (ea - lim) / (ea - eb) if ea != eb else 1.0
+    frac = min(max(frac, 0.0), 1.0)
+    return float(t[k] + frac * (t[k + 1] - t[k]) - t_step)
+
+
+def step_metrics(result, *, settle_band: float = 0.02) -> list[dict]:
+    """Step-response figures of a ``steps`` or ``point-to-point`` reference.
+
+    One dict per level change (levels equal to the previous one are not
+    steps and are skipped; the first level is a step from the initial load
+    angle ``simulation.initial_state[2]``; levels starting at or after the
+    end of the run are left out). With ``d = target - previous``:
+
+    * ``settling_time_2pct`` [s]: time after the step from which
+      ``|theta_l - target| <= settle_band |d|`` up to the end of the level
+      (interpolated between samples); None if not settled by then;
+    * ``overshoot_pct`` [%]: ``100 max(sign(d) (theta_l - target)) / |d|``
+      over the level, 0 if theta_l never passes the target;
+    * ``steady_state_error`` [rad]: ``|theta_l - target|`` at the last
+      sample of the level (just before the next step, or the run's end).
+
+    For ``point-to-point`` the step time is the start of the blend.
+    Returns [] for other reference kinds.
+    """
+    t = result.t
+    th = result.theta_l
+    out = []
+    for i, ts, prev, target, te in _levels(result):
+        d = target - prev
+        if d == 0.0:
+            continue
+        w = (t >= ts - 1e-12) & (t <= te + 1e-12)
+        if not w.any():
+            continue
+        tw, ew = t[w], th[w] - target
+        band = settle_band * abs(d)
+        over = float(np.max(np.sign(d) * ew))
+        out.append(
+            {
+                "level": i,
+                "time": ts,
+                "end": te,
+                "initial": prev,
+                "target": target,
+                "step_size": d,
+                "settling_time_2pct": _num(_settling(tw, ew, band, ts)),
+                "overshoot_pct": _num(max(over, 0.0) * 100.0 / abs(d)),
+                "steady_state_error": _num(abs(ew[-1])),
+            }
+        )
+    return out
+
+
+# ----------------------------------------------------------------------------
+# all metrics
+# ----------------------------------------------------------------------------
+def metrics(result, *, settle_band: float = 0.02) -> dict:
+    """All metrics of one run as a JSON-serialisable dict (see docs/metrics.md).
+
+    Parameters
+    ----------
+    result : Result
+        From :func:`gearplay.sim.run.simulate`.
+    settle_band : float
+        Settling band of the step metrics, as a fraction of the step size.
+    """
+    t = result.t
+    n = int(t.size)
+    se, me, sel, mel, nl, mT, sT, tv, ssl, msl, switches = _series_stats(result.data, TRANSIENT)
+    dur = _duration(result)
+    intervals = backlash_intervals(result)
+    impacts = _impacts(result)
+    t_bl = float(sum(iv["duration"] for iv in intervals))
+    switches = int(switches)
+
+    m = {
+        "duration": dur,
+        "n_samples": int(t.size),
+        "load_tracking": {
+            "rms": _rms_of(se, n),
+            "max_abs": _num(me) if n else None,
+            "rms_after_5s": _rms_of(sel, nl),
+            "max_abs_after_5s": _num(mel) if nl else None,
+        },
+        "motor_torque": {
+            "peak_abs": _num(mT) if n else None,
+            "rms": _rms_of(sT, n),
+            "total_variation": _num(tv),
+            "total_variation_per_s": _num(tv / dur) if dur > 0 else None,
+        },
+        "backlash_intervals": intervals,
+        "time_in_backlash": t_bl,
+        "backlash_fraction": _num(t_bl / dur) if dur > 0 else None,
+        "impacts": impacts,
+        "n_impacts": len(impacts),
+        "max_impact_velocity": max((abs(i["relative_velocity"]) for i in impacts), default=0.0),
+        "impact_energy_lost": float(sum(i["energy_lost"] for i in impacts)),
+        "sliding": {
+            "rms_after_5s": _rms_of(ssl, nl),
+            "max_abs_after_5s": _num(msl) if nl else None,
+        },
+        "controller_mode_switches": switches,
+    }
+    if result.scenario.reference.kind in STEP_KINDS:
+        m["steps"] = step_metrics(result, settle_band=settle_band)
+    return m

@@ -1,0 +1,407 @@
+"""Robustness studies: Monte Carlo over the plant, box corners, parameter sweeps.
+
+All three build a list of scenarios, run them with
+:func:`gearplay.studies.batch.simulate_batch` and return a :class:`StudyResult`
+(per-run parameters and metrics, and a summary).
+
+Monte Carlo (:func:`monte_carlo`)
+    The *true* plant is drawn from the scenario's ``[uncertainty]`` section:
+    each listed field uniformly in value * (1 +/- rel). Draw i uses its own
+    generator ``numpy.random.default_rng([seed, i])``, so a draw does not
+    depend on the number of draws, the workers or the order of execution.
+    The controller keeps its model: ``controller.nominal`` is set explicitly
+    to the scenario's nominal model (the un-perturbed plant unless the
+    scenario names another), so the gains and the model-based terms are not
+    retuned to the perturbed plant. The nominal run itself is included in
+    the summary for comparison.
+Corners (:func:`corners`)
+    The 2^k corners of the same box (k fields), nominal model kept likewise.
+Sweep (:func:`sweep`)
+    One dotted scenario key (``"plant.backlash"``, ``"controller.gamma"``)
+    over a list of values, applied like a command-line override (validated
+    by :mod:`gearplay.scenario`).
+
+Summary (``StudyResult.summary``)
+    For every scalar metric (nested keys flattened with dots, e.g.
+    ``load_tracking.rms_after_5s``): count, min, mean, max, the 5/50/95 %
+    percentiles and the runs where the min and the max occur; the worst run
+    (largest ``WORST_KEY``, or ``load_tracking.rms`` for runs shorter than
+    5 s); the number of runs that failed, split into
+    diverged (the simulation stopped: non-finite state, event budget) and
+    refused (invalid perturbed scenario).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import itertools
+import json
+import math
+import os
+from dataclasses import dataclass, field, replace
+from typing import Optional, Sequence
+
+import numpy as np
+
+from gearplay.studies.batch import RunError, simulate_batch
+
+__all__ = ["StudyResult", "monte_carlo", "corners", "sweep", "draw_scenarios", "corner_scenarios", "main", "WORST_KEY"]
+
+#: The metric that defines the "worst" run (largest value); for runs shorter than
+#: 5 s, which have no "after 5 s" statistics, the next key of WORST_KEYS.
+WORST_KEY = "load_tracking.rms_after_5s"
+WORST_KEYS = (WORST_KEY, "load_tracking.rms")
+PERCENTILES = (5, 50, 95)
+
+
+@dataclass(frozen=True)
+class StudyResult:
+    """Outcome of a study.
+
+    Attributes
+    ----------
+    kind : ``monte-carlo`` | ``corners`` | ``sweep``
+    scenario : Scenario
+        The base scenario.
+    params : list of dict
+        Per run, the values that define it (plant fields, or the swept key).
+    outcomes : list
+        Per run, the metrics dict or a :class:`~gearplay.studies.batch.RunError`.
+    nominal : dict or RunError or None
+        Metrics of the un-perturbed scenario (Monte Carlo and corners).
+    settings : dict
+        seed, draws, the uncertainty box / swept key, workers.
+    """
+
+    kind: str
+    scenario: object
+    params: list
+    outcomes: list
+    nominal: object = None
+    settings: dict = field(default_factory=dict)
+
+    @property
+    def failures(self) -> list:
+        return [o for o in self.outcomes if isinstance(o, RunError)]
+
+    @property
+    def summary(self) -> dict:
+        return summarize(self)
+
+    def rows(self) -> tuple[list, list]:
+        """(header, rows) of the per-run table written to ``draws.csv``."""
+        pkeys = list(self.params[0]) if self.params else []
+        flat = [flatten(o) if not isinstance(o, RunError) else {} for o in self.outcomes]
+        mkeys: list = []
+        for f in flat:
+            for k in f:
+                if k not in mkeys:
+                    mkeys.append(k)
+        header = ["run"] + pkeys + ["status", "error"] + mkeys
+        rows = []
+        for i, (p, o, f) in enumerate(zip(self.params, self.outcomes, flat)):
+            status = "ok" if not isinstance(o, RunError) else ("diverged" if o.diverged else "refused")
+            err = "" if not isinstance(o, RunError) else f"{o.kind}: {o.message}"
+            rows.append([i] + [p.get(k) for k in pkeys] + [status, err] + [f.get(k) for k in mkeys])
+        return header, rows
+
+    def write(self, out_dir) -> None:
+        """Write ``summary.json`` and ``draws.csv`` into ``out_dir`` (created; each file atomically)."""
+        os.makedirs(out_dir, exist_ok=True)
+        text = json.dumps(_jsonable(self.summary), indent=2, allow_nan=False) + "\n"
+        _atomic_write(os.path.join(out_dir, "summary.json"), text)
+        header, rows = self.rows()
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(header)
+        for r in rows:
+            w.writerow(["" if v is None else (repr(v) if isinstance(v, float) else v) for v in r])
+        _atomic_write(os.path.join(out_dir, "draws.csv"), buf.getvalue())
+
+
+# ----------------------------------------------------------------------------
+# building the runs
+# ----------------------------------------------------------------------------
+def _box(scenario, fields=None) -> list[tuple[str, float]]:
+    """(field, rel) pairs: the scenario's uncertainty box, or a subset / explicit pairs."""
+    from gearplay.scenario.load import UNCERTAIN_FIELDS
+
+    rel = dict(scenario.uncertainty.rel)
+    if fields is None:
+        pairs = list(scenario.uncertainty.rel)
+    else:
+        pairs = []
+        for f in fields:
+            if isinstance(f, str):
+                if f not in rel:
+                    raise ValueError(f"uncertainty.rel.{f}: not in the scenario's uncertainty box ({', '.join(rel) or 'empty'})")
+                pairs.append((f, rel[f]))
+            else:
+                name, r = f
+                pairs.append((name, float(r)))
+    for name, r in pairs:
+        if name not in UNCERTAIN_FIELDS:
+            raise ValueError(f"uncertainty.rel.{name}: not a numeric plant field (allowed: {', '.join(UNCERTAIN_FIELDS)})")
+        if not (isinstance(r, (int, float)) and math.isfinite(r) and 0 <= r < 1):
+            raise ValueError(f"uncertainty.rel.{name}: must be in [0, 1), got {r!r}")
+    return pairs
+
+
+def _keep_nominal(scenario):
+    """The scenario with its controller model pinned to the un-perturbed nominal model."""
+    return replace(scenario, controller=replace(scenario.controller, nominal=scenario.nominal))
+
+
+def _with_plant(base, changes: dict):
+    """``base`` (nominal pinned) with the true plant's fields changed; a ValueError if invalid."""
+    return replace(base, plant=replace(base.plant, **changes))
+
+
+def _draw_values(pairs, plant, seed: int, index: int) -> dict:
+    rng = np.random.default_rng([seed, index])
+    # fields in name order, so that a draw does not depend on how the box was listed
+    return {name: getattr(plant, name) * (1.0 + r * rng.uniform(-1.0, 1.0)) for name, r in sorted(pairs)}
+
+
+def draw_scenarios(scenario, draws: Optional[int] = None, seed: Optional[int] = None):
+    """(params, scenarios) of the Monte Carlo draws (see :func:`monte_carlo`).
+
+    A draw whose perturbed plant is invalid (e.g. restitution > 1) comes back
+    as the ValueError instead of a scenario.
+    """
+    pairs = _box(scenario)
+    draws = scenario.uncertainty.draws if draws is None else draws
+    seed = scenario.simulation.seed if seed is None else seed
+    if not isinstance(draws, int) or isinstance(draws, bool) or draws < 1:
+        raise ValueError(f"draws: must be a positive integer, got {draws!r}")
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+        raise ValueError(f"seed: must be a non-negative integer, got {seed!r}")
+    base = _keep_nominal(scenario)
+    params, scs = [], []
+    for i in range(draws):
+        v = _draw_values(pairs, scenario.plant, seed, i)
+        params.append(v)
+        scs.append(_try(_with_plant, base, v))
+    return params, scs
+
+
+def corner_scenarios(scenario, fields=None):
+    """(params, scenarios) of the 2^k corners value*(1 +/- rel) of the box (see :func:`corners`)."""
+    pairs = _box(scenario, fields)
+    base = _keep_nominal(scenario)
+    params, scs = [], []
+    for signs in itertools.product((-1.0, 1.0), repeat=len(pairs)):
+        v = {name: getattr(scenario.plant, name) * (1.0 + s * r) for (name, r), s in zip(pairs, signs)}
+        params.append(v)
+        scs.append(_try(_with_plant, base, v))
+    return params, scs
+
+
+def _try(fn, *args):
+    try:
+        return fn(*args)
+    except ValueError as exc:
+        return exc
+
+
+def _run(scs: list, workers, metrics_fn=None) -> list:
+    """simulate_batch over the valid scenarios; invalid ones become RunError in place."""
+    idx = [i for i, s in enumerate(scs) if not isinstance(s, Exception)]
+    res = simulate_batch([scs[i] for i in idx], workers=workers, metrics_fn=metrics_fn) if idx else []
+    out: list = [None] * len(scs)
+    for i, s in enumerate(scs):
+        if isinstance(s, Exception):
+            out[i] = RunError(i, type(s).__name__, " ".join(str(s).split()))
+    for i, r in zip(idx, res):
+        out[i] = RunError(i, r.kind, r.message) if isinstance(r, RunError) else r
+    return out
+
+
+# ----------------------------------------------------------------------------
+# studies
+# ----------------------------------------------------------------------------
+def monte_carlo(scenario, draws: Optional[int] = None, seed: Optional[int] = None, workers: Optional[int] = None,
+                *, metrics_fn=None) -> StudyResult:
+    """Monte Carlo over the true plant (module docstring).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Its ``uncertainty.rel`` lists (plant field, relative half-width).
+    draws : int, optional
+        Default ``scenario.uncertainty.draws``.
+    seed : int, optional
+        Default ``scenario.simulation.seed``.
+    workers : int, optional
+        Passed to :func:`gearplay.studies.batch.simulate_batch`.
+    """
+    if not scenario.uncertainty.rel:
+        raise ValueError("uncertainty.rel: the scenario lists no uncertain plant field")
+    params, scs = draw_scenarios(scenario, draws, seed)
+    outcomes = _run(scs, workers, metrics_fn)
+    settings = {
+        "seed": scenario.simulation.seed if seed is None else seed,
+        "draws": len(scs),
+        "uncertainty": {k: v for k, v in _box(scenario)},
+        "workers": workers,
+        "sampling": "uniform value*(1 +/- rel), numpy default_rng([seed, draw])",
+    }
+    return StudyResult("monte-carlo", scenario, params, outcomes, _run([_keep_nominal(scenario)], 1, metrics_fn)[0], settings)
+
+
+def corners(scenario, fields=None, workers: Optional[int] = None, *, metrics_fn=None) -> StudyResult:
+    """Run the 2^k corners of the uncertainty box.
+
+    ``fields``: names from ``scenario.uncertainty.rel`` (default: all of
+    them), or explicit ``(field, rel)`` pairs.
+    """
+    pairs = _box(scenario, fields)
+    if not pairs:
+        raise ValueError("corners: no uncertain plant field given")
+    params, scs = corner_scenarios(scenario, fields)
+    outcomes = _run(scs, workers, metrics_fn)
+    settings = {"fields": {k: v for k, v in pairs}, "workers": workers}
+    return StudyResult("corners", scenario, params, outcomes, _run([_keep_nominal(scenario)], 1, metrics_fn)[0], settings)
+
+
+def sweep(scenario, key: str, values: Sequence, workers: Optional[int] = None, *, metrics_fn=None) -> StudyResult:
+    """Run ``scenario`` with the dotted ``key`` set to each of ``values``.
+
+    The value is applied like ``gearplay run --set key=value``: to the
+    scenario's resolved data, then validated (an invalid value is a
+    ``refused`` run, not an exception). The controller's model follows the
+    scenario's rules (a plant override also changes a model that is not
+    given separately); pin it with ``controller.nominal`` if needed.
+    """
+    from gearplay.scenario.load import scenario_from_dict, scenario_to_dict
+
+    values = list(values)
+    if not values:
+        raise ValueError("sweep: no values given")
+    data = scenario_to_dict(scenario)
+    scs = [_try(scenario_from_dict, data, {key: v}) for v in values]
+    outcomes = _run(scs, workers, metrics_fn)
+    return StudyResult("sweep", scenario, [{key: v} for v in values], outcomes, None, {"key": key, "workers": workers})
+
+
+# ----------------------------------------------------------------------------
+# summary
+# ----------------------------------------------------------------------------
+def flatten(m, prefix: str = "") -> dict:
+    """Scalar numeric leaves of a metrics dict, nested keys joined with dots (lists skipped)."""
+    out = {}
+    if not isinstance(m, dict):
+        return out
+    for k, v in m.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(flatten(v, key + "."))
+        elif isinstance(v, bool):
+            out[key] = int(v)
+        elif isinstance(v, (int, float)) and not isinstance(v, bool):
+            out[key] = v
+        elif v is None:
+            out[key] = None
+    return out
+
+
+def summarize(study: StudyResult) -> dict:
+    ok = [(i, flatten(o)) for i, o in enumerate(study.outcomes) if not isinstance(o, RunError)]
+    keys: list = []
+    for _, f in ok:
+        for k in f:
+            if k not in keys:
+                keys.append(k)
+    stats = {}
+    for k in keys:
+        vals = [(i, f[k]) for i, f in ok if f.get(k) is not None and math.isfinite(f[k])]
+        if not vals:
+            stats[k] = {"count": 0}
+            continue
+        idx = np.array([i for i, _ in vals])
+        arr = np.array([v for _, v in vals], dtype=float)
+        st = {
+            "count": int(arr.size),
+            "min": float(arr.min()),
+            "mean": float(arr.mean()),
+            "max": float(arr.max()),
+            "argmin": int(idx[int(np.argmin(arr))]),
+            "argmax": int(idx[int(np.argmax(arr))]),
+        }
+        for p in PERCENTILES:
+            st[f"p{p}"] = float(np.percentile(arr, p))
+        stats[k] = st
+    fails = study.failures
+    worst = None
+    worst_key = next((k for k in WORST_KEYS if stats.get(k, {}).get("count", 0)), None)
+    if worst_key is not None:
+        w = stats[worst_key]["argmax"]
+        worst = {"run": w, "params": study.params[w], worst_key: stats[worst_key]["max"], "metrics": flatten(study.outcomes[w])}
+    nominal = study.nominal
+    return {
+        "kind": study.kind,
+        "scenario": getattr(study.scenario, "name", None),
+        "settings": study.settings,
+        "runs": len(study.outcomes),
+        "ok": len(ok),
+        "failed": len(fails),
+        "diverged": sum(1 for f in fails if f.diverged),
+        "refused": sum(1 for f in fails if not f.diverged),
+        "failures": [f.to_dict() for f in fails],
+        "worst_key": worst_key,
+        "worst": worst,
+        "nominal": (nominal.to_dict() if isinstance(nominal, RunError) else flatten(nominal)) if nominal is not None else None,
+        "metrics": stats,
+    }
+
+
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, (np.floating, np.integer)):
+        x = x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def _atomic_write(path: str, text: str) -> None:
+    tmp = f"{path}.tmp{os.getpid()}"
+    with open(tmp, "w", encoding="utf-8") as fh:
+        fh.write(text)
+    os.replace(tmp, path)
+
+
+# ----------------------------------------------------------------------------
+# CLI: gearplay study SCENARIO [--draws N] [--workers W] [--seed S] --out DIR
+# ----------------------------------------------------------------------------
+def main(args) -> int:
+    """``gearplay study``: Monte Carlo over the scenario's ``[uncertainty]``; writes summary.json, draws.csv."""
+    import sys
+    import time
+
+    from gearplay.scenario.load import load_scenario, parse_overrides
+
+    overrides = getattr(args, "overrides", None) or parse_overrides(getattr(args, "set", None) or [])
+    sc = load_scenario(args.scenario, overrides or None)
+    if not sc.uncertainty.rel:
+        raise ValueError(
+            f"{args.scenario}: the scenario has no [uncertainty.rel] table: nothing to draw "
+            f"(e.g. `gearplay show {args.scenario} > mc.toml`, add [uncertainty.rel] with motor_inertia = 0.2, ...)"
+        )
+    t0 = time.perf_counter()
+    res = monte_carlo(sc, draws=args.draws, seed=args.seed, workers=args.workers)
+    wall = time.perf_counter() - t0
+    res.write(args.out)
+    s = res.summary
+    line = f"{s['runs']} draws in {wall:.1f} s: {s['ok']} ok, {s['diverged']} diverged, {s['refused']} refused"
+    wk = s["worst_key"]
+    if wk is not None:
+        st = s["metrics"][wk]
+        line += f"; {wk}: mean {st['mean']:.4g}, max {st['max']:.4g} (draw {st['argmax']})"
+    print(line)
+    print(f"wrote {os.path.join(args.out, 'summary.json')} and {os.path.join(args.out, 'draws.csv')}", file=sys.stdout)
+    return 0

@@ -1,0 +1,134 @@
+"""The fast sampled-data path against the exact per-sample path, its no-event bound, and ``gearplay bench``.
+
+No timing assertions: speed is what ``gearplay bench`` reports; these tests
+check that the fast path computes the same thing.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from gearplay.sim import sampled as engine
+from gearplay.apps.bench import _engine_run
+from gearplay.apps.bench import test1 as paper_test1
+from gearplay.model.config import ControllerConfig, DisturbanceConfig, ReferenceConfig, Scenario, SimulationConfig
+from gearplay.model.params import paper_table2, paper_table4_bounds
+from gearplay.model.plant import FREE, pack_disturbance, pack_plant
+
+STEPS = ReferenceConfig(kind="steps", times=(0, 15, 35, 55, 75), values=(1, -2, 0.5, -1.5, -0.75))
+
+
+def _cases():
+    t2 = Scenario("t2", paper_table2(contact="paper"), ControllerConfig(reading="literal", bounds=paper_table4_bounds()),
+                  reference=STEPS, simulation=SimulationConfig(duration=40.0))
+    bouncy = Scenario("bouncy", paper_table2(contact="rigid", restitution=0.5),
+                      ControllerConfig(reading="literal", bounds=paper_table4_bounds()),
+                      reference=STEPS, simulation=SimulationConfig(duration=20.0, output_rate=333.0))
+    limited = Scenario("limited", paper_table2(contact="paper", restitution=0.3),
+                       ControllerConfig(reading="literal", bounds=paper_table4_bounds(), torque_limit=0.5, sample_rate=2000.0),
+                       simulation=SimulationConfig(duration=30.0))
+    constant = Scenario("constant", paper_table2(contact="rigid", restitution=0.8),
+                        ControllerConfig(reading="literal", bounds=paper_table4_bounds()),
+                        reference=ReferenceConfig(kind="point-to-point", times=STEPS.times, values=STEPS.values),
+                        disturbance=DisturbanceConfig(kind="constant", amplitude=0.0003),
+                        simulation=SimulationConfig(duration=20.0))
+    return {"test1": (paper_test1(30.0), 1e-9), "test2": (t2, 1e-9), "bouncy": (bouncy, 1e-8), "torque-limit": (limited, 1e-8),
+            "constant-load": (constant, 1e-8)}
+
+
+@pytest.mark.parametrize("name", list(_cases()))
+def test_fast_path_agrees_with_the_exact_path(name):
+    """Same events in the same order, event times to 1e-9 s, states to rounding (amplified by the bounces)."""
+    sc, tol = _cases()[name]
+    fast = _engine_run(sc, exact=False)
+    exact = _engine_run(sc, exact=True)
+    assert len(exact.events_raw) >= 2  # the run exercises the event machinery
+    assert fast.data.shape == exact.data.shape
+    assert np.array_equal(fast.t, exact.t)
+    assert np.array_equal(fast.events_raw[:, 1:3], exact.events_raw[:, 1:3])  # types and sides
+    assert np.max(np.abs(fast.events_raw[:, 0] - exact.events_raw[:, 0])) <= 1e-9
+    assert np.max(np.abs(fast.events_raw[:, 3:5] - exact.events_raw[:, 3:5])) <= 1e-6  # v_rel, energy lost
+    assert np.max(np.abs(fast.x - exact.x)) <= tol
+    assert np.max(np.abs(fast.torque - exact.torque)) <= 1e3 * tol
+    assert np.array_equal(fast.plant_mode, exact.plant_mode) and np.array_equal(fast.controller_mode, exact.controller_mode)
+    assert np.max(np.abs(fast.data[:, 8:12] - exact.data[:, 8:12])) <= 1e3 * tol  # sliding, x1d, x3d, T_L
+
+
+def test_fast_path_is_the_default_engine():
+    sc = paper_test1(5.0)
+    from gearplay.sim.run import simulate
+
+    assert np.array_equal(simulate(sc).data, _engine_run(sc, exact=False).data)
+
+
+def _bound_args(P, D, mode, exitk, x, u, t, tau):
+    TL = D[0] + D[1] * math.sin(D[2] * t + D[3])
+    return (mode, exitk, tau, x[0], x[1], x[2], x[3], u, TL, engine._bound_consts(P, D))
+
+
+@pytest.mark.parametrize("contact", ["paper", "rigid"])
+def test_no_event_bound_never_hides_an_event(contact):
+    """Wherever the a-priori bound says "no event in (0, h]", the exact search finds none.
+
+    States are drawn close to the flanks (gap margins 1e-14..1e-2 rad, speeds up
+    to 10 rad/s) and, in contact, near a speed reversal or a torque sign change,
+    so that both answers of the bound occur often.
+    """
+    rng = np.random.default_rng(12345)
+    P = pack_plant(paper_table2(contact=contact))
+    D = pack_disturbance(DisturbanceConfig(amplitude=0.035, period=0.5))  # 100x the paper's T_L, 100x faster
+    N, beta = P[4], P[5]
+    buf = np.empty(4)
+    skipped = found = 0
+    for i in range(3000):
+        h = 10.0 ** rng.uniform(-5, -2)
+        t = rng.uniform(0, 100)
+        u = rng.uniform(-0.5, 0.5)
+        mode = int(rng.choice([FREE, 1, -1]))
+        x = np.empty(4)
+        x[0] = rng.uniform(-10, 10)
+        if mode == FREE:
+            side = rng.choice([1.0, -1.0])
+            gap = side * (beta - 10.0 ** rng.uniform(-14, -2))
+            x[1] = rng.normal() * 10.0 ** rng.uniform(-6, 1)
+            x[2] = (x[0] - gap) / N
+            x[3] = (x[1] - rng.normal() * 10.0 ** rng.uniform(-6, 1)) / N
+            kinds = [(engine.G_CLOSE, 1), (engine.G_CLOSE, -1)]
+        else:
+            x[1] = mode * 10.0 ** rng.uniform(-9, 0) * rng.choice([1.0, 1.0, -1.0])
+            x[2] = (x[0] - mode * beta) / N
+            x[3] = x[1] / N
+            kind = engine.G_EXIT_SPEED if rng.uniform() < 0.5 else engine.G_EXIT_TORQUE
+            if kind == engine.G_EXIT_TORQUE:
+                # input near the one that makes the gear torque vanish, either side of it
+                Jm, Jl, Bm, Bl = P[0], P[1], P[2], P[3]
+                J, B = Jm + Jl / N**2, Bm + Bl / N**2
+                TL = D[0] + D[1] * math.sin(D[2] * t + D[3])
+                u0 = B * x[1] + TL / N - J * N / Jl * (Bl / N * x[1] + TL)
+                u = u0 + rng.choice([1.0, -1.0]) * 10.0 ** rng.uniform(-12, -1)
+            kinds = [(kind, mode)]
+        for kind, sig in kinds:
+            exitk = kind if mode != FREE else engine.G_EXIT_TORQUE
+            safe = engine._no_event_s(*_bound_args(P, D, mode, exitk, x, u, t, h))
+            te = engine._find_exact(kind, sig, P, D, x, t, u, mode, h, buf)
+            if safe:
+                skipped += 1
+                assert te < 0.0, (i, mode, kind, sig, x, u, t, h, te)
+            if te >= 0.0:
+                found += 1
+    assert skipped > 500 and found > 200  # both outcomes exercised
+
+
+def test_bench_quick_completes(tmp_path):
+    """``gearplay bench --quick`` runs end to end and writes the table (a smoke test, no timings checked)."""
+    from gearplay.apps.cli import main
+
+    out = tmp_path / "results.md"
+    assert main(["bench", "--quick", "--out", str(out)]) == 0
+    text = out.read_text()
+    for method in ("gearplay sampled (fast path)", "gearplay sampled, exact path only", "gearplay continuous",
+                   "scipy RK45", "scipy LSODA", "python-control", "Machine:"):
+        assert method in text
+    assert "| sampled 10 kHz | 16 x 5 s |" in text
+    assert "failed: " not in text.split("| gearplay sampled (fast path)")[1].split("\n")[0]

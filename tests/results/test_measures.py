@@ -1,0 +1,324 @@
+"""gearplay.metrics: crafted Results with known answers, and one real run."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from gearplay.model.config import ControllerConfig, ReferenceConfig, Scenario, SimulationConfig
+from gearplay.results.measures import backlash_intervals, metrics, step_metrics
+from gearplay.model.params import paper_table2, paper_table4_bounds
+from gearplay.model.plant import EV_CONTACT, EV_FLIP, EV_IMPACT, EV_SEPARATION
+from gearplay.results.result import COLUMNS, Result
+
+FS = 1000.0  # output rate of the crafted results [Hz]
+
+
+def _col(name):
+    return COLUMNS.index(name)
+
+
+def crafted(duration=10.0, *, reference=None, initial_state=(0.0, 0.0, 0.0, 0.0), events=(), plant=None, **cols):
+    """A Result from hand-made arrays: columns given as functions of t or arrays."""
+    sc = Scenario(
+        "crafted",
+        plant or paper_table2(),
+        reference=reference or ReferenceConfig(),
+        simulation=SimulationConfig(duration=duration, output_rate=FS, initial_state=initial_state),
+    )
+    t = np.arange(int(round(duration * FS)) + 1) / FS
+    out = np.zeros((t.size, len(COLUMNS)))
+    out[:, 0] = t
+    for name, v in cols.items():
+        out[:, _col(name)] = v(t) if callable(v) else v
+    ev = np.array(events, dtype=float).reshape(-1, 6)
+    return Result.from_arrays(sc, out, ev)
+
+
+def _ev(time, typ, side=1, vrel=0.0, eloss=0.0, bounced=False):
+    return (time, typ, side, vrel, eloss, 1.0 if bounced else 0.0)
+
+
+# ----------------------------------------------------------------------------
+# time-series statistics
+# ----------------------------------------------------------------------------
+def test_sine_tracking_error_and_torque_statistics():
+    A, P = 0.03, 2.0
+    r = crafted(
+        20.0,
+        x3d=lambda t: 2.0 * np.sin(2 * np.pi * t / 50.0),
+        theta_l=lambda t: 2.0 * np.sin(2 * np.pi * t / 50.0) + A * np.sin(2 * np.pi * t / P),
+        torque=lambda t: 0.4 * np.sin(2 * np.pi * t),  # 1 Hz, 20 periods
+        sliding=lambda t: np.where(t < 5.0, 100.0, 0.5 * np.cos(2 * np.pi * t)),
+    )
+    m = metrics(r)
+    lt = m["load_tracking"]
+    assert lt["rms"] == pytest.approx(A / math.sqrt(2), rel=1e-3)
+    assert lt["max_abs"] == pytest.approx(A, rel=1e-9)
+    assert lt["rms_after_5s"] == pytest.approx(A / math.sqrt(2), rel=1e-3)
+    assert lt["max_abs_after_5s"] == pytest.approx(A, rel=1e-9)
+    mt = m["motor_torque"]
+    assert mt["peak_abs"] == pytest.approx(0.4, rel=1e-12)
+    assert mt["rms"] == pytest.approx(0.4 / math.sqrt(2), rel=1e-3)
+    # a sine of amplitude a travels 4a per period; the peaks are on the sample grid
+    assert mt["total_variation"] == pytest.approx(4 * 0.4 * 20, rel=1e-9)
+    assert mt["total_variation_per_s"] == pytest.approx(4 * 0.4, rel=1e-9)
+    # the transient before 5 s (s = 100) is left out of the sliding statistics
+    assert m["sliding"]["max_abs_after_5s"] == pytest.approx(0.5, rel=1e-9)
+    assert m["sliding"]["rms_after_5s"] == pytest.approx(0.5 / math.sqrt(2), rel=1e-3)
+    assert "steps" not in m
+    assert step_metrics(r) == []
+    json.dumps(m, allow_nan=False)
+
+
+def test_chattering_torque_total_variation():
+    # +/-1 alternating every sample: each of the n-1 increments is 2
+    r = crafted(1.0, torque=lambda t: np.where(np.arange(t.size) % 2 == 0, 1.0, -1.0))
+    m = metrics(r)
+    n = r.t.size
+    assert m["motor_torque"]["total_variation"] == pytest.approx(2.0 * (n - 1))
+    assert m["motor_torque"]["total_variation_per_s"] == pytest.approx(2.0 * (n - 1) / 1.0)
+    assert m["motor_torque"]["rms"] == pytest.approx(1.0)
+
+
+def test_short_run_has_none_not_nan_after_5s():
+    r = crafted(2.0, theta_l=lambda t: 0.1 * t)
+    m = metrics(r)
+    assert m["load_tracking"]["rms_after_5s"] is None
+    assert m["load_tracking"]["max_abs_after_5s"] is None
+    assert m["sliding"] == {"rms_after_5s": None, "max_abs_after_5s": None}
+    assert m["load_tracking"]["max_abs"] == pytest.approx(0.2)
+    json.dumps(m, allow_nan=False)
+
+
+def test_controller_mode_switches():
+    r = crafted(1.0, controller_mode=lambda t: ((t > 0.2) & (t < 0.5)) | (t > 0.8))
+    assert metrics(r)["controller_mode_switches"] == 3
+
+
+# ----------------------------------------------------------------------------
+# backlash intervals and impacts from the event list
+# ----------------------------------------------------------------------------
+def test_backlash_intervals_from_events_exact_times():
+    # times deliberately off the 1 ms sample grid
+    ev = [
+        _ev(0.3123456, EV_IMPACT, 1, 0.48, 0.0008),
+        _ev(0.3123456, EV_CONTACT, 1),
+        _ev(2.5004321, EV_SEPARATION, 1),
+        _ev(2.8000007, EV_IMPACT, -1, -0.9, 0.002, bounced=True),  # bounce: stays in backlash
+        _ev(3.1111111, EV_IMPACT, -1, -0.2, 0.0004),
+        _ev(3.1111111, EV_CONTACT, -1),
+        _ev(9.0000005, EV_SEPARATION, -1),
+    ]
+    mode = lambda t: np.select([t < 0.3123456, t < 2.5004321, t < 3.1111111, t < 9.0000005], [0, 1, 0, -1], 0)  # noqa: E731
+    r = crafted(10.0, events=ev, plant_mode=mode)
+    iv = backlash_intervals(r)
+    assert [(i["start"], i["end"]) for i in iv] == [(0.0, 0.3123456), (2.5004321, 3.1111111), (9.0000005, 10.0)]
+    for i in iv:
+        assert i["duration"] == pytest.approx(i["end"] - i["start"], abs=1e-15)
+    m = metrics(r)
+    assert m["backlash_intervals"] == iv
+    assert m["time_in_backlash"] == pytest.approx(0.3123456 + (3.1111111 - 2.5004321) + (10.0 - 9.0000005), abs=1e-12)
+    assert m["backlash_fraction"] == pytest.approx(m["time_in_backlash"] / 10.0)
+    assert m["n_impacts"] == 3
+    assert [(i["time"], i["relative_velocity"]) for i in m["impacts"]] == [(0.3123456, 0.48), (2.8000007, -0.9), (3.1111111, -0.2)]
+    assert m["max_impact_velocity"] == pytest.approx(0.9)
+    assert m["impact_energy_lost"] == pytest.approx(0.0008 + 0.002 + 0.0004)
+    json.dumps(m, allow_nan=False)
+
+
+def test_backlash_intervals_start_in_contact_and_flank_changes():
+    ev = [
+        _ev(1.25, EV_SEPARATION, 1),
+        _ev(1.75, EV_IMPACT, 1, 0.1, 1e-5),
+        _ev(1.75, EV_CONTACT, 1),
+        _ev(4.0, EV_FLIP, -1),  # contact -> contact: no backlash
+    ]
+    r = crafted(5.0, events=ev, plant_mode=lambda t: np.select([t < 1.25, t < 1.75, t < 4.0], [1, 0, 1], -1))
+    assert backlash_intervals(r) == [{"start": 1.25, "end": 1.75, "duration": 0.5}]
+    m = metrics(r)
+    assert m["time_in_backlash"] == pytest.approx(0.5)
+    assert m["n_impacts"] == 1
+
+
+def test_no_events_whole_run_in_backlash_or_contact():
+    r = crafted(3.0)  # plant_mode all 0, no events
+    assert backlash_intervals(r) == [{"start": 0.0, "end": 3.0, "duration": 3.0}]
+    m = metrics(r)
+    assert m["backlash_fraction"] == pytest.approx(1.0)
+    assert m["impacts"] == [] and m["n_impacts"] == 0 and m["max_impact_velocity"] == 0.0
+    r = crafted(3.0, plant_mode=1.0)
+    assert backlash_intervals(r) == []
+    assert metrics(r)["time_in_backlash"] == 0.0
+
+
+# ----------------------------------------------------------------------------
+# step responses
+# ----------------------------------------------------------------------------
+def _step_response(t):
+    """Level 0 (0 -> 1 on [0, 10]): 1 - exp(-t/0.5).
+
+    Level 1 (1 -> -1 on (10, 20]): linear to -1.2 by t = 11 (10 % overshoot),
+    linear to -0.99 by t = 12, then holds at -0.99 (sse 0.01).
+    Level 2 (-1 -> 2 on (20, 25]): never moves (never settles).
+    """
+    y = np.empty_like(t)
+    a = t <= 10.0
+    y[a] = 1.0 - np.exp(-t[a] / 0.5)
+    y1_end = 1.0 - math.exp(-10.0 / 0.5)
+    y[~a] = -0.99
+    b = (t > 10.0) & (t <= 11.0)
+    y[b] = y1_end + (t[b] - 10.0) * (-1.2 - y1_end)
+    c = (t > 11.0) & (t <= 12.0)
+    y[c] = -1.2 + (t[c] - 11.0) * 0.21
+    y[t > 20.0] = -0.99
+    return y
+
+
+STEP_REF = ReferenceConfig(kind="steps", times=(0.0, 10.0, 20.0), values=(1.0, -1.0, 2.0))
+
+
+def test_step_metrics_known_answers():
+    r = crafted(25.0, reference=STEP_REF, theta_l=_step_response)
+    st = metrics(r)["steps"]
+    assert [s["time"] for s in st] == [0.0, 10.0, 20.0]
+    assert [s["target"] for s in st] == [1.0, -1.0, 2.0]
+    assert [s["step_size"] for s in st] == pytest.approx([1.0, -2.0, 3.0])
+    s0, s1, s2 = st
+    # first order: |e| = exp(-t/tau) <= 0.02 from tau ln 50
+    assert s0["settling_time_2pct"] == pytest.approx(0.5 * math.log(50.0), abs=2e-5)
+    assert s0["overshoot_pct"] == 0.0
+    assert s0["steady_state_error"] == pytest.approx(math.exp(-20.0), rel=1e-6)
+    # piecewise linear: e = theta + 1 crosses -0.04 at 11 + 0.16/0.21
+    assert s1["settling_time_2pct"] == pytest.approx(1.0 + 0.16 / 0.21, abs=1e-9)
+    assert s1["overshoot_pct"] == pytest.approx(10.0, abs=1e-9)
+    assert s1["steady_state_error"] == pytest.approx(0.01, abs=1e-12)
+    assert s2["settling_time_2pct"] is None
+    assert s2["overshoot_pct"] == 0.0
+    assert s2["steady_state_error"] == pytest.approx(2.99)
+    json.dumps(st, allow_nan=False)
+
+
+def test_step_band_is_a_parameter():
+    r = crafted(25.0, reference=STEP_REF, theta_l=_step_response)
+    s0 = step_metrics(r, settle_band=0.05)[0]
+    assert s0["settling_time_2pct"] == pytest.approx(0.5 * math.log(20.0), abs=2e-5)
+
+
+def test_first_level_is_a_step_from_the_initial_load_angle():
+    ref = ReferenceConfig(kind="steps", times=(0.0, 2.0), values=(1.0, 1.5))
+    # starts at the first target: no level change there; the second level is 0.5
+    r = crafted(4.0, reference=ref, initial_state=(4.0, 0.0, 1.0, 0.0), theta_l=lambda t: np.where(t <= 2.0, 1.0, 1.5))
+    st = step_metrics(r)
+    assert len(st) == 1 and st[0]["level"] == 1 and st[0]["step_size"] == pytest.approx(0.5)
+    # an ideal jump between two samples: the band (0.01) is crossed, by linear
+    # interpolation of e from -0.5 to 0, at 0.49/0.5 of the first sample interval
+    assert st[0]["settling_time_2pct"] == pytest.approx(0.98 / FS, abs=1e-12)
+    # from 0.5 the first level is a step of size 0.5
+    r = crafted(4.0, reference=ref, initial_state=(2.0, 0.0, 0.5, 0.0), theta_l=lambda t: np.where(t <= 2.0, 1.0, 1.5))
+    st = step_metrics(r)
+    assert [s["step_size"] for s in st] == pytest.approx([0.5, 0.5])
+
+
+def test_steps_beyond_the_run_are_left_out():
+    r = crafted(15.0, reference=STEP_REF, theta_l=_step_response)
+    st = step_metrics(r)
+    assert [s["time"] for s in st] == [0.0, 10.0]
+    assert st[1]["end"] == 15.0
+
+
+# ----------------------------------------------------------------------------
+# a real simulation
+# ----------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def real():
+    from gearplay.sim.run import simulate
+
+    sc = Scenario(
+        "t1",
+        paper_table2(contact="paper"),
+        ControllerConfig(reading="literal", bounds=paper_table4_bounds()),
+        simulation=SimulationConfig(duration=20.0),
+    )
+    return simulate(sc)
+
+
+def test_real_run_metrics_consistent(real):
+    m = metrics(real)
+    text = json.dumps(m, allow_nan=False)
+    assert json.loads(text) == m
+    iv = m["backlash_intervals"]
+    assert m["time_in_backlash"] == pytest.approx(sum(i["duration"] for i in iv), abs=1e-12)
+    assert m["backlash_fraction"] == pytest.approx(m["time_in_backlash"] / (real.t[-1] - real.t[0]))
+    impacts = [e for e in real.events if e["type"] == "impact"]
+    assert m["n_impacts"] == len(impacts) == len(m["impacts"]) > 0
+    assert m["max_impact_velocity"] == pytest.approx(max(abs(e["relative_velocity"]) for e in impacts))
+    assert m["impact_energy_lost"] == pytest.approx(sum(e["energy_lost"] for e in impacts))
+    # the event-built intervals agree with the sampled plant mode away from their ends
+    t, mode = real.t, real.plant_mode
+    inside = np.zeros(t.size, bool)
+    near = np.zeros(t.size, bool)
+    dt = t[1] - t[0]
+    for i in iv:
+        assert i["start"] < i["end"]
+        inside |= (t > i["start"] + dt) & (t < i["end"] - dt)
+        near |= np.abs(t - i["start"]) <= dt
+        near |= np.abs(t - i["end"]) <= dt
+    assert np.all(mode[inside] == 0)
+    assert np.all(mode[~inside & ~near] != 0)
+    assert m["controller_mode_switches"] == int(np.count_nonzero(np.diff(real.controller_mode)))
+    assert m["motor_torque"]["peak_abs"] == pytest.approx(np.max(np.abs(real.torque)))
+
+
+def test_real_run_step_metrics(real):
+    from gearplay.sim.run import simulate
+
+    sc = real.scenario.replace(
+        reference=ReferenceConfig(kind="steps", times=(0, 15, 35, 55, 75), values=(1, -2, 0.5, -1.5, -0.75)),
+        simulation=SimulationConfig(duration=20.0),
+    )
+    r = simulate(sc)
+    m = metrics(r)
+    json.dumps(m, allow_nan=False)
+    st = m["steps"]
+    assert [s["time"] for s in st] == [0.0, 15.0]
+    k = int(np.flatnonzero(r.t <= 15.0)[-1])
+    assert st[0]["steady_state_error"] == pytest.approx(abs(r.theta_l[k] - 1.0), abs=1e-15)
+    assert st[1]["steady_state_error"] == pytest.approx(abs(r.theta_l[-1] + 2.0), abs=1e-15)
+    for s in st:
+        assert s["overshoot_pct"] >= 0.0
+        assert s["settling_time_2pct"] is None or 0.0 <= s["settling_time_2pct"] <= s["end"] - s["time"]
+
+
+@pytest.mark.parametrize("with_nan", [False, True])
+def test_series_stats_match_numpy(with_nan):
+    """The one-pass compiled statistics equal numpy's over the strided columns (NaN -> None in metrics)."""
+    from gearplay.results.measures import _series_stats
+
+    rng = np.random.default_rng(3)
+    n = 5003
+    data = rng.normal(size=(n, 12))
+    data[:, 0] = np.linspace(0.0, 10.0, n)
+    data[:, 7] = rng.integers(0, 2, n)
+    if with_nan:
+        data[4000, 3] = np.nan  # the load angle late in the run
+        data[10, 5] = np.nan  # the torque early
+    late = data[:, 0] >= 5.0
+    e = data[:, 3] - data[:, 10]
+    T = data[:, 5]
+    s = data[:, 8]
+    se, me, sel, mel, nl, mT, sT, tv, ssl, msl, sw = _series_stats(data, 5.0)
+    np.testing.assert_allclose([se, sel, sT, ssl], [np.sum(e * e), np.sum(e[late] ** 2), np.sum(T * T), np.sum(s[late] ** 2)],
+                               rtol=1e-12)
+    assert nl == int(late.sum())
+    for got, want in ((me, np.max(np.abs(e))), (mel, np.max(np.abs(e[late]))), (mT, np.max(np.abs(T))),
+                      (msl, np.max(np.abs(s[late])))):
+        if np.isnan(want):
+            assert np.isnan(got)
+        else:
+            assert got == want
+    np.testing.assert_allclose(tv, np.sum(np.abs(np.diff(T))), rtol=1e-12)
+    assert sw == int(np.count_nonzero(np.diff(data[:, 7])))

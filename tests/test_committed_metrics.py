@@ -1,0 +1,52 @@
+"""Every metric of a fixed set of runs equals its committed value, bit for bit.
+
+The cases and the generator are ``benchmarks/make_committed_metrics.py``; the
+values were computed before the restructure of issue 10 (commit 3639d46) and
+must not move under a change that should not change results. JSON keeps every
+float exactly (shortest repr round-trips), so the comparison is ``==``.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+
+import pytest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+_spec = importlib.util.spec_from_file_location("make_committed_metrics",
+                                               os.path.join(HERE, "..", "benchmarks", "make_committed_metrics.py"))
+gen = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(gen)
+
+with open(os.path.join(HERE, "data", "committed_metrics.json")) as _f:
+    COMMITTED = json.load(_f)
+
+
+def test_the_committed_file_covers_every_case():
+    assert sorted(COMMITTED) == sorted(case for case, _, _ in gen.CASES)
+
+
+def _diff(a, b, path=""):
+    """Paths where two JSON trees differ (first few)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        out = [f"{path}.{k}: missing on one side" for k in sorted(set(a) ^ set(b))]
+        for k in sorted(set(a) & set(b)):
+            out += _diff(a[k], b[k], f"{path}.{k}")
+        return out
+    if isinstance(a, list) and isinstance(b, list):
+        if len(a) != len(b):
+            return [f"{path}: {len(a)} vs {len(b)} items"]
+        out = []
+        for i, (x, y) in enumerate(zip(a, b)):
+            out += _diff(x, y, f"{path}[{i}]")
+        return out
+    return [] if a == b else [f"{path}: {a!r} != {b!r}"]
+
+
+@pytest.mark.parametrize("case,name,overrides", gen.CASES, ids=[c for c, _, _ in gen.CASES])
+def test_metrics_are_the_committed_ones(case, name, overrides):
+    got = json.loads(json.dumps(gen.compute(name, overrides)))
+    diff = _diff(COMMITTED[case], got)
+    assert not diff, f"{case}: {len(diff)} differences, e.g. " + "; ".join(diff[:5])
