@@ -113,7 +113,7 @@ def design_pid(sc) -> PIDDesign:
     prof = bool(_opt(c, "step_profile")) and sc.reference.kind == "steps"
     a_ref = 0.0
     if prof:
-        from gearplay.control.hybrid_smc import design_torque
+        from gearplay.control.hybrid_design import design_torque
 
         a_ref = eta * design_torque(c, "pid (step_profile)") * bc_min / nom.gear_ratio
     return PIDDesign(wv, kv, ki, kp, a_ref, prof, h)

@@ -217,7 +217,7 @@ def _design_lines(scenario, kind) -> list[str]:
     sc = with_kind(scenario, kind)
     try:
         if kind == "hybrid-smc":
-            from gearplay.control.hybrid_smc import design_hybrid
+            from gearplay.control.hybrid_design import design_hybrid
 
             d = design_hybrid(sc)
             return [
