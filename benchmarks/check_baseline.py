@@ -53,6 +53,9 @@ def scenarios():
 
 def main() -> int:
     from gearplay.apps.bench import _engine_run
+    from gearplay.layout import EV_SIDE, EV_T, EV_TYPE, OUT_THM, OUT_TORQUE, X_SIZE
+
+    STATE = slice(OUT_THM, OUT_THM + X_SIZE)
 
     base = np.load(os.path.join(HERE, "baseline_original_engine.npz"))
     worst = 0.0
@@ -64,10 +67,10 @@ def main() -> int:
             if d.shape != rows.shape or r.events_raw.shape != ev.shape:
                 print(f"{name} {label}: shapes differ: rows {d.shape} vs {rows.shape}, events {r.events_raw.shape} vs {ev.shape}")
                 return 1
-            dx = float(np.max(np.abs(d[:, 1:5] - rows[:, 1:5])))
-            du = float(np.max(np.abs(d[:, 5] - rows[:, 5])))
-            types = bool(np.array_equal(r.events_raw[:, 1:3], ev[:, 1:3]))
-            dt = float(np.max(np.abs(r.events_raw[:, 0] - ev[:, 0]))) if len(ev) else 0.0
+            dx = float(np.max(np.abs(d[:, STATE] - rows[:, STATE])))
+            du = float(np.max(np.abs(d[:, OUT_TORQUE] - rows[:, OUT_TORQUE])))
+            types = bool(np.array_equal(r.events_raw[:, [EV_TYPE, EV_SIDE]], ev[:, [EV_TYPE, EV_SIDE]]))
+            dt = float(np.max(np.abs(r.events_raw[:, EV_T] - ev[:, EV_T]))) if len(ev) else 0.0
             print(f"{name} {label:5s}: max|dx| {dx:.2e}  max|du| {du:.2e}  events {len(ev)} same types {types}  max|dt_event| {dt:.2e} s")
             if name == "t1":
                 worst = max(worst, 0.0 if (types and dt <= ONE_SAMPLE) else np.inf)

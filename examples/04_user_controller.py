@@ -1,19 +1,32 @@
-"""A user-defined controller in plain Python, run by the reference (scipy) engine.
+"""Bring your own controller, two ways: plain Python (scipy engine) or numba kernels (compiled engines).
 
-Any object with ``mode(t, x)`` and ``torque(t, x, mode)`` (the ``Controller`` protocol of
-``gearplay.control``) works; both must be pure functions (the solver calls them at trial points).
+1. Any object with ``mode(t, x)`` and ``torque(t, x, mode)`` (the ``Controller`` protocol of
+   ``gearplay.control.packing``) runs through ``gearplay.simulate(scenario, controller=obj)`` on the
+   scipy engine; both must be pure functions (the solver calls them at trial points).
+2. A ``ControllerSpec`` whose kernels are numba functions with the common signature
+   (``gearplay.control.spec``) runs on the compiled sampled engine at full speed: the loop is
+   compiled once per process with the kernels inlined.
+
+Both implement the same motor-side PD on the load reference, so their results agree.
 """
 import math
 import os
 
+import numpy as np
+
 import gearplay
-from gearplay.sim.scipy_engine import simulate_reference
+from gearplay._jit import njit
+from gearplay.control.spec import ControllerSpec, DesignKey
+from gearplay.layout import CL, K_N
+from gearplay.model.reference import load_reference
+
+KP, KD = 2.0, 0.2
 
 
 class LoadPD:
-    """T_m = kp (N x3d - theta_m) - kd omega_m on the motor, a textbook baseline."""
+    """T_m = kp (N x3d - theta_m) - kd omega_m on the motor, a textbook baseline (plain Python)."""
 
-    def __init__(self, N, kp=2.0, kd=0.2):
+    def __init__(self, N, kp=KP, kd=KD):
         self.N, self.kp, self.kd = N, kp, kd
 
     def mode(self, t, x):
@@ -25,9 +38,43 @@ class LoadPD:
         return self.kp * s - self.kd * x[1], s, self.N * x3d, x3d
 
 
+# --- the same law as numba kernels: its gains live in its own block of C (gearplay.layout) -------
+PD_KP, PD_KD = CL.block("example-pd", "kp kd")
+
+
+def pack(sc, C, CS):
+    """Fill the block from the scenario's [controller.design] (defaults below)."""
+    C[PD_KP] = sc.controller.option("kp", KP)
+    C[PD_KD] = sc.controller.option("kd", KD)
+
+
+@njit
+def supervise(C, CS, t, y):
+    return 0
+
+
+@njit
+def law(C, CS, t, y, cmode, R, RT, RV):
+    x3d = load_reference(R, RT, RV, t, False)[0]
+    N = C[K_N]
+    s = N * x3d - y[0]
+    return C[PD_KP] * s - C[PD_KD] * y[1], s, N * x3d, x3d
+
+
+@njit
+def post_sample(C, CS, t, y, u, cmode):
+    return None
+
+
+PD_SPEC = ControllerSpec("example-pd", pack=pack, supervise=supervise, law=law, post_sample=post_sample,
+                         design_keys=(DesignKey("kp", float, KP, "N m/rad"), DesignKey("kd", float, KD, "N m s/rad")))
+
 duration = float(os.environ.get("GEARPLAY_EXAMPLE_DURATION", "20"))
 sc = gearplay.load_scenario("paper-test1", overrides={"simulation.duration": min(duration, 20.0),
                                                       "controller.sample_rate": 1000.0})
-res = simulate_reference(sc, controller=LoadPD(sc.plant.gear_ratio))
-m = gearplay.metrics(res)
-print("PD:", m["load_tracking"], "impacts:", m["n_impacts"])
+res_py = gearplay.simulate(sc, controller=LoadPD(sc.plant.gear_ratio))
+res_nb = gearplay.simulate(sc, controller=PD_SPEC)
+m_py, m_nb = gearplay.metrics(res_py), gearplay.metrics(res_nb)
+print("PD, plain Python (scipy engine):", m_py["load_tracking"], "impacts:", m_py["n_impacts"])
+print("PD, numba spec (compiled engine):", m_nb["load_tracking"], "impacts:", m_nb["n_impacts"])
+print("largest difference of the load angle:", float(np.max(np.abs(res_py.theta_l - res_nb.theta_l))), "rad")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import ast
 import os
+import re
 
 import pytest
 
@@ -118,3 +119,34 @@ def test_no_callable_module_trick():
     for name, path in MODULES.items():
         text = open(path).read()
         assert "__class__ = _CallableModule" not in text and "sys.modules[__name__].__class__" not in text, name
+
+
+# packed arrays indexed with a literal number: P[4], C[0], OUT[j, 5], EV[n, 1], data[:, 3], events_raw[:, 0] ...
+_LITERAL = re.compile(
+    r"\b(P|D|R|C|CS|fail)\[-?[0-9]+(:[0-9]*)?\]"
+    r"|\b(OUT|EV|data|events_raw|out)\[[^]\[]*, *[0-9]+\]"
+)
+
+
+def _py_files(*roots):
+    for root in roots:
+        for dirpath, dirnames, filenames in os.walk(root):
+            dirnames[:] = sorted(d for d in dirnames if d != "__pycache__")
+            for f in sorted(filenames):
+                if f.endswith(".py"):
+                    yield os.path.join(dirpath, f)
+
+
+def test_no_literal_index_of_a_packed_array():
+    """Slots of P, D, R, C, CS, fail and the output / event columns have names (gearplay.layout)."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    root = os.path.join(here, "..")
+    bad = []
+    for path in _py_files(PKG, here, os.path.join(root, "benchmarks"), os.path.join(root, "examples")):
+        if path.endswith(os.path.join("gearplay", "layout.py")) or os.path.abspath(path) == os.path.abspath(__file__):
+            continue
+        for no, line in enumerate(open(path), 1):
+            code = line.split("#", 1)[0]
+            if _LITERAL.search(code):
+                bad.append(f"{os.path.relpath(path, root)}:{no}: {line.strip()}")
+    assert not bad, "literal indices (use the names of gearplay.layout):\n" + "\n".join(bad)

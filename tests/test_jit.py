@@ -29,39 +29,52 @@ def test_tag_follows_the_sources(tmp_path, monkeypatch):
 
 @pytest.mark.skipif(not _jit.JIT, reason="numba disabled")
 def test_cached_functions_are_named_with_the_tag():
+    from gearplay.control.paper_smc import law
+    from gearplay.control.registry import CONTROLLERS
     from gearplay.sim import continuous
     from gearplay.sim import sampled as engine
-    from gearplay.control.kernels import law
 
     assert law.py_func.__qualname__.endswith("_" + _jit.TAG)
-    # the per-kind copies of the loops: one cache entry per controller kind
-    for fn in (engine._entry(2), continuous._entry(2)):
-        assert fn.py_func.__qualname__.endswith("_k2_" + _jit.TAG), fn.py_func.__qualname__
+    # the per-spec copies of the loops: one cache entry per built-in controller
+    for fn in (engine._entry(CONTROLLERS["pid"]), continuous._entry(CONTROLLERS["pid"])):
+        assert fn.py_func.__qualname__.endswith("_pid_" + _jit.TAG), fn.py_func.__qualname__
 
 
 @pytest.mark.skipif(not _jit.JIT, reason="numba disabled")
-def test_kind_fixed_kernels_compile_only_their_controller():
+def test_spec_kernels_clone_only_their_controller():
     import numpy as np
 
-    from gearplay.control import kernels
+    from gearplay.control import paper_smc
     from gearplay.control.hybrid_smc import hybrid_law
-    from gearplay.control.paper_smc import paper_law
-    from gearplay.sim.sampled import inline_clone
-    from gearplay.model.params import paper_table2
+    from gearplay.control.registry import CONTROLLERS
     from gearplay.model.config import ControllerConfig, Scenario
-    from gearplay.sim.packing import packed as _packed
+    from gearplay.model.params import paper_table2
+    from gearplay.sim.codegen import spec_kernels
+    from gearplay.sim.packing import packed
 
-    P, D, R, RT, RV, C, CS, x0 = _packed(Scenario("k", paper_table2(), ControllerConfig()))
+    P, D, R, RT, RV, C, CS, x0 = packed(Scenario("k", paper_table2(), ControllerConfig()))
     memo: dict = {}
-    law_paper = inline_clone(kernels.law, memo, kind=kernels.KIND_CODE["paper-smc"])
-    assert law_paper.py_func.__globals__["FIXED_KIND"] == 0 and kernels.FIXED_KIND == -1
-    u, s, x1d, x3d = law_paper(C, CS, 0.0, x0, 1, R, RT, RV)
+    ks = spec_kernels(CONTROLLERS["paper-smc"], memo)
+    u, s, x1d, x3d = ks["_k_law"](C, CS, 0.0, x0, 1, R, RT, RV)
     assert np.isfinite(u)
-    # the paper law's copy was compiled, the hybrid law's was not even typed (its branch pruned)
-    assert len(memo[(paper_law, True)].signatures) == 1
-    assert len(memo[(hybrid_law, True)].signatures) == 0
-    # the run-time dispatch (FIXED_KIND = -1) agrees
-    assert kernels.law(C, CS, 0.0, x0, 1, R, RT, RV) == (u, s, x1d, x3d)
+    # the paper law's copy was made and compiled into the wrapper; no other controller was touched
+    assert (paper_smc.paper_law, True) in memo
+    assert (hybrid_law, True) not in memo
+    # the inlined copy agrees with the module's kernel
+    assert paper_smc.law(C, CS, 0.0, x0, 1, R, RT, RV) == (u, s, x1d, x3d)
+
+
+@pytest.mark.skipif(not _jit.JIT, reason="numba disabled")
+def test_a_user_spec_loop_is_not_cached_on_disk():
+    from gearplay.control.spec import ControllerSpec
+    from gearplay.control import open_loop
+    from gearplay.sim import sampled as engine
+
+    spec = ControllerSpec("my-zero", supervise=open_loop.supervise, law=open_loop.law,
+                          post_sample=open_loop.post_sample, pack=open_loop.pack)
+    loop = engine._entry(spec)
+    assert type(loop._cache).__name__ == "NullCache"
+    assert engine._entry(spec) is loop  # built once per spec
 
 
 @pytest.mark.skipif(not _jit.JIT, reason="numba disabled")

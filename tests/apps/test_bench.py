@@ -14,7 +14,8 @@ from gearplay.apps.bench import _engine_run
 from gearplay.apps.bench import test1 as paper_test1
 from gearplay.model.config import ControllerConfig, DisturbanceConfig, ReferenceConfig, Scenario, SimulationConfig
 from gearplay.model.params import paper_table2, paper_table4_bounds
-from gearplay.model.plant import FREE, pack_disturbance, pack_plant
+from gearplay.model.plant import pack_disturbance, pack_plant
+from gearplay.layout import FREE
 
 STEPS = ReferenceConfig(kind="steps", times=(0, 15, 35, 55, 75), values=(1, -2, 0.5, -1.5, -0.75))
 
@@ -111,7 +112,7 @@ def test_no_event_bound_never_hides_an_event(contact):
         for kind, sig in kinds:
             exitk = kind if mode != FREE else engine.G_EXIT_TORQUE
             safe = engine._no_event_s(*_bound_args(P, D, mode, exitk, x, u, t, h))
-            te = engine._find_exact(kind, sig, P, D, x, t, u, mode, h, buf)
+            te = engine.find_exact(kind, sig, P, D, x, t, u, mode, h, buf)
             if safe:
                 skipped += 1
                 assert te < 0.0, (i, mode, kind, sig, x, u, t, h, te)

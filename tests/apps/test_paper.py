@@ -12,7 +12,7 @@ import pytest
 from gearplay.apps.paper import study as paper
 from gearplay.results.measures import metrics
 from gearplay.apps.paper.study import NOT_MEASURABLE, NOT_REPRODUCED, REPRODUCED, VERDICTS
-from gearplay.model.plant import EV_CONTACT, EV_IMPACT, EV_SEPARATION
+from gearplay.layout import EVT_CONTACT, EVT_IMPACT, EVT_SEPARATION
 from gearplay.apps.paper.report import Document, md_escape_cell
 from gearplay.results.result import COLUMNS, Result
 
@@ -52,11 +52,11 @@ def reversal_run(t_arrive=12.75, v_impact=-0.8, held=True, contact_before=True, 
         m = np.where(t >= t_r, 0.0, m)
         return np.where((t >= t_arrive) & held, -1.0, m)
 
-    ev = [_ev(0.3, EV_IMPACT, 1, 0.01), _ev(0.3, EV_CONTACT, 1)]
-    ev.append(_ev(5.0 if not contact_before else t_r, EV_SEPARATION, 1))
-    ev.append(_ev(t_arrive, EV_IMPACT, -1, v_impact))
+    ev = [_ev(0.3, EVT_IMPACT, 1, 0.01), _ev(0.3, EVT_CONTACT, 1)]
+    ev.append(_ev(5.0 if not contact_before else t_r, EVT_SEPARATION, 1))
+    ev.append(_ev(t_arrive, EVT_IMPACT, -1, v_impact))
     if held:
-        ev.append(_ev(t_arrive, EV_CONTACT, -1))
+        ev.append(_ev(t_arrive, EVT_CONTACT, -1))
     return crafted(duration=duration, events=ev, theta_m=gap, plant_mode=mode,
                    x1d=lambda t: np.where(t < t_r, BETA, -BETA))
 
@@ -107,7 +107,7 @@ def test_gap_duration_and_soft_landing_claims():
 
 def test_first_gap_claim():
     def run(t_contact):
-        ev = [] if t_contact is None else [_ev(t_contact, EV_IMPACT, 1, 0.3), _ev(t_contact, EV_CONTACT, 1)]
+        ev = [] if t_contact is None else [_ev(t_contact, EVT_IMPACT, 1, 0.3), _ev(t_contact, EVT_CONTACT, 1)]
         mode = (lambda t: np.where(t >= t_contact, 1.0, 0.0)) if t_contact is not None else 0.0
         return crafted("test2", duration=10.0, events=ev, plant_mode=mode, x1d=4 + BETA, x3d=1.0)
 

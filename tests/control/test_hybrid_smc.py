@@ -22,14 +22,8 @@ import pytest
 from gearplay.model.config import ControllerConfig, DisturbanceConfig, ReferenceConfig, Scenario, SimulationConfig
 from gearplay.control.packing import pack_controller
 from gearplay.control.design_keys import DESIGN_KEYS
-from gearplay.control.hybrid_smc import (
-    DESIGN_DEFAULTS,
-    crossing_time,
-    design_hybrid,
-    hybrid_law,
-    hybrid_supervise,
-    rest_to_rest,
-)
+from gearplay.control.hybrid_design import DESIGN_DEFAULTS, crossing_time, design_hybrid
+from gearplay.control.hybrid_smc import S_TL, hybrid_law, hybrid_supervise, rest_to_rest
 from gearplay.results.measures import metrics
 from gearplay.model.params import PlantParams, paper_table2
 from gearplay.model.reference import pack
@@ -176,7 +170,7 @@ def test_law_is_a_pure_function_of_its_arguments():
     sc = scenario()
     C, CS = pack_controller(sc)
     R, RT, RV = pack(sc.reference)
-    CS[0] = 1e-4  # some observer state
+    CS[S_TL] = 1e-4  # some observer state (the load-torque estimate)
     before = CS.copy()
     for x in (np.array([0.0, 0.0, 0.0, 0.0]), np.array([0.5, 0.3, 0.1, 0.075]), np.array([0.4, 0.0, 0.075, 0.0])):
         cm = hybrid_supervise(C, CS, 1.0, x)

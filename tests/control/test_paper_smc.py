@@ -8,8 +8,9 @@ import pytest
 from gearplay.model.config import ControllerConfig, ReferenceConfig, Scenario
 from gearplay.control.gains import design_gains
 from gearplay.control.packing import pack_controller
-from gearplay.control.kernels import law, supervise
-from gearplay.control.paper_smc import BM, CM, smooth_sign
+from gearplay.control.paper_smc import law, supervise
+from gearplay.control.paper_smc import smooth_sign
+from gearplay.layout import BM, CM
 from gearplay.model.params import paper_table2, paper_table4_bounds, paper_uncertainty_assumptions, relative_bounds
 from gearplay.model.reference import pack
 

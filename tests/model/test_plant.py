@@ -17,20 +17,8 @@ from scipy.linalg import expm
 
 from gearplay.model.config import DisturbanceConfig
 from gearplay.model.params import PlantParams, paper_table2
-from gearplay.model.plant import (
-    FREE,
-    angular_momentum,
-    axis_step,
-    contact_gear_torque,
-    free_accelerations,
-    gear_torque,
-    impact,
-    kinetic_energy,
-    load_torque,
-    pack_disturbance,
-    pack_plant,
-    state_at,
-)
+from gearplay.model.plant import angular_momentum, axis_step, contact_gear_torque, free_accelerations, gear_torque, impact, kinetic_energy, load_torque, pack_disturbance, pack_plant, state_at
+from gearplay.layout import FREE
 
 TAUS = (1e-6, 1e-4, 1e-2, 0.3, 1.0, 10.0)
 

@@ -11,7 +11,7 @@ import pytest
 from gearplay.model.config import ControllerConfig, ReferenceConfig, Scenario, SimulationConfig
 from gearplay.results.measures import backlash_intervals, metrics, step_metrics
 from gearplay.model.params import paper_table2, paper_table4_bounds
-from gearplay.model.plant import EV_CONTACT, EV_FLIP, EV_IMPACT, EV_SEPARATION
+from gearplay.layout import EVT_CONTACT, EVT_FLIP, EVT_IMPACT, EVT_SEPARATION
 from gearplay.results.result import COLUMNS, Result
 
 FS = 1000.0  # output rate of the crafted results [Hz]
@@ -105,13 +105,13 @@ def test_controller_mode_switches():
 def test_backlash_intervals_from_events_exact_times():
     # times deliberately off the 1 ms sample grid
     ev = [
-        _ev(0.3123456, EV_IMPACT, 1, 0.48, 0.0008),
-        _ev(0.3123456, EV_CONTACT, 1),
-        _ev(2.5004321, EV_SEPARATION, 1),
-        _ev(2.8000007, EV_IMPACT, -1, -0.9, 0.002, bounced=True),  # bounce: stays in backlash
-        _ev(3.1111111, EV_IMPACT, -1, -0.2, 0.0004),
-        _ev(3.1111111, EV_CONTACT, -1),
-        _ev(9.0000005, EV_SEPARATION, -1),
+        _ev(0.3123456, EVT_IMPACT, 1, 0.48, 0.0008),
+        _ev(0.3123456, EVT_CONTACT, 1),
+        _ev(2.5004321, EVT_SEPARATION, 1),
+        _ev(2.8000007, EVT_IMPACT, -1, -0.9, 0.002, bounced=True),  # bounce: stays in backlash
+        _ev(3.1111111, EVT_IMPACT, -1, -0.2, 0.0004),
+        _ev(3.1111111, EVT_CONTACT, -1),
+        _ev(9.0000005, EVT_SEPARATION, -1),
     ]
     mode = lambda t: np.select([t < 0.3123456, t < 2.5004321, t < 3.1111111, t < 9.0000005], [0, 1, 0, -1], 0)  # noqa: E731
     r = crafted(10.0, events=ev, plant_mode=mode)
@@ -132,10 +132,10 @@ def test_backlash_intervals_from_events_exact_times():
 
 def test_backlash_intervals_start_in_contact_and_flank_changes():
     ev = [
-        _ev(1.25, EV_SEPARATION, 1),
-        _ev(1.75, EV_IMPACT, 1, 0.1, 1e-5),
-        _ev(1.75, EV_CONTACT, 1),
-        _ev(4.0, EV_FLIP, -1),  # contact -> contact: no backlash
+        _ev(1.25, EVT_SEPARATION, 1),
+        _ev(1.75, EVT_IMPACT, 1, 0.1, 1e-5),
+        _ev(1.75, EVT_CONTACT, 1),
+        _ev(4.0, EVT_FLIP, -1),  # contact -> contact: no backlash
     ]
     r = crafted(5.0, events=ev, plant_mode=lambda t: np.select([t < 1.25, t < 1.75, t < 4.0], [1, 0, 1], -1))
     assert backlash_intervals(r) == [{"start": 1.25, "end": 1.75, "duration": 0.5}]

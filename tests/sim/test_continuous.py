@@ -9,7 +9,8 @@ import pytest
 
 from gearplay.sim.continuous import _stage_sines
 from gearplay.model.plant import load_torque
-from gearplay.model.reference import R_CMEMO, R_SMEMO, R_TMEMO, R_SIZE, SINE
+from gearplay.model.reference import SINE
+from gearplay.layout import D_AMP, D_PHASE, D_W, R_AMP, R_CMEMO, R_KIND, R_PHASE, R_SIZE, R_SMEMO, R_TMEMO, R_W
 
 
 @pytest.mark.parametrize("W", [2 * math.pi / 50, 2 * math.pi / 0.01, 0.0])
@@ -19,18 +20,18 @@ def test_stage_sines_equal_direct_evaluation(W):
     Both the kernel branch (|W (ts - t)| <= 0.78) and the direct fallback (large W h).
     """
     R = np.zeros(R_SIZE)
-    R[0], R[1], R[2], R[3] = SINE, 2.0, W, 0.3
+    R[R_KIND], R[R_AMP], R[R_W], R[R_PHASE] = SINE, 2.0, W, 0.3
     R[R_TMEMO] = np.nan
     D = np.array([1e-4, 3.5e-4, 0.7 * W, -0.2])
     rng = np.random.default_rng(3)
     for t in rng.uniform(0.0, 100.0, 200):
         for h in (1e-5, 1e-3, 0.02, 0.5):
             sr0, cr0 = math.sin(W * t + 0.3), math.cos(W * t + 0.3)
-            sl0, cl0 = math.sin(D[2] * t + D[3]), math.cos(D[2] * t + D[3])
+            sl0, cl0 = math.sin(D[D_W] * t + D[D_PHASE]), math.cos(D[D_W] * t + D[D_PHASE])
             for c in (0.0, 0.2, 0.3, 0.8, 8 / 9, 1.0):
                 ts = t + c * h
                 TL = _stage_sines(R, D, t, ts, W != 0.0, sr0, cr0, sl0, cl0)
-                assert abs(TL - load_torque(D, ts)[0]) <= 1e-18 + 4e-16 * abs(D[1]) * (1 + abs(D[2] * ts))
+                assert abs(TL - load_torque(D, ts)[0]) <= 1e-18 + 4e-16 * abs(D[D_AMP]) * (1 + abs(D[D_W] * ts))
                 if W != 0.0:
                     assert R[R_TMEMO] == ts
                     arg = W * ts + 0.3

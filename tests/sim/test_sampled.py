@@ -17,7 +17,8 @@ import pytest
 
 from gearplay.model.config import ControllerConfig, DisturbanceConfig, ReferenceConfig, Scenario, SimulationConfig
 from gearplay.model.params import paper_table2, paper_table4_bounds
-from gearplay.model.plant import FREE, angular_momentum, kinetic_energy, pack_disturbance, pack_plant, state_at
+from gearplay.model.plant import angular_momentum, kinetic_energy, pack_disturbance, pack_plant, state_at
+from gearplay.layout import FREE
 from gearplay.results.result import SimulationError
 from gearplay.sim.run import simulate
 
@@ -428,7 +429,9 @@ def test_engines_write_every_output_cell(rate, orate, test):
     10 kHz) and Test 2's level steps take the exact paths. Guards the np.empty in simulate().
     """
     from gearplay.sim.continuous import run_continuous
-    from gearplay.sim.sampled import EV_COLS, OUT_COLS, run_sampled
+    from gearplay.sim.sampled import run_sampled
+    from gearplay.control.registry import spec_of
+    from gearplay.layout import EV_COLS, FAIL_SIZE, OUT_COLS
     from gearplay.apps.paper.study import scenario as paper_scenario
     from gearplay.sim.packing import breakpoints_of as _breakpoints, packed as _packed
 
@@ -440,12 +443,13 @@ def test_engines_write_every_output_cell(rate, orate, test):
     n_out = int(np.floor(sim.duration * orate + 1e-9)) + 1
     OUT = np.full((n_out, OUT_COLS), np.nan)
     EV = np.full((sim.max_events + 1, EV_COLS), np.nan)
-    fail = np.zeros(5)
+    fail = np.zeros(FAIL_SIZE)
+    spec = spec_of(sc.controller.kind)
     if rate > 0:
-        status, n, n_ev = run_sampled(P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / rate, 1.0 / orate, OUT, EV,
+        status, n, n_ev = run_sampled(spec, P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / rate, 1.0 / orate, OUT, EV,
                                       sim.max_events, fail)
     else:
-        status, n, n_ev = run_continuous(P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / orate, OUT, EV,
+        status, n, n_ev = run_continuous(spec, P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / orate, OUT, EV,
                                          sim.max_events, fail, _breakpoints(sc), sim.rtol, sim.atol)
     assert status == 0 and n == n_out and n_ev > 0
     assert np.isfinite(OUT[:n]).all(), np.argwhere(~np.isfinite(OUT[:n]))[:5]

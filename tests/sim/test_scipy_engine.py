@@ -59,7 +59,7 @@ def assert_same_run(a, b, *, t_tol, rtol, atol, v_atol=1e-8):
 
 
 def _max_diffs(a, b):
-    dt = np.abs(a.events_raw[:, 0] - b.events_raw[:, 0]).max() if len(a.events_raw) else 0.0
+    dt = np.abs(a.event_times() - b.event_times()).max() if len(a.events_raw) else 0.0
     return dt, np.abs(a.x - b.x).max()
 
 
@@ -128,7 +128,7 @@ def test_paper_tests_continuous(test, reading, contact):
 
 def test_continuous_supervisor_decision_matches_the_state():
     """In continuous control the recorded law is the supervisor's decision at every output row."""
-    from gearplay.control.kernels import supervise
+    from gearplay.control.paper_smc import supervise
     from gearplay.sim.packing import packed as _packed
 
     sc = _paper(FAST, "rigid", "literal", 0.0, 0.3696, disturbance=FAST_LOAD, rtol=1e-12, atol=1e-14)
@@ -183,7 +183,7 @@ class _PackedAsObject:
     """The paper's SMC through the plain-Python protocol (mode / torque), to check that path."""
 
     def __init__(self, sc):
-        from gearplay.control.kernels import law, supervise
+        from gearplay.control.paper_smc import law, supervise
         from gearplay.sim.packing import packed as _packed
 
         _, _, self.R, self.RT, self.RV, self.C, self.CS, _ = _packed(sc)

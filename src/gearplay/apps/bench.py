@@ -88,22 +88,19 @@ def _timed(fn, repeats: int = 1):
 
 def _engine_run(sc, exact: bool):
     """Our sampled engine, fast path (``run_sampled``) or exact path only, as simulate() runs it."""
-    from gearplay.sim.run import _run_compiled
+    from gearplay.sim.run import run_compiled
 
-    return _run_compiled(sc, exact=exact)
+    return run_compiled(sc, exact=exact)
 
 
 @contextlib.contextmanager
 def _reference_method(method: str, rtol: float, atol: float):
-    """Run :mod:`gearplay.sim.scipy_engine` with another solve_ivp method / tolerance."""
-    from gearplay.sim import scipy_engine as re_
+    """:func:`gearplay.sim.scipy_engine.simulate_reference` with another solve_ivp method / tolerance."""
+    import functools
 
-    old = (re_.METHOD, re_.RTOL, re_.ATOL)
-    re_.METHOD, re_.RTOL, re_.ATOL = method, rtol, atol
-    try:
-        yield re_.simulate_reference
-    finally:
-        re_.METHOD, re_.RTOL, re_.ATOL = old
+    from gearplay.sim.scipy_engine import simulate_reference
+
+    yield functools.partial(simulate_reference, method=method, rtol=rtol, atol=atol)
 
 
 def _compare(res, ref) -> dict:
@@ -143,12 +140,13 @@ def _pc_system(sc):
     """Closed loop as a python-control NonlinearIOSystem with a compliant play (no events)."""
     import control as ct
 
-    from gearplay.control.kernels import law, supervise
-    from gearplay.control.paper_smc import K_LIMIT
-    from gearplay.sim.packing import packed as _packed
+    from gearplay.control.registry import spec_of
+    from gearplay.layout import D_AMP, D_OFFSET, D_PHASE, D_W, K_LIMIT, P_BETA, P_BL, P_BM, P_JL, P_JM, P_N
+    from gearplay.sim.packing import packed
 
-    P, D, R, RT, RV, C, CS, x0 = _packed(sc)
-    Jm, Jl, Bm, Bl, N, beta = (float(P[i]) for i in range(6))
+    P, D, R, RT, RV, C, CS, x0 = packed(sc)
+    supervise, law, _ = spec_of(sc.controller.kind).kernels()
+    Jm, Jl, Bm, Bl, N, beta = (float(P[i]) for i in (P_JM, P_JL, P_BM, P_BL, P_N, P_BETA))
     mu = Jm * (Jl / N**2) / (Jm + Jl / N**2)
     k = PC_STIFFNESS
     c = 2.0 * PC_ZETA * math.sqrt(k * mu)
@@ -165,7 +163,7 @@ def _pc_system(sc):
         xc[3] = x[3]
         cm = supervise(C, CS, t, xc)
         u = min(max(law(C, CS, t, xc, cm, R, RT, RV)[0], -lim), lim)
-        TL = D[0] + D[1] * math.sin(D[2] * t + D[3])
+        TL = D[D_OFFSET] + D[D_AMP] * math.sin(D[D_W] * t + D[D_PHASE])
         pen = d - dc
         tc = 0.0
         if pen != 0.0:

@@ -10,20 +10,9 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-DESIGN_DEFAULTS = {
-    "bandwidth": None,  # [1/s]; default 1 / planned crossing time
-    "observer_bandwidth": None,  # [1/s]; default 2 pi f_s / 50
-    "gap_bandwidth": None,  # [1/s]; default 2 pi f_s / 20
-    "landing_speed": 0.01,  # [rad/s, motor side] impact speed limit of the landing
-    "creep_speed": None,  # [rad/s]; default landing_speed / 1000
-    "torque_margin": 0.85,  # fraction of the worst-case torque-limited acceleration planned
-    "preview": None,  # [s]; default the planned crossing time; 0 disables
-    "flank_hysteresis": None,  # [N m, load side]; default 0.25 * T_L bound
-    "coast_tolerance": None,  # [rad, load side]; default 0.01 beta / N
-    "step_profile": True,  # shape step references into torque-feasible profiles
-    "design_torque": None,  # [N m] planned torque if controller.torque_limit is None
-}
-# the accepted [controller.design] keys and their types: gearplay.control.design_keys.DESIGN_KEYS
+from gearplay.control.registry import CONTROLLERS
+
+DESIGN_DEFAULTS = CONTROLLERS["hybrid-smc"].defaults()  # the design keys, their types and defaults: the registry
 
 
 @dataclass(frozen=True)

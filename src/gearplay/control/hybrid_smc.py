@@ -90,8 +90,8 @@ one crossing during which the load is not controlled, and a faster contact
 loop hunts between the flanks; K_b = 2 pi f_s / 20, K_g = K_b / 4,
 observer L = 2 pi f_s / 50 (docs/hybrid-smc.md, "Design procedure").
 
-Packed layout: parameters in ``C[H_*]`` (from K_EXTRA = 32), discrete state
-in ``CS[S_*]``. The supervisor's flag ``controller_mode`` is 0 when the teeth
+Packed layout (:mod:`gearplay.layout`): parameters in the kind's block ``C[H_*]`` and the shared
+step-profile block ``C[PR_*]``, discrete state in ``CS[S_*]``. The supervisor's flag ``controller_mode`` is 0 when the teeth
 are in contact (contact law, unless a flank change was just commanded, in
 which case the backlash law runs for that one sample), 1 otherwise (backlash
 law). Sampled-data only: the observers live in ``post_sample``.
@@ -103,26 +103,10 @@ import math
 
 from gearplay._jit import _bool, njit
 from gearplay.model.reference import STEPS, _level_index, load_reference
-from gearplay.control.hybrid_design import DESIGN_DEFAULTS, HybridDesign, crossing_time, design_hybrid, design_torque  # noqa: F401
-from gearplay.control.paper_smc import (
-    BM,
-    CM,
-    K_BETA,
-    K_BLD,
-    K_BM,
-    K_DA1,
-    K_DA2,
-    K_DAC,
-    K_DB,
-    K_DC,
-    K_EXTRA,
-    K_GAPTOL,
-    K_JL,
-    K_JM,
-    K_N,
-)
+from gearplay.control.hybrid_design import design_hybrid
+from gearplay.layout import R_KIND, R_NLEVELS, R_X3D0, CL, CSL, PR_AREF, PR_CDAMP, PR_H, PR_PROFILE, PR_TC, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_GAPTOL, K_JL, K_JM, K_N
 
-# --- C layout (kind-specific slots) --------------------------------------------
+# --- C: the kind's block (after the header K_* and the shared step-profile block PR_*) ----
 (
     H_WB,  # contact bandwidth omega_b = lambda = K [1/s]
     H_PHIC,  # contact boundary layer [rad/s, motor side]
@@ -136,11 +120,6 @@ from gearplay.control.paper_smc import (
     H_TH,  # flank hysteresis [N m, load side]
     H_TS,  # "small need" threshold for the preview [N m]
     H_TP,  # preview time [s]
-    H_AREF,  # step-profile acceleration [rad/s^2, load side]
-    H_TC,  # step-profile coast time [s]
-    H_H,  # sample period [s]
-    H_PROFILE,  # 1: shape step references
-    H_CDAMP,  # B_l/J_l of the nominal load [1/s] (coast phase)
     H_AACC,  # nominal full-torque motor acceleration T_lim / J_m [rad/s^2]
     H_JLO,  # smallest motor inertia of the bounds [kg m^2]
     H_JHI,  # largest motor inertia of the bounds [kg m^2]
@@ -150,10 +129,13 @@ from gearplay.control.paper_smc import (
     H_MARGIN,  # contact-keeping gear torque of the clamp [N m, load side]
     H_TLIM,  # planned torque limit, enforced inside the law [N m]
     H_TLMAX,  # |T_L| bound of the uncertainty bounds [N m]
-) = range(K_EXTRA, K_EXTRA + 26)
+) = CL.block("hybrid-smc", "wb phic kb kg a_b v_max v_min phib alpha t_h t_s t_p a_acc J_lo J_hi P_J P_B r_ls "
+                           "margin t_lim tl_max", uses=("profile",))
 
-# --- CS layout -------------------------------------------------------------------
-S_TL, S_DM, S_WM, S_WL, S_U, S_ON, S_INIT, S_LAST, S_VR, S_DPREV, S_TJ, S_TB, S_P11, S_P12, S_P22, S_HEAD, S_GAP = range(17)
+# --- CS: the kind's discrete state ---------------------------------------------------------
+(S_TL, S_DM, S_WM, S_WL, S_U, S_ON, S_INIT, S_LAST, S_VR, S_DPREV, S_TJ, S_TB, S_P11, S_P12, S_P22, S_HEAD,
+ S_GAP) = CSL.block("hybrid-smc", "T_L d_m w_m w_l u on init last v_r d_prev t_j t_b P11 P12 P22 head gap")
+
 
 def pack_hybrid(sc, C, CS) -> None:
     """Fill the hybrid-smc slots of C and its initial discrete state CS."""
@@ -170,11 +152,11 @@ def pack_hybrid(sc, C, CS) -> None:
     C[H_TH] = d.flank_hysteresis
     C[H_TS] = d.small_need
     C[H_TP] = d.preview
-    C[H_AREF] = d.a_ref
-    C[H_TC] = d.coast_time
-    C[H_H] = d.sample_period
-    C[H_PROFILE] = 1.0 if d.step_profile else 0.0
-    C[H_CDAMP] = d.coast_damping
+    C[PR_AREF] = d.a_ref
+    C[PR_TC] = d.coast_time
+    C[PR_H] = d.sample_period
+    C[PR_PROFILE] = 1.0 if d.step_profile else 0.0
+    C[PR_CDAMP] = d.coast_damping
     C[H_AACC] = d.a_acc
     C[H_MARGIN] = d.contact_margin
     C[H_TLIM] = d.torque
@@ -251,13 +233,13 @@ def rest_to_rest(x0, x1, tau, a, tc, cdamp):
 def shaped_reference(C, R, RT, RV, t):
     """The load reference the controller tracks: (x3r, v3r, a3r, raw x3d)."""
     x, v, a, side = load_reference(R, RT, RV, t, _bool(False))
-    if C[H_PROFILE] == 0.0 or int(R[0]) != STEPS:
+    if C[PR_PROFILE] == 0.0 or int(R[R_KIND]) != STEPS:
         return x, v, a, x
-    n = int(R[6])
+    n = int(R[R_NLEVELS])
     i = _level_index(t, RT, n)
-    prev = R[7] if i == 0 else RV[i - 1]
+    prev = R[R_X3D0] if i == 0 else RV[i - 1]
     t0 = 0.0 if i == 0 else RT[i]
-    xr, vr, ar = rest_to_rest(prev, RV[i], t - t0, C[H_AREF], C[H_TC], C[H_CDAMP])
+    xr, vr, ar = rest_to_rest(prev, RV[i], t - t0, C[PR_AREF], C[PR_TC], C[PR_CDAMP])
     return xr, vr, ar, x
 
 
@@ -363,7 +345,7 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
     va = sig * (x[1] - N * x[3])
     # hand over to the contact law on the sample in which the teeth meet, so
     # that the torque after the (plastic) impact pushes instead of braking
-    landing = on == 0.0 and va > 0.0 and d <= va * C[H_H] and sig * need >= 0.0
+    landing = on == 0.0 and va > 0.0 and d <= va * C[PR_H] and sig * need >= 0.0
     if on == sig or landing:
         # --- contact-mode law -------------------------------------------------
         u = J * N * a3s + B * x[1] + TL / N
@@ -408,6 +390,62 @@ def _near_flank(C, x, reach):
 
 
 @njit
+def _rls_update(C, CS, y, wd, wbar, Jm, Bm, a):
+    """Recursive least squares of (theta_J, theta_B) from y = theta_J w' + theta_B w, and the
+    motor-side observer d_m from the residual (free motion, far from both flanks).
+
+    The estimates are clamped to the motor inertias the bounds allow and to B_m + theta_B >= 0.
+    """
+    p11 = CS[S_P11]
+    p12 = CS[S_P12]
+    p22 = CS[S_P22]
+    q1 = p11 * wd + p12 * wbar
+    q2 = p12 * wd + p22 * wbar
+    den = C[H_RLS] + wd * q1 + wbar * q2
+    k1 = q1 / den
+    k2 = q2 / den
+    err = y - CS[S_TJ] * wd - CS[S_TB] * wbar
+    tj = CS[S_TJ] + k1 * err
+    tb = CS[S_TB] + k2 * err
+    CS[S_P11] = p11 - k1 * q1
+    CS[S_P12] = p12 - k1 * q2
+    CS[S_P22] = p22 - k2 * q2
+    if Jm + tj < C[H_JLO]:
+        tj = C[H_JLO] - Jm
+    elif Jm + tj > C[H_JHI]:
+        tj = C[H_JHI] - Jm
+    if Bm + tb < 0.0:
+        tb = -Bm
+    CS[S_TJ] = tj
+    CS[S_TB] = tb
+    res = y - tj * wd - tb * wbar
+    CS[S_DM] += a * (res - CS[S_DM])
+
+
+@njit
+def _parted_correction(C, CS, w0, u0, pon, N, Jm, Jl, Bm, Bl):
+    """The teeth parted (flank ``pon``) although the last torque was a contact-law torque.
+
+    At or beyond the clamp the true gear torque went negative, so T_L lies
+    beyond the value T* at which that torque balances the free load. Move the
+    estimate there (plus the clamp margin), else a stale estimate makes the
+    contact law tear the teeth apart again on every sample and no clean
+    interval ever corrects it.
+    """
+    Jme = Jm + CS[S_TJ]
+    Bme = Bm + CS[S_TB]
+    Je = Jme + Jl / (N * N)
+    TL = CS[S_TL]
+    mT = C[H_MARGIN] * Je / Jme
+    uc = w0 * (Bme - Jme * Bl / Jl) - Jme * N / Jl * TL + pon * C[H_MARGIN] * N * Je / Jl
+    if pon * (u0 - uc) >= -1e-12 * (1.0 + abs(u0)):
+        tstar = w0 * (Bme * Jl - Jme * Bl) / (N * Jme) - u0 * Jl / (N * Jme)
+        tnew = tstar - pon * mT
+        if pon * (tnew - TL) < 0.0:
+            CS[S_TL] = tnew
+
+
+@njit
 def hybrid_post_sample(C, CS, t, x, u, cmode):
     """Observer / estimator update over the last sample and the flank memory.
 
@@ -432,7 +470,7 @@ def hybrid_post_sample(C, CS, t, x, u, cmode):
         Jl = C[K_JL]
         Bm = C[K_BM]
         Bl = C[K_BLD]
-        h = C[H_H]
+        h = C[PR_H]
         a = C[H_ALPHA]
         w0 = CS[S_WM]
         wl0 = CS[S_WL]
@@ -470,51 +508,10 @@ def hybrid_post_sample(C, CS, t, x, u, cmode):
                 meas = -Jl * (x[3] - wl0) / h - Bl * wlbar
                 CS[S_TL] += a * (meas - CS[S_TL])
             if far:
-                # RLS on (theta_J, theta_B)
-                y = u0 - Bm * wbar - Jm * wd
-                p11 = CS[S_P11]
-                p12 = CS[S_P12]
-                p22 = CS[S_P22]
-                q1 = p11 * wd + p12 * wbar
-                q2 = p12 * wd + p22 * wbar
-                den = C[H_RLS] + wd * q1 + wbar * q2
-                k1 = q1 / den
-                k2 = q2 / den
-                err = y - CS[S_TJ] * wd - CS[S_TB] * wbar
-                tj = CS[S_TJ] + k1 * err
-                tb = CS[S_TB] + k2 * err
-                CS[S_P11] = p11 - k1 * q1
-                CS[S_P12] = p12 - k1 * q2
-                CS[S_P22] = p22 - k2 * q2
-                if Jm + tj < C[H_JLO]:
-                    tj = C[H_JLO] - Jm
-                elif Jm + tj > C[H_JHI]:
-                    tj = C[H_JHI] - Jm
-                if Bm + tb < 0.0:
-                    tb = -Bm
-                CS[S_TJ] = tj
-                CS[S_TB] = tb
-                res = y - tj * wd - tb * wbar
-                CS[S_DM] += a * (res - CS[S_DM])
+                _rls_update(C, CS, u0 - Bm * wbar - Jm * wd, wd, wbar, Jm, Bm, a)
         elif on == 0.0 and pon != 0.0:
             CS[S_DM] = 0.0
-            # the teeth parted although the last torque was a contact-law torque
-            # (at or beyond the clamp): the true gear torque went negative, so
-            # T_L lies beyond the value T* at which that torque balances the
-            # free load. Move the estimate there (plus the clamp margin), else
-            # a stale estimate makes the contact law tear the teeth apart again
-            # on every sample and no clean interval ever corrects it.
-            Jme = Jm + CS[S_TJ]
-            Bme = Bm + CS[S_TB]
-            Je = Jme + Jl / (N * N)
-            TL = CS[S_TL]
-            mT = C[H_MARGIN] * Je / Jme
-            uc = w0 * (Bme - Jme * Bl / Jl) - Jme * N / Jl * TL + pon * C[H_MARGIN] * N * Je / Jl
-            if pon * (u0 - uc) >= -1e-12 * (1.0 + abs(u0)):
-                tstar = w0 * (Bme * Jl - Jme * Bl) / (N * Jme) - u0 * Jl / (N * Jme)
-                tnew = tstar - pon * mT
-                if pon * (tnew - TL) < 0.0:
-                    CS[S_TL] = tnew
+            _parted_correction(C, CS, w0, u0, pon, N, Jm, Jl, Bm, Bl)
     # reference flank: the contact flank, or in free motion the flank the motor
     # is heading for (once its relative speed exceeds half the landing speed)
     vr = x[1] - C[K_N] * x[3]
@@ -532,3 +529,26 @@ def hybrid_post_sample(C, CS, t, x, u, cmode):
     CS[S_GAP] = x[0] - C[K_N] * x[2]
     CS[S_DPREV] = C[K_BETA] - abs(CS[S_GAP])
     CS[S_INIT] = 1.0
+
+
+# ----------------------------------------------------------------------------
+# the spec's parts (gearplay.control.registry): the common kernel signature
+# ----------------------------------------------------------------------------
+pack = pack_hybrid
+
+
+def describe(sc) -> list:
+    """The design's numbers in one line (``gearplay compare``)."""
+    d = design_hybrid(sc)
+    return [
+        f"omega_b = lambda = K = {d.bandwidth:.4g} 1/s (1 / planned crossing time {d.crossing_time:.4g} s); "
+        f"landing: a_b = {d.a_b:.4g} rad/s^2, K_b = {d.gap_bandwidth:.4g} 1/s, K_g = {d.curve_slope:.4g} 1/s, "
+        f"v_land <= {d.landing_speed:.3g} rad/s (creep {d.creep_speed:.3g}); observer L = {d.observer_bandwidth:.4g} 1/s; "
+        f"flank hysteresis T_h = {d.flank_hysteresis:.3g} N m, small need T_s = {d.small_need:.3g} N m, preview {d.preview:.4g} s; "
+        f"step profile a_ref = {d.a_ref:.4g} rad/s^2" + ("" if d.step_profile else " (off)")
+    ]
+
+
+supervise = hybrid_supervise
+law = hybrid_law
+post_sample = hybrid_post_sample

@@ -1,8 +1,9 @@
-"""Controllers: packing a :class:`ControllerConfig` for the compiled engine.
+"""Packing a scenario's controller for the engines, and the plain-Python controller protocol.
 
-The built-in laws live in :mod:`gearplay.control.paper_smc` (and siblings);
-:mod:`gearplay.control.kernels` dispatches on the kind. A user-defined
-controller for the reference engine follows :class:`Controller`.
+:func:`pack_controller` fills the shared header of ``C`` (:mod:`gearplay.layout`:
+``K_*``) for every kind and hands the kind's block to its spec's ``pack``
+(:mod:`gearplay.control.registry`). A plain-Python controller for the scipy
+engine follows :class:`Controller`.
 """
 
 from __future__ import annotations
@@ -13,9 +14,12 @@ from typing import Protocol
 import numpy as np
 
 from gearplay.model.config import Scenario, resolved_bounds
-from gearplay.control.gains import SwitchingGains, design_gains  # noqa: F401
-from gearplay.control.paper_smc import (
+from gearplay.control.gains import design_gains
+from gearplay.control.paper_smc import store_nominal
+from gearplay.control.registry import CONTROLLERS, spec_of
+from gearplay.layout import (
     C_SIZE,
+    CS_SIZE,
     K_BETA,
     K_BL,
     K_BLD,
@@ -40,17 +44,15 @@ from gearplay.control.paper_smc import (
     K_RATE,
     K_READING,
     K_SMOOTH,
-    store_nominal,
 )
 
 SMOOTH_CODE = {"atan": 0, "sign": 1, "sat": 2, "tanh": 3}
 
-_EXTRA_PACKERS = {}
 
-
-def register_packer(kind: str, fn) -> None:
-    """Register ``fn(scenario, C, CS)`` filling kind-specific slots of C and CS."""
-    _EXTRA_PACKERS[kind] = fn
+def kind_code(spec) -> int:
+    """``C[K_KIND]`` of a spec: its position in the registry, -1 for a user spec."""
+    names = list(CONTROLLERS)
+    return names.index(spec.name) if CONTROLLERS.get(spec.name) is spec else -1
 
 
 class Controller(Protocol):
@@ -67,16 +69,35 @@ class Controller(Protocol):
     def torque(self, t: float, x: np.ndarray, mode: int) -> tuple: ...
 
 
-def pack_controller(sc: Scenario):
-    """(C, CS): the packed controller parameters and its initial discrete state."""
-    from gearplay.control.kernels import CS_SIZE, KIND_CODE
+def pack_controller(sc: Scenario, spec=None):
+    """(C, CS): the packed controller parameters and its initial discrete state.
 
+    Parameters
+    ----------
+    sc : Scenario
+    spec : ControllerSpec, optional
+        The controller; default the registry's spec of ``sc.controller.kind``.
+
+    Returns
+    -------
+    C : ndarray, shape (C_SIZE,)
+        The shared header ``K_*`` (limit, rate, nominal plant, bounds, ...) and
+        the kind's block, filled by ``spec``'s pack (:mod:`gearplay.layout`).
+    CS : ndarray, shape (CS_SIZE,)
+        The kind's initial discrete state.
+
+    Raises
+    ------
+    ValueError
+        Naming the field, if the design cannot handle the scenario.
+    """
+    spec = spec or spec_of(sc.controller.kind)
     c = sc.controller
     nom = sc.nominal
     b = resolved_bounds(sc)
     C = np.zeros(C_SIZE)
     CS = np.zeros(CS_SIZE)
-    C[K_KIND] = KIND_CODE[c.kind]
+    C[K_KIND] = kind_code(spec)
     C[K_RATE] = c.sample_rate
     C[K_LIMIT] = math.inf if c.torque_limit is None else c.torque_limit
     C[K_SMOOTH] = SMOOTH_CODE[c.smoothing]
@@ -103,6 +124,5 @@ def pack_controller(sc: Scenario):
                 "controller.gains: 'rigorous' needs |Delta b|/b_n < 1 in both modes "
                 f"(got {g.rho_c:.3g}, {g.rho_b:.3g})"
             )
-    if c.kind in _EXTRA_PACKERS:
-        _EXTRA_PACKERS[c.kind](sc, C, CS)
+    spec.part("pack")(sc, C, CS)
     return C, CS

@@ -45,19 +45,43 @@ import math
 from gearplay._jit import njit
 from gearplay.model.reference import motor_reference
 
-# indices into the packed controller array C (see gearplay.control.pack)
-K_KIND, K_RATE, K_LIMIT, K_SMOOTH, K_GAMMA, K_BL, K_LCM, K_LBM, K_READING, K_GAINS = range(10)
-K_JM, K_JL, K_BM, K_BLD, K_N, K_BETA = range(10, 16)
-K_DAC, K_DBC, K_DC, K_DA1, K_DA2, K_DBB, K_DB = range(16, 23)
-K_GAPTOL = 23
-# the nominal model, computed once by pack_controller (no division per sample):
-# a_cn, 1/b_cn = J_n, a_1n, a_2n, 1/b_bn = J_mn
-K_ACN, K_JN, K_A1N, K_A2N, K_JMN = range(24, 29)
-K_EXTRA = 32  # kind-specific parameters start here
-C_SIZE = 64
+# the header of C (every kind; filled by gearplay.control.packing.pack_controller): gearplay.layout
+from gearplay.layout import (  # noqa: F401
+    BM,
+    C_SIZE,
+    CM,
+    K_A1N,
+    K_A2N,
+    K_ACN,
+    K_BETA,
+    K_BL,
+    K_BLD,
+    K_BM,
+    K_DA1,
+    K_DA2,
+    K_DAC,
+    K_DB,
+    K_DBB,
+    K_DBC,
+    K_DC,
+    K_GAINS,
+    K_GAMMA,
+    K_GAPTOL,
+    K_JL,
+    K_JM,
+    K_JMN,
+    K_JN,
+    K_KIND,
+    K_LBM,
+    K_LCM,
+    K_LIMIT,
+    K_N,
+    K_RATE,
+    K_READING,
+    K_SMOOTH,
+)
 
 SMOOTH_ATAN, SMOOTH_SIGN, SMOOTH_SAT, SMOOTH_TANH = 0, 1, 2, 3
-CM, BM = 0, 1  # controller modes: contact-mode law, backlash-mode law
 
 
 @njit
@@ -172,3 +196,35 @@ def paper_law(C, t, x, cmode, R, RT, RV):
     k = paper_gain_b(C, x[1], x[3], u_n)
     u = (u_n - k * smooth_sign(smooth, s, gamma, width)) * C[K_JMN]
     return u, s, x1d, x3d
+
+
+# ----------------------------------------------------------------------------
+# the spec's parts (gearplay.control.registry): the common kernel signature
+# ----------------------------------------------------------------------------
+@njit
+def supervise(C, CS, t, y):
+    """:func:`paper_supervise` (the paper's supervisor has no discrete state)."""
+    return paper_supervise(C, t, y)
+
+
+@njit
+def law(C, CS, t, y, cmode, R, RT, RV):
+    """:func:`paper_law` (eqs 21 and 32)."""
+    return paper_law(C, t, y, cmode, R, RT, RV)
+
+
+@njit
+def post_sample(C, CS, t, y, u, cmode):
+    """No discrete state."""
+    return None
+
+
+def pack(sc, C, CS) -> None:
+    """Nothing beyond the header of C (:func:`gearplay.control.packing.pack_controller`)."""
+
+
+def describe(sc) -> list:
+    """The design choices in one line (``gearplay compare``)."""
+    c = sc.controller
+    return [f"lambda_cm = {c.lambda_cm:g}, lambda_bm = {c.lambda_bm:g}, {c.smoothing} smoothing (gamma = {c.gamma:g}), "
+            f"gains '{c.gains}', reading '{c.reading}'"]

@@ -43,23 +43,16 @@ import math
 from dataclasses import asdict, dataclass
 
 from gearplay._jit import njit
-from gearplay.control.hybrid_smc import H_AREF, H_CDAMP, H_H, H_PROFILE, H_TC, shaped_reference
-from gearplay.control.paper_smc import CM, K_EXTRA, K_LIMIT, K_N
+from gearplay.control.hybrid_smc import shaped_reference
+from gearplay.control.registry import CONTROLLERS
+from gearplay.layout import CL, CM, CSL, K_LIMIT, K_N, PR_AREF, PR_CDAMP, PR_H, PR_PROFILE, PR_TC
 
-# C slots (the profile slots H_PROFILE, H_AREF, H_TC, H_CDAMP, H_H are shared
-# with hybrid-smc so that both use the same reference generator)
-Q_KP, Q_KV, Q_KI = K_EXTRA + 20, K_EXTRA + 21, K_EXTRA + 22
-# CS slots
-S_I = 0
+# C: the kind's block; the step-profile slots PR_* are shared with hybrid-smc (the same reference generator)
+Q_KP, Q_KV, Q_KI = CL.block("pid", "K_p K_v K_i", uses=("profile",))  # [1/s], [N m s/rad], [N m/rad]
+# CS: the integrator [N m]
+(S_I,) = CSL.block("pid", "integral")
 
-DESIGN_DEFAULTS = {
-    "speed_bandwidth": None,  # [rad/s]; default min(2 pi f_s / 100, 4 / t_gap)
-    "position_factor": 10.0,  # omega_v / K_p
-    "step_profile": True,
-    "torque_margin": 0.85,  # profile acceleration as a fraction of the worst case
-    "design_torque": None,  # [N m] torque the step profile plans with if torque_limit is None
-}
-# the accepted [controller.design] keys and their types: gearplay.control.design_keys.DESIGN_KEYS
+DESIGN_DEFAULTS = CONTROLLERS["pid"].defaults()  # the design keys, their types and defaults: the registry
 
 
 @dataclass(frozen=True)
@@ -124,11 +117,11 @@ def pack_pid(sc, C, CS) -> None:
     C[Q_KP] = d.K_p
     C[Q_KV] = d.K_v
     C[Q_KI] = d.K_i
-    C[H_H] = d.sample_period
-    C[H_PROFILE] = 1.0 if d.step_profile else 0.0
-    C[H_AREF] = d.a_ref
-    C[H_TC] = 0.0
-    C[H_CDAMP] = 0.0
+    C[PR_H] = d.sample_period
+    C[PR_PROFILE] = 1.0 if d.step_profile else 0.0
+    C[PR_AREF] = d.a_ref
+    C[PR_TC] = 0.0
+    C[PR_CDAMP] = 0.0
     CS[:] = 0.0
 
 
@@ -153,9 +146,25 @@ def pid_post_sample(C, CS, t, x, u, cmode):
     lim = C[K_LIMIT]
     if abs(u) < lim * (1.0 - 1e-12):
         ev = (u - CS[S_I]) / C[Q_KV]
-        i = CS[S_I] + C[Q_KI] * C[H_H] * ev
+        i = CS[S_I] + C[Q_KI] * C[PR_H] * ev
         if i > lim:
             i = lim
         elif i < -lim:
             i = -lim
         CS[S_I] = i
+
+
+# the spec's parts (gearplay.control.registry)
+pack = pack_pid
+
+
+def describe(sc) -> list:
+    """The cascade's gains in one line (``gearplay compare``)."""
+    d = design_pid(sc)
+    return [f"omega_v = {d.speed_bandwidth:.4g} rad/s, K_v = {d.K_v:.4g} N m s/rad, K_i = {d.K_i:.4g} N m/rad, "
+            f"K_p = {d.K_p:.4g} 1/s" + (f", step profile a_ref = {d.a_ref:.4g} rad/s^2" if d.step_profile else "")]
+
+
+supervise = pid_supervise
+law = pid_law
+post_sample = pid_post_sample

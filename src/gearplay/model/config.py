@@ -14,7 +14,9 @@ from typing import Optional
 
 from gearplay.model.params import CoefficientBounds, PlantParams, paper_table4_bounds
 
-CONTROLLER_KINDS = ("paper-smc", "hybrid-smc", "pid", "none")
+from gearplay.control.registry import kind_names
+
+CONTROLLER_KINDS = kind_names()  # the registry's kinds (gearplay.control.registry)
 SMOOTHINGS = ("atan", "sign", "sat", "tanh")
 READINGS = ("corrected", "literal")
 GAIN_RULES = ("paper", "rigorous")

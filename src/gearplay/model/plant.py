@@ -49,16 +49,33 @@ from gearplay.model.config import DisturbanceConfig
 from gearplay.model.params import PlantParams
 from gearplay.model.trig import sincos
 
-# P layout
-P_JM, P_JL, P_BM, P_BL, P_N, P_BETA, P_E, P_CONTACT, P_VSTICK = range(9)
-P_SIZE = 9
-CONTACT_RIGID, CONTACT_PAPER = 0, 1
+# the slots of P and D, the plant modes and the event codes: gearplay.layout
+from gearplay.layout import (  # noqa: E402,F401  (re-exported for the engines and tests)
+    CONTACT_PAPER,
+    CONTACT_RIGID,
+    D_AMP,
+    D_OFFSET,
+    D_PHASE,
+    D_SIZE,
+    D_W,
+    EVENT_NAMES,
+    EVT_CONTACT,
+    EVT_FLIP,
+    EVT_IMPACT,
+    EVT_SEPARATION,
+    FREE,
+    P_BETA,
+    P_BL,
+    P_BM,
+    P_CONTACT,
+    P_E,
+    P_JL,
+    P_JM,
+    P_N,
+    P_SIZE,
+    P_VSTICK,
+)
 
-FREE = 0  # plant modes: 0 backlash, +1 / -1 contact on the +beta / -beta flank
-
-# event types
-EV_IMPACT, EV_CONTACT, EV_SEPARATION, EV_FLIP = 1, 2, 3, 4
-EVENT_NAMES = {EV_IMPACT: "impact", EV_CONTACT: "contact", EV_SEPARATION: "separation", EV_FLIP: "flank-change"}
 
 
 def pack_plant(p: PlantParams) -> np.ndarray:
@@ -77,24 +94,24 @@ def pack_plant(p: PlantParams) -> np.ndarray:
 
 def pack_disturbance(d: DisturbanceConfig) -> np.ndarray:
     """D = (offset [N m], amplitude [N m], W [rad/s], phase [rad])."""
-    D = np.zeros(4)
+    D = np.zeros(D_SIZE)
     if d.kind == "none":
         return D
-    D[0] = d.offset
+    D[D_OFFSET] = d.offset
     if d.kind == "sine":
-        D[1] = d.amplitude
-        D[2] = 2.0 * math.pi / d.period
-        D[3] = d.phase
+        D[D_AMP] = d.amplitude
+        D[D_W] = 2.0 * math.pi / d.period
+        D[D_PHASE] = d.phase
     elif d.kind == "constant":
-        D[0] = d.offset + d.amplitude
+        D[D_OFFSET] = d.offset + d.amplitude
     return D
 
 
 @njit
 def load_torque(D, t):
     """T_L(t) [N m] and its derivative."""
-    s, c = sincos(D[2] * t + D[3])
-    return D[0] + D[1] * s, D[1] * D[2] * c
+    s, c = sincos(D[D_W] * t + D[D_PHASE])
+    return D[D_OFFSET] + D[D_AMP] * s, D[D_AMP] * D[D_W] * c
 
 
 @njit
@@ -147,10 +164,10 @@ def axis_step(th0, w0, a, c0, cs, cc, W, t0, tau):
 def mode_axis(P, D, u, mode):
     """Coefficients (a, c0, cs, cc) of the motor axis and of the load axis."""
     N = P[P_N]
-    off = D[0]
-    amp = D[1]
-    cph = math.cos(D[3])
-    sph = math.sin(D[3])
+    off = D[D_OFFSET]
+    amp = D[D_AMP]
+    cph = math.cos(D[D_PHASE])
+    sph = math.sin(D[D_PHASE])
     if mode == FREE:
         Jm = P[P_JM]
         Jl = P[P_JL]
@@ -166,7 +183,7 @@ def mode_axis(P, D, u, mode):
 def state_at(P, D, x0, t0, u, mode, tau, out):
     """State at t0 + tau into ``out``; returns (domega_m/dt, domega_l/dt)."""
     am, c0m, csm, ccm, al, c0l, csl, ccl = mode_axis(P, D, u, mode)
-    W = D[2]
+    W = D[D_W]
     th, w, wd = axis_step(x0[0], x0[1], am, c0m, csm, ccm, W, t0, tau)
     out[0] = th
     out[1] = w

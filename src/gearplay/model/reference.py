@@ -35,26 +35,37 @@ from gearplay.model.trig import sincos
 SINE, STEPS, P2P = 0, 1, 2
 KIND_CODE = {"sine": SINE, "steps": STEPS, "point-to-point": P2P}
 
-# R layout: kind, amplitude, omega, phase, offset, transition, n_levels, x3d_initial,
-# then a memo of one evaluation of the sine: t_memo (NaN = empty), sin, cos of (omega t_memo + phase)
-R_TMEMO, R_SMEMO, R_CMEMO = 8, 9, 10
-R_SIZE = 11
+# R's slots (kind, sine parameters, levels, then a memo of one evaluation of the sine): gearplay.layout
+from gearplay.layout import (  # noqa: E402,F401
+    R_AMP,
+    R_CMEMO,
+    R_KIND,
+    R_NLEVELS,
+    R_OFFSET,
+    R_PHASE,
+    R_SIZE,
+    R_SMEMO,
+    R_TMEMO,
+    R_TRANSITION,
+    R_W,
+    R_X3D0,
+)
 COS_ZERO = 1e-14  # |cos(W t + phase)| <= COS_ZERO max(1, |W t + phase|) is a zero of the sine's velocity
 
 
 def pack(ref: ReferenceConfig, initial_load_angle: float = 0.0):
     """Pack a :class:`ReferenceConfig` into (R, times, values) float arrays."""
     R = np.zeros(R_SIZE)
-    R[0] = KIND_CODE[ref.kind]
-    R[1] = ref.amplitude
-    R[2] = 2.0 * math.pi / ref.period if ref.period > 0 else 0.0
-    R[3] = ref.phase
-    R[4] = ref.offset
-    R[5] = ref.transition
+    R[R_KIND] = KIND_CODE[ref.kind]
+    R[R_AMP] = ref.amplitude
+    R[R_W] = 2.0 * math.pi / ref.period if ref.period > 0 else 0.0
+    R[R_PHASE] = ref.phase
+    R[R_OFFSET] = ref.offset
+    R[R_TRANSITION] = ref.transition
     times = np.asarray(ref.times if ref.times else (0.0,), dtype=np.float64)
     values = np.asarray(ref.values if ref.values else (0.0,), dtype=np.float64)
-    R[6] = len(values)
-    R[7] = initial_load_angle
+    R[R_NLEVELS] = len(values)
+    R[R_X3D0] = initial_load_angle
     R[R_TMEMO] = math.nan
     return R, times, values
 
@@ -99,17 +110,17 @@ def _sgn(v):
 @njit
 def load_reference(R, times, values, t, literal):
     """x3d, xdot_3d, xddot_3d [rad, rad/s, rad/s^2] and the push side sgn in {-1,0,1}."""
-    kind = int(R[0])
+    kind = int(R[R_KIND])
     if kind == SINE:
-        A = R[1]
-        W = R[2]
-        arg = W * t + R[3]
+        A = R[R_AMP]
+        W = R[R_W]
+        arg = W * t + R[R_PHASE]
         if t == R[R_TMEMO]:
             s = R[R_SMEMO]
             c = R[R_CMEMO]
         else:
             s, c = sincos(arg)
-        x = R[4] + A * s
+        x = R[R_OFFSET] + A * s
         v = A * W * c
         a = -A * W * W * s
         # at a zero of the velocity the side is already the next motion's: |cos| within
@@ -119,9 +130,9 @@ def load_reference(R, times, values, t, literal):
         if side == 0.0:
             side = _sgn(v)
         return x, v, a, side
-    n = int(R[6])
+    n = int(R[R_NLEVELS])
     i = _level_index(t, times, n)
-    prev = R[7] if i == 0 else values[i - 1]
+    prev = R[R_X3D0] if i == 0 else values[i - 1]
     target = values[i]
     if kind == STEPS:
         if literal:
@@ -132,7 +143,7 @@ def load_reference(R, times, values, t, literal):
             side = 1.0
         return target, 0.0, 0.0, side
     # point-to-point: quintic blend prev -> target from times[i] over T
-    T = R[5]
+    T = R[R_TRANSITION]
     t0 = times[i] if i > 0 else 0.0
     side = _sgn(target - prev)
     if literal:

@@ -23,6 +23,7 @@ import math
 import numpy as np
 
 from gearplay._jit import njit
+from gearplay.layout import OUT_CMODE, OUT_S, OUT_T, OUT_THL, OUT_TORQUE, OUT_X3D
 
 __all__ = ["metrics", "backlash_intervals", "step_metrics", "TRANSIENT"]
 
@@ -76,20 +77,20 @@ def _series_stats(data, t_late):
     nan_T = False
     nan_sl = False
     for i in range(n):
-        e = data[i, 3] - data[i, 10]
+        e = data[i, OUT_THL] - data[i, OUT_X3D]
         ae = abs(e)
-        T = data[i, 5]
+        T = data[i, OUT_TORQUE]
         aT = abs(T)
         se += e * e
         sT += T * T
         me, nan_e = _running_max(me, nan_e, ae)
         mT, nan_T = _running_max(mT, nan_T, aT)
         if i > 0:
-            tv += abs(T - data[i - 1, 5])
-            if data[i, 7] != data[i - 1, 7]:
+            tv += abs(T - data[i - 1, OUT_TORQUE])
+            if data[i, OUT_CMODE] != data[i - 1, OUT_CMODE]:
                 sw += 1
-        if data[i, 0] >= t_late:
-            sl = data[i, 8]
+        if data[i, OUT_T] >= t_late:
+            sl = data[i, OUT_S]
             asl = abs(sl)
             nl += 1
             sel += e * e

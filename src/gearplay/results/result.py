@@ -7,22 +7,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gearplay.layout import (
+    EV_NAMES,
+    FAIL_T,
+    FAIL_X,
+    OUT_NAMES,
+    OUT_THM,
+    STATUS_EVENT_BUDGET,
+    STATUS_STEP_BUDGET,
+    X_SIZE,
+)
 from gearplay.model.config import Scenario
 
-COLUMNS = (
-    "t",
-    "theta_m",
-    "omega_m",
-    "theta_l",
-    "omega_l",
-    "torque",
-    "plant_mode",
-    "controller_mode",
-    "sliding",
-    "x1d",
-    "x3d",
-    "T_L",
-)
+COLUMNS = OUT_NAMES  # the output columns (gearplay.layout: OUT_*)
 UNITS = {
     "t": "s",
     "theta_m": "rad",
@@ -37,7 +34,7 @@ UNITS = {
     "x3d": "rad",
     "T_L": "N m",
 }
-EVENT_COLUMNS = ("time", "type", "side", "relative_velocity", "energy_lost", "bounced")
+EVENT_COLUMNS = EV_NAMES  # the event columns (gearplay.layout: EV_*)
 
 
 class SimulationError(RuntimeError):
@@ -45,11 +42,11 @@ class SimulationError(RuntimeError):
 
     @classmethod
     def from_status(cls, status: int, fail, max_events: int) -> "SimulationError":
-        t = fail[0]
-        x = ", ".join(f"{v:.6g}" for v in fail[1:5])
-        if status == 1:
+        t = fail[FAIL_T]
+        x = ", ".join(f"{v:.6g}" for v in fail[FAIL_X:FAIL_X + X_SIZE])
+        if status == STATUS_EVENT_BUDGET:
             why = f"event budget of {max_events} exceeded"
-        elif status == 3:
+        elif status == STATUS_STEP_BUDGET:
             why = "step budget exceeded (step size collapsed)"
         else:
             why = "state became non-finite"
@@ -82,7 +79,7 @@ class Result:
     @property
     def x(self) -> np.ndarray:
         """States (n, 4): theta_m, omega_m, theta_l, omega_l."""
-        return self.data[:, 1:5]
+        return self.data[:, OUT_THM:OUT_THM + X_SIZE]
 
     @property
     def gap(self) -> np.ndarray:
@@ -91,25 +88,28 @@ class Result:
 
     @property
     def events(self) -> list[dict]:
-        from gearplay.model.plant import EVENT_NAMES
+        from gearplay.layout import EV_BOUNCED, EV_ELOSS, EV_SIDE, EV_T, EV_TYPE, EV_VREL, EVENT_NAMES
 
         return [
             {
-                "time": float(r[0]),
-                "type": EVENT_NAMES[int(r[1])],
-                "side": int(r[2]),
-                "relative_velocity": float(r[3]),
-                "energy_lost": float(r[4]),
-                "bounced": bool(r[5]),
+                "time": float(r[EV_T]),
+                "type": EVENT_NAMES[int(r[EV_TYPE])],
+                "side": int(r[EV_SIDE]),
+                "relative_velocity": float(r[EV_VREL]),
+                "energy_lost": float(r[EV_ELOSS]),
+                "bounced": bool(r[EV_BOUNCED]),
             }
             for r in self.events_raw
         ]
 
-    def event_times(self, kind: str) -> np.ndarray:
-        from gearplay.model.plant import EVENT_NAMES
+    def event_times(self, kind: str | None = None) -> np.ndarray:
+        """Times [s] of the events of type ``kind`` (impact, contact, separation, flank-change); None: all."""
+        from gearplay.layout import EV_T, EV_TYPE, EVENT_NAMES
 
+        if kind is None:
+            return self.events_raw[:, EV_T]
         code = [k for k, v in EVENT_NAMES.items() if v == kind][0]
-        return self.events_raw[self.events_raw[:, 1] == code, 0]
+        return self.events_raw[self.events_raw[:, EV_TYPE] == code, EV_T]
 
     # -- export ---------------------------------------------------------------
     def to_csv(self, path) -> None:

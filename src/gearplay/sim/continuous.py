@@ -26,32 +26,52 @@ import math
 import numpy as np
 
 from gearplay._jit import _i64, njit
-from gearplay.control.kernels import law, supervise
-from gearplay.control.paper_smc import K_KIND
-from gearplay.sim.sampled import _PLAIN, inline_clone, kernel_clones, kind_copy, per_kind
-from gearplay._jit import JIT
-from gearplay.sim.sampled import (
-    G_CLOSE,
-    G_EXIT_SPEED,
+from gearplay.layout import (
+    D_AMP,
+    D_OFFSET,
+    D_PHASE,
+    D_W,
+    FAIL_T,
+    FAIL_X,
+    FREE,
+    OUT_CMODE,
+    OUT_PMODE,
+    OUT_T,
+    OUT_THM,
+    P_BETA,
+    P_BL,
+    P_BM,
+    P_JL,
+    P_JM,
+    P_N,
+    R_KIND,
+    R_PHASE,
+    R_TMEMO,
+    R_W,
     STATUS_EVENT_BUDGET,
     STATUS_NONFINITE,
     STATUS_OK,
     STATUS_STEP_BUDGET,
+)
+from gearplay.model.plant import contact_gear_torque, load_torque
+from gearplay.model.reference import SINE, set_sine_memo
+from gearplay.model.trig import sincos, sincos_kernel
+from gearplay.sim.codegen import inline_clone, kernel_clones, per_spec, spec_copy, spec_kernels
+from gearplay.sim.events import (
+    G_CLOSE,
+    G_EXIT_SPEED,
     REF_TABLE,
     TOL_SPEED,
     TOL_TORQUE,
-    _cubic_crit,
-    _finite,
-    _handle_event,
-    _initial_mode,
-    _saturate,
-    _write_out,
+    cubic_crit,
+    finite,
+    handle_event,
+    initial_mode,
     rotate,
     rotation_table,
+    saturate,
+    write_out,
 )
-from gearplay.model.reference import R_TMEMO, SINE, set_sine_memo
-from gearplay.model.trig import sincos, sincos_kernel
-from gearplay.model.plant import FREE, P_BETA, P_BL, P_BM, P_JL, P_JM, P_N, contact_gear_torque, load_torque
 
 N_PROBE = 6
 MAX_STEPS = 20_000_000
@@ -83,11 +103,14 @@ _DP_A = (
 )
 _DP_C = (0.0, C2, C3, C4, C5, 1.0, 1.0)
 
+# the controller's kernels: bound per spec by _entry (placeholders; the module-level functions are never compiled)
+_k_supervise = _k_law = None
+
 
 @njit
 def _torque(C, CS, t, x, cmode, R, RT, RV):
-    ur, s, x1d, x3d = law(C, CS, t, x, cmode, R, RT, RV)
-    return _saturate(C, ur), s, x1d, x3d
+    ur, s, x1d, x3d = _k_law(C, CS, t, x, cmode, R, RT, RV)
+    return saturate(C, ur), s, x1d, x3d
 
 
 @njit
@@ -131,12 +154,12 @@ def _stage_sines(R, D, t, ts, ref_sine, sr0, cr0, sl0, cl0):
     same values to the rounding of the argument, two sincos fewer per stage.
     """
     if ref_sine:
-        sr, cr = _rotated(sr0, cr0, R[2], R[3], t, ts)
+        sr, cr = _rotated(sr0, cr0, R[R_W], R[R_PHASE], t, ts)
         set_sine_memo(R, ts, sr, cr)
-    if D[1] == 0.0:
-        return D[0]
-    sl, _ = _rotated(sl0, cl0, D[2], D[3], t, ts)
-    return D[0] + D[1] * sl
+    if D[D_AMP] == 0.0:
+        return D[D_OFFSET]
+    sl, _ = _rotated(sl0, cl0, D[D_W], D[D_PHASE], t, ts)
+    return D[D_OFFSET] + D[D_AMP] * sl
 
 
 @njit
@@ -179,9 +202,9 @@ def _plant_crossing(kind0, sig0, kind1, sig1, P, D, C, CS, R, RT, RV, t, x, mode
 
 @njit
 def _set_fail(fail, t, x):
-    fail[0] = t
+    fail[FAIL_T] = t
     for i in range(4):
-        fail[1 + i] = x[i]
+        fail[FAIL_X + i] = x[i]
 
 
 @njit
@@ -211,7 +234,7 @@ def _bisect(kind, sig, th_hi, P, D, C, CS, R, RT, RV, t, h, mode, cmode, r1, r2,
         _dense(r1, r2, r3, r4, r5, mid, yt)
         _project(P, yt, mode)
         if kind < 0:
-            crossed = supervise(C, CS, t + mid * h, yt) != cmode
+            crossed = _k_supervise(C, CS, t + mid * h, yt) != cmode
         else:
             crossed = _g_state(kind, sig, P, D, C, CS, R, RT, RV, t + mid * h, yt, mode, cmode) > 0.0
         if crossed:
@@ -219,6 +242,170 @@ def _bisect(kind, sig, th_hi, P, D, C, CS, R, RT, RV, t, h, mode, cmode, r1, r2,
         else:
             lo = mid
     return lo, hi
+
+
+@njit
+def _stages(P, D, C, CS, R, RT, RV, t, h, t_eval_max, x, y1, yt, K, mode, cmode, ref_sine, sr0, cr0, sl0, cl0):
+    """DOPRI5 stages 2..7 into the rows of K (the 7th at the 5th-order solution y1).
+
+    One call site of the right-hand side, so the law is compiled into the loop once.
+    """
+    for st in range(1, 7):
+        dst = y1 if st == 6 else yt
+        for i in range(4):
+            acc = 0.0
+            for jj in range(st):
+                acc += _DP_A[7 * st + jj] * K[jj, i]
+            dst[i] = x[i] + h * acc
+        ts = min(t + _DP_C[st] * h, t_eval_max)
+        TLs = _stage_sines(R, D, t, ts, ref_sine, sr0, cr0, sl0, cl0)
+        _rhs(P, D, C, CS, R, RT, RV, ts, dst, mode, cmode, K[st], TLs)
+
+
+@njit
+def _error_norm(x, y1, k1, k3, k4, k5, k6, k7, h, rtol, atol):
+    """The RMS of the embedded 4th-order error estimate, scaled by atol + rtol max(|x|, |y1|)."""
+    err = 0.0
+    for i in range(4):
+        ei = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])
+        sc = atol + rtol * max(abs(x[i]), abs(y1[i]))
+        err += (ei / sc) ** 2
+    return math.sqrt(err / 4.0)
+
+
+@njit
+def _dense_coefficients(x, y1, k1, k3, k4, k5, k6, k7, h, r1, r2, r3, r4, r5):
+    """Hairer's contd5 coefficients of the accepted step (read by :func:`_dense`)."""
+    for i in range(4):
+        r1[i] = x[i]
+        r2[i] = y1[i] - x[i]
+        r3[i] = h * k1[i] - r2[i]
+        r4[i] = r2[i] - h * k7[i] - r3[i]
+        r5[i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i])
+
+
+@njit
+def _probe(P, D, C, CS, R, RT, RV, t, h, t_eval_max, x, y1, yt, k1, k7, r1, r2, r3, r4, r5, mode, exitk, cmode):
+    """Where inside the accepted step a plant event or a supervisor switch happens first.
+
+    The plant's (up to two) event functions at the start of the step, then the
+    event functions and the supervisor at the same N_PROBE points of the dense
+    output: the earliest plant crossing (event function 0 first at a tie), the
+    supervisor up to and including it; one dense evaluation per point serves
+    both. In backlash also the extrema of the gap (a brief visit of a band
+    near a flank between two probes would otherwise be missed).
+
+    Returns (th_hi, sup_hi, ev_kind, ev_sig): the first probe (fraction of h)
+    past a plant event and past a supervisor switch (-1: none), the event.
+    """
+    th_hi = -1.0
+    kind0, sig0 = _event_fn(0, mode, exitk)
+    kind1, sig1 = _event_fn(1, mode, exitk)
+    ev_kind, ev_sig = _plant_crossing(kind0, sig0, kind1, sig1, P, D, C, CS, R, RT, RV, t, x, mode, cmode)
+    if ev_kind >= 0:
+        th_hi = 0.0
+    sup_hi = -1.0
+    for ip in range(1, N_PROBE + 1):
+        th = ip / N_PROBE
+        plant = th_hi < 0.0  # plant events: every point up to the first crossing
+        sup = sup_hi < 0.0 and (th_hi < 0.0 or th <= th_hi)  # supervisor: up to the plant event
+        if not (plant or sup):
+            break
+        _dense(r1, r2, r3, r4, r5, th, yt)
+        _project(P, yt, mode)
+        tp = min(t + th * h, t_eval_max)
+        if plant:
+            ev_kind, ev_sig = _plant_crossing(kind0, sig0, kind1, sig1, P, D, C, CS, R, RT, RV, tp, yt, mode, cmode)
+            if ev_kind >= 0:
+                th_hi = th
+        if sup and _k_supervise(C, CS, tp, yt) != cmode:
+            sup_hi = th
+    if mode == FREE:
+        N = P[P_N]
+        c1, c2 = cubic_crit(x[0] - N * x[2], k1[0] - N * k1[2], y1[0] - N * y1[2], k7[0] - N * k7[2], h)
+        for th in (c1, c2):
+            if 0.0 < th < 1.0 and (sup_hi < 0.0 or th < sup_hi) and (th_hi < 0.0 or th <= th_hi):
+                _dense(r1, r2, r3, r4, r5, th, yt)
+                if _k_supervise(C, CS, min(t + th * h, t_eval_max), yt) != cmode:
+                    sup_hi = th
+    return th_hi, sup_hi, ev_kind, ev_sig
+
+
+@njit
+def _step_limit(t, h, duration, bps, ib):
+    """The next step must not pass the next breakpoint of the reference (or the end).
+
+    Returns (ib, t_lim, hit_lim, h): the index of the next breakpoint after t, the
+    limit, whether the step was cut to reach it exactly, the step.
+    """
+    nb = bps.shape[0]
+    while ib < nb and bps[ib] <= t + 1e-13 * (1.0 + t):
+        ib += 1
+    t_lim = duration
+    if ib < nb and bps[ib] < t_lim:
+        t_lim = bps[ib]
+    hit_lim = False
+    if t + h >= t_lim:
+        h = t_lim - t
+        hit_lim = True
+    return ib, t_lim, hit_lim, h
+
+
+@njit
+def _rows_inside(P, OUT, j, out_dt, t, t_new, h, r1, r2, r3, r4, r5, yt, mode, cmode):
+    """Output rows due in (t, t_new] from the dense output; returns the next row index."""
+    n_out = OUT.shape[0]
+    while j < n_out and j * out_dt <= t_new + 1e-12 * (1.0 + t_new):
+        to = min(j * out_dt, t_new)
+        _dense(r1, r2, r3, r4, r5, (to - t) / h, yt)
+        _project(P, yt, mode)
+        _write_row_state(OUT, j, to, yt, mode, cmode)
+        j += 1
+    return j
+
+
+@njit
+def _cut(th_hi, sup_hi, ev_kind, ev_sig, P, D, C, CS, R, RT, RV, t, h, mode, cmode, r1, r2, r3, r4, r5, yt):
+    """Where the accepted step ends (fraction of h; -1: at its end) and whether a plant event ends it.
+
+    The plant event found by :func:`_probe` is refined by bisection; the
+    supervisor may change its decision between the last probe and the event
+    (e.g. the gap enters the contact band a few ns before the teeth meet); the
+    earlier of the two cuts the step.
+    """
+    th_cut = -1.0
+    is_plant = False
+    if th_hi > 0.0:
+        # refine plant event
+        lo, hi = _bisect(ev_kind, ev_sig, th_hi, P, D, C, CS, R, RT, RV, t, h, mode, cmode, r1, r2, r3, r4, r5, yt)
+        th_cut = hi
+        is_plant = True
+        # the supervisor may change its decision between the last probe and the event
+        # (e.g. the gap enters the contact band a few ns before the teeth meet)
+        if sup_hi < 0.0 or sup_hi > lo:
+            _dense(r1, r2, r3, r4, r5, lo, yt)
+            _project(P, yt, mode)
+            if lo > 0.0 and _k_supervise(C, CS, t + lo * h, yt) != cmode:
+                sup_hi = lo
+    elif th_hi == 0.0:
+        th_cut = 0.0
+        is_plant = True
+    if sup_hi > 0.0 and (th_cut < 0.0 or sup_hi <= th_cut):
+        lo, hi = _bisect(_i64(-1), _i64(0), sup_hi, P, D, C, CS, R, RT, RV, t, h, mode, cmode, r1, r2, r3, r4, r5, yt)
+        if th_cut < 0.0 or hi < th_cut:
+            th_cut = hi
+            is_plant = False
+    return th_cut, is_plant
+
+
+@njit
+def _anchor_sines(R, D, t, ref_sine, sr0, cr0, sl0, cl0):
+    """sin/cos(W t + phase) of a sine reference and of the load torque at the step's start t."""
+    if ref_sine:
+        sr0, cr0 = sincos(R[R_W] * t + R[R_PHASE])
+    if D[D_AMP] != 0.0:
+        sl0, cl0 = sincos(D[D_W] * t + D[D_PHASE])
+    return sr0, cr0, sl0, cl0
 
 
 def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol,
@@ -231,17 +418,16 @@ def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_e
     n_ev = _i64(0)
     j = _i64(0)
     t = 0.0
-    cmode = supervise(C, CS, t, x)
+    cmode = _k_supervise(C, CS, t, x)
     u0, _, _, _ = _torque(C, CS, t, x, cmode, R, RT, RV)
-    mode, exitk = _initial_mode(P, D, t, x, u0)
-    cmode = supervise(C, CS, t, x)
+    mode, exitk = initial_mode(P, D, t, x, u0)
+    cmode = _k_supervise(C, CS, t, x)
     h = min(1e-4, duration)
     ib = 0
-    nb = bps.shape[0]
     steps = 0
     need_k1 = True
     # sin/cos of the reference and of the load torque at the step's start (rotated to the stages)
-    ref_sine = R[0] == SINE and R[2] != 0.0
+    ref_sine = R[R_KIND] == SINE and R[R_W] != 0.0
     t_anc = math.nan
     sr0 = 0.0
     cr0 = 1.0
@@ -258,19 +444,11 @@ def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_e
         if steps > MAX_STEPS:
             _set_fail(fail, t, x)
             return STATUS_STEP_BUDGET, j, n_ev
-        while ib < nb and bps[ib] <= t + 1e-13 * (1.0 + t):
-            ib += 1
-        t_lim = duration
-        if ib < nb and bps[ib] < t_lim:
-            t_lim = bps[ib]
-        hit_lim = False
-        if t + h >= t_lim:
-            h = t_lim - t
-            hit_lim = True
+        ib, t_lim, hit_lim, h = _step_limit(t, h, duration, bps, ib)
         if h <= 1e-14 * (1.0 + t):
             if hit_lim:
                 t = t_lim
-                cmode = supervise(C, CS, t, x)
+                cmode = _k_supervise(C, CS, t, x)
                 need_k1 = True
                 continue
             _set_fail(fail, t, x)
@@ -280,32 +458,13 @@ def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_e
             t_eval_max = t_lim - 1e-13 * (1.0 + t_lim)
         if t != t_anc:
             t_anc = t
-            if ref_sine:
-                sr0, cr0 = sincos(R[2] * t + R[3])
-            if D[1] != 0.0:
-                sl0, cl0 = sincos(D[2] * t + D[3])
+            sr0, cr0, sl0, cl0 = _anchor_sines(R, D, t, ref_sine, sr0, cr0, sl0, cl0)
         if need_k1:
             TLs = _stage_sines(R, D, t, t, ref_sine, sr0, cr0, sl0, cl0)
             _rhs(P, D, C, CS, R, RT, RV, t, x, mode, cmode, k1, TLs)
             need_k1 = False
-        # stages 2..7 (the 7th at the 5th-order solution y1): one call site of the right-hand side,
-        # so the law is compiled into the loop once
-        for st in range(1, 7):
-            dst = y1 if st == 6 else yt
-            for i in range(4):
-                acc = 0.0
-                for jj in range(st):
-                    acc += _DP_A[7 * st + jj] * K[jj, i]
-                dst[i] = x[i] + h * acc
-            ts = min(t + _DP_C[st] * h, t_eval_max)
-            TLs = _stage_sines(R, D, t, ts, ref_sine, sr0, cr0, sl0, cl0)
-            _rhs(P, D, C, CS, R, RT, RV, ts, dst, mode, cmode, K[st], TLs)
-        err = 0.0
-        for i in range(4):
-            ei = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i])
-            sc = atol + rtol * max(abs(x[i]), abs(y1[i]))
-            err += (ei / sc) ** 2
-        err = math.sqrt(err / 4.0)
+        _stages(P, D, C, CS, R, RT, RV, t, h, t_eval_max, x, y1, yt, K, mode, cmode, ref_sine, sr0, cr0, sl0, cl0)
+        err = _error_norm(x, y1, k1, k3, k4, k5, k6, k7, h, rtol, atol)
         if not math.isfinite(err):
             h *= 0.1
             continue
@@ -313,94 +472,27 @@ def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_e
             h *= max(0.2, 0.9 * err ** (-0.2))
             hit_lim = False
             continue
-        # accepted: dense output coefficients
-        for i in range(4):
-            r1[i] = x[i]
-            r2[i] = y1[i] - x[i]
-            r3[i] = h * k1[i] - r2[i]
-            r4[i] = r2[i] - h * k7[i] - r3[i]
-            r5[i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i])
-        # --- events inside the step: earliest plant event or supervisor switch
-        # the plant's (up to two) event functions at the start of the step, then the event
-        # functions and the supervisor at the same N_PROBE points of the dense output: the
-        # earliest plant crossing (event function 0 first at a tie), the supervisor up to and
-        # including it; one dense evaluation per point serves both
-        th_hi = -1.0
-        kind0, sig0 = _event_fn(0, mode, exitk)
-        kind1, sig1 = _event_fn(1, mode, exitk)
-        ev_kind, ev_sig = _plant_crossing(kind0, sig0, kind1, sig1, P, D, C, CS, R, RT, RV, t, x, mode, cmode)
-        if ev_kind >= 0:
-            th_hi = 0.0
-        sup_hi = -1.0
-        for ip in range(1, N_PROBE + 1):
-            th = ip / N_PROBE
-            plant = th_hi < 0.0  # plant events: every point up to the first crossing
-            sup = sup_hi < 0.0 and (th_hi < 0.0 or th <= th_hi)  # supervisor: up to the plant event
-            if not (plant or sup):
-                break
-            _dense(r1, r2, r3, r4, r5, th, yt)
-            _project(P, yt, mode)
-            tp = min(t + th * h, t_eval_max)
-            if plant:
-                ev_kind, ev_sig = _plant_crossing(kind0, sig0, kind1, sig1, P, D, C, CS, R, RT, RV, tp, yt, mode,
-                                                  cmode)
-                if ev_kind >= 0:
-                    th_hi = th
-            if sup and supervise(C, CS, tp, yt) != cmode:
-                sup_hi = th
-        if mode == FREE:
-            # supervisors decide on the gap: also probe its extrema inside the step (a brief visit
-            # of a band near a flank between two probes would otherwise be missed)
-            N = P[P_N]
-            c1, c2 = _cubic_crit(x[0] - N * x[2], k1[0] - N * k1[2], y1[0] - N * y1[2], k7[0] - N * k7[2], h)
-            for th in (c1, c2):
-                if 0.0 < th < 1.0 and (sup_hi < 0.0 or th < sup_hi) and (th_hi < 0.0 or th <= th_hi):
-                    _dense(r1, r2, r3, r4, r5, th, yt)
-                    if supervise(C, CS, min(t + th * h, t_eval_max), yt) != cmode:
-                        sup_hi = th
-        th_cut = -1.0
-        is_plant = False
-        if th_hi > 0.0:
-            # refine plant event
-            lo, hi = _bisect(ev_kind, ev_sig, th_hi, P, D, C, CS, R, RT, RV, t, h, mode, cmode, r1, r2, r3, r4, r5, yt)
-            th_cut = hi
-            is_plant = True
-            # the supervisor may change its decision between the last probe and the event
-            # (e.g. the gap enters the contact band a few ns before the teeth meet)
-            if sup_hi < 0.0 or sup_hi > lo:
-                _dense(r1, r2, r3, r4, r5, lo, yt)
-                _project(P, yt, mode)
-                if lo > 0.0 and supervise(C, CS, t + lo * h, yt) != cmode:
-                    sup_hi = lo
-        elif th_hi == 0.0:
-            th_cut = 0.0
-            is_plant = True
-        if sup_hi > 0.0 and (th_cut < 0.0 or sup_hi <= th_cut):
-            lo, hi = _bisect(_i64(-1), _i64(0), sup_hi, P, D, C, CS, R, RT, RV, t, h, mode, cmode, r1, r2, r3, r4, r5, yt)
-            if th_cut < 0.0 or hi < th_cut:
-                th_cut = hi
-                is_plant = False
+        # accepted: dense output coefficients, then the events inside the step
+        _dense_coefficients(x, y1, k1, k3, k4, k5, k6, k7, h, r1, r2, r3, r4, r5)
+        th_hi, sup_hi, ev_kind, ev_sig = _probe(P, D, C, CS, R, RT, RV, t, h, t_eval_max, x, y1, yt, k1, k7,
+                                                r1, r2, r3, r4, r5, mode, exitk, cmode)
+        th_cut, is_plant = _cut(th_hi, sup_hi, ev_kind, ev_sig, P, D, C, CS, R, RT, RV, t, h, mode, cmode, r1, r2, r3,
+                                r4, r5, yt)
         t_new = t + h
         if th_cut >= 0.0:
             t_new = t + th_cut * h
-        # outputs strictly inside (t, t_new]
-        while j < n_out and j * out_dt <= t_new + 1e-12 * (1.0 + t_new):
-            to = min(j * out_dt, t_new)
-            _dense(r1, r2, r3, r4, r5, (to - t) / h, yt)
-            _project(P, yt, mode)
-            _write_row_state(OUT, j, to, yt, mode, cmode)
-            j += 1
+        j = _rows_inside(P, OUT, j, out_dt, t, t_new, h, r1, r2, r3, r4, r5, yt, mode, cmode)
         if th_cut >= 0.0:
             _dense(r1, r2, r3, r4, r5, th_cut, x)
             _project(P, x, mode)
             t = t_new
             if is_plant:
                 u, _, _, _ = _torque(C, CS, t, x, cmode, R, RT, RV)
-                mode, exitk, n_ev = _handle_event(ev_kind, ev_sig, P, D, t, x, u, mode, exitk, EV, n_ev)
+                mode, exitk, n_ev = handle_event(ev_kind, ev_sig, P, D, t, x, u, mode, exitk, EV, n_ev)
                 if n_ev > max_events:
                     _set_fail(fail, t, x)
                     return STATUS_EVENT_BUDGET, j, n_ev
-            cmode = supervise(C, CS, t, x)
+            cmode = _k_supervise(C, CS, t, x)
             need_k1 = True
         else:
             for i in range(4):
@@ -408,7 +500,7 @@ def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_e
             _project(P, x, mode)
             t = t_lim if hit_lim else t_new
             if hit_lim:
-                cmode = supervise(C, CS, t, x)
+                cmode = _k_supervise(C, CS, t, x)
                 need_k1 = True
             else:
                 for i in range(4):
@@ -417,7 +509,7 @@ def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_e
                     need_k1 = True
             fac = 0.9 * err ** (-0.2) if err > 0.0 else 5.0
             h *= min(5.0, max(0.2, fac))
-        if not _finite(x):
+        if not finite(x):
             _set_fail(fail, t, x)
             return STATUS_NONFINITE, j, n_ev
     return STATUS_OK, j, n_ev
@@ -426,11 +518,11 @@ def _continuous_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_e
 @njit
 def _write_row_state(OUT, j, t, x, mode, cmode):
     """Row j's time, state and modes; :func:`_fill_rows` adds the rest."""
-    OUT[j, 0] = t
+    OUT[j, OUT_T] = t
     for i in range(4):
-        OUT[j, 1 + i] = x[i]
-    OUT[j, 6] = mode
-    OUT[j, 7] = cmode
+        OUT[j, OUT_THM + i] = x[i]
+    OUT[j, OUT_PMODE] = mode
+    OUT[j, OUT_CMODE] = cmode
 
 
 def _fill_rows(P, D, R, RT, RV, C, CS, OUT, n, x, out_dt, rtab_r, rtab_l):
@@ -444,42 +536,41 @@ def _fill_rows(P, D, R, RT, RV, C, CS, OUT, n, x, out_dt, rtab_r, rtab_l):
     ``rtab_r``/``rtab_l``) instead of evaluating them: the same values to
     the rounding of their argument.
     """
-    ref_sine = R[0] == SINE and R[2] != 0.0
-    load_sine = D[1] != 0.0 and D[2] != 0.0
+    ref_sine = R[R_KIND] == SINE and R[R_W] != 0.0
+    load_sine = D[D_AMP] != 0.0 and D[D_W] != 0.0
     blk = -1
     sra = 0.0
     cra = 1.0
     sla = 0.0
     cla = 1.0
     for jj in range(n):
-        t = OUT[jj, 0]
+        t = OUT[jj, OUT_T]
         for i in range(4):
-            x[i] = OUT[jj, 1 + i]
+            x[i] = OUT[jj, OUT_THM + i]
         on_grid = t == jj * out_dt
         b = jj % REF_TABLE
         if on_grid and jj // REF_TABLE != blk:
             blk = jj // REF_TABLE
             ta = (jj - b) * out_dt
-            sra, cra = sincos(R[2] * ta + R[3])
-            sla, cla = sincos(D[2] * ta + D[3])
+            sra, cra = sincos(R[R_W] * ta + R[R_PHASE])
+            sla, cla = sincos(D[D_W] * ta + D[D_PHASE])
         if on_grid and ref_sine:
             sr, cr = rotate(sra, cra, rtab_r, b)
             set_sine_memo(R, t, sr, cr)
-        u, s, x1d, x3d = _torque(C, CS, t, x, int(OUT[jj, 7]), R, RT, RV)
+        u, s, x1d, x3d = _torque(C, CS, t, x, int(OUT[jj, OUT_CMODE]), R, RT, RV)
         if on_grid and load_sine:
             sl, _ = rotate(sla, cla, rtab_l, b)
-            TL = D[0] + D[1] * sl
+            TL = D[D_OFFSET] + D[D_AMP] * sl
         else:
             TL, _ = load_torque(D, t)
-        _write_out(OUT, jj, t, x, u, int(OUT[jj, 6]), int(OUT[jj, 7]), s, x1d, x3d, TL)
+        write_out(OUT, jj, t, x, u, int(OUT[jj, OUT_PMODE]), int(OUT[jj, OUT_CMODE]), s, x1d, x3d, TL)
     R[R_TMEMO] = math.nan
 
 
-_core = njit(_continuous_core)
-_fill = njit(_fill_rows)
+# bound per spec by _entry
+_core = _fill = None
 
 
-@njit
 def _run_continuous(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol):
     """:func:`run_continuous` once compiled (for every controller kind, or one: :func:`_entry`)."""
     x = x0.copy()
@@ -487,37 +578,37 @@ def _run_continuous(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_e
     status, n, n_ev = _core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol,
                             w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7], w[8], w[9], w[10], w[11], w[12], w[13],
                             w[2:9])
-    _fill(P, D, R, RT, RV, C, CS, OUT, n, w[0], out_dt, rotation_table(R[2], out_dt), rotation_table(D[2], out_dt))
+    _fill(P, D, R, RT, RV, C, CS, OUT, n, w[0], out_dt, rotation_table(R[R_W], out_dt), rotation_table(D[D_W], out_dt))
     return status, n, n_ev
 
 
-@per_kind
-def _entry(kind: int):
-    """The compiled continuous loop for controller ``kind`` (built once per kind).
+@per_spec
+def _entry(spec):
+    """The compiled continuous loop for controller ``spec`` (built once per spec).
 
     Every kernel the loop calls is a private inlined copy without reference
-    counting (:func:`gearplay.sim.sampled.inline_clone`; the per-call cost of the
-    control law drops ~10x), fixed to the one controller kind (so the loop
-    compiles no other controller). The right-hand side has one call site
-    (the stage loop); the kernels called at event handling and in the
-    bisection (rare) are ordinary calls, with the law inlined into each
-    once: inlined at each of their call sites they made the first compile
-    much longer. With ``GEARPLAY_ENGINE_PLAIN`` or without numba: the one
-    loop that dispatches on ``C`` at run time.
+    counting (:func:`gearplay.sim.codegen.inline_clone`; the per-call cost of
+    the control law drops ~10x), with the spec's kernels bound in (so the loop
+    compiles no other controller). The right-hand side has one call site (the
+    stage loop); the kernels called at event handling and in the bisection
+    (rare) are ordinary calls, with the law inlined into each once: inlined
+    at each of their call sites they made the first compile much longer.
     """
-    if _PLAIN or not JIT:
-        return _run_continuous
     memo: dict = {}
-    calls = {fn: inline_clone(fn, memo, inline=False, kind=kind) for fn in (_torque, _bisect)}
-    core = kind_copy(_continuous_core, kind, kernel_clones(_continuous_core, memo, kind, calls), _nrt=False)
-    fill = kind_copy(_fill_rows, kind, kernel_clones(_fill_rows, memo, kind), _nrt=False)
-    return kind_copy(_run_continuous, kind, {"_core": core, "_fill": fill})
+    ks = spec_kernels(spec, memo)
+    ks = {k: v for k, v in ks.items() if k != "_k_post_sample"}
+    calls = {fn: inline_clone(fn, memo, inline=False, subs=ks) for fn in (_torque, _bisect)}
+    # _cut calls the bisection: the ordinary-call copy, bound like the controller's kernels
+    core_subs = {**ks, "_bisect": calls[_bisect]}
+    core = spec_copy(_continuous_core, spec, kernel_clones(_continuous_core, memo, calls, subs=core_subs), _nrt=False)
+    fill = spec_copy(_fill_rows, spec, kernel_clones(_fill_rows, memo, subs=ks), _nrt=False)
+    return spec_copy(_run_continuous, spec, {"_core": core, "_fill": fill})
 
 
-def run_continuous(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol):
-    """Continuous-time closed loop; same outputs and statuses as ``run_sampled``.
+def run_continuous(spec, P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol):
+    """Continuous-time closed loop; same outputs and statuses as :func:`gearplay.sim.sampled.run_sampled`.
 
-    Runs the loop compiled for the controller kind packed in ``C`` (:func:`_entry`).
+    ``bps``: the reference's breakpoints (steps end there); ``rtol``, ``atol``:
+    DOPRI5 error control. Runs the loop compiled for ``spec`` (:func:`_entry`).
     """
-    return _entry(int(C[K_KIND]))(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_events, fail, bps, rtol,
-                                  atol)
+    return _entry(spec)(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol)

@@ -12,8 +12,11 @@ import numpy as np
 from gearplay.model.config import Scenario
 
 
-def packed(sc: Scenario):
-    """(P, D, R, RT, RV, C, CS, x0): plant, load torque, reference (+ level times / values), controller, state."""
+def packed(sc: Scenario, spec=None):
+    """(P, D, R, RT, RV, C, CS, x0): plant, load torque, reference (+ level times / values), controller, state.
+
+    ``spec``: the controller (default the registry's spec of ``sc.controller.kind``).
+    """
     from gearplay.control.packing import pack_controller
     from gearplay.model.plant import pack_disturbance, pack_plant
     from gearplay.model.reference import pack
@@ -21,7 +24,7 @@ def packed(sc: Scenario):
     P = pack_plant(sc.plant)
     D = pack_disturbance(sc.disturbance)
     R, RT, RV = pack(sc.reference, sc.simulation.initial_state[2])
-    C, CS = pack_controller(sc)
+    C, CS = pack_controller(sc, spec)
     x0 = np.asarray(sc.simulation.initial_state, dtype=np.float64)
     return P, D, R, RT, RV, C, CS, x0
 

@@ -117,21 +117,37 @@ from gearplay.model.config import Scenario
 from gearplay.results.result import Result, SimulationError
 
 # event codes and output layout (the Result format; see gearplay.results.result)
-from gearplay.model.plant import EV_CONTACT, EV_FLIP, EV_IMPACT, EV_SEPARATION
+from gearplay.layout import (
+    EV_COLS,
+    EVT_CONTACT,
+    EVT_FLIP,
+    EVT_IMPACT,
+    EVT_SEPARATION,
+    OUT_CMODE,
+    OUT_COLS,
+    OUT_PMODE,
+    OUT_S,
+    OUT_T,
+    OUT_THM,
+    OUT_TL,
+    OUT_TORQUE,
+    OUT_X1D,
+    OUT_X3D,
+    STATUS_EVENT_BUDGET,
+    STATUS_NONFINITE,
+    STATUS_STEP_BUDGET,
+    X_SIZE,
+)
+from gearplay.sim.scipy_parts import _TOL_SPEED, _TOL_TORQUE, _PackedController, _Plant, _UserController, _indicator
 
 __all__ = ["simulate_reference", "METHOD", "RTOL", "ATOL"]
 
+# the defaults of simulate_reference's method / rtol / atol
 METHOD = "DOP853"
 RTOL = 1e-11
 ATOL = 1e-13
 
-# rounding guards of the event functions (a crossing smaller than this is no event)
-_EPS_GAP = 8e-16  # relative to |theta_m| + N |theta_l| + beta
-_TOL_SPEED = 1e-13  # rad/s
-_TOL_TORQUE = 1e-15  # N m, relative to 1 + |T_m|
-
 _EXIT_TORQUE, _EXIT_SPEED = "torque", "speed"
-_N_COLS = 12
 _MAX_RESTARTS = 5_000_000  # integrations restarted (segments) in one run
 _MAX_STUCK = 10_000  # restarts at one and the same instant
 _CHATTER_DT = 1e-9  # s: supervisor switches closer than this count as chattering ...
@@ -139,186 +155,19 @@ _CHATTER_MAX = 200  # ... and this many in a row stop the run
 
 
 # ----------------------------------------------------------------------------
-# the plant, written again from the plant.py docstring equations
-# ----------------------------------------------------------------------------
-class _Plant:
-    def __init__(self, sc: Scenario):
-        p = sc.plant
-        self.Jm = float(p.motor_inertia)
-        self.Jl = float(p.load_inertia)
-        self.Bm = float(p.motor_damping)
-        self.Bl = float(p.load_damping)
-        self.N = float(p.gear_ratio)
-        self.beta = float(p.backlash)
-        self.e = float(p.restitution)
-        self.paper = p.contact == "paper"
-        self.vstick = float(p.stick_velocity)
-        self.J = self.Jm + self.Jl / self.N**2
-        self.B = self.Bm + self.Bl / self.N**2
-        d = sc.disturbance
-        # T_L(t) = T0 + A sin(W t + phi)
-        self.T0, self.A, self.W, self.phi = 0.0, 0.0, 0.0, 0.0
-        if d.kind == "sine":
-            self.T0, self.A, self.W, self.phi = float(d.offset), float(d.amplitude), 2 * math.pi / d.period, float(d.phase)
-        elif d.kind == "constant":
-            self.T0 = float(d.offset + d.amplitude)
-
-    def TL(self, t):
-        if self.A == 0.0:
-            return self.T0
-        return self.T0 + self.A * math.sin(self.W * t + self.phi)
-
-    def full(self, y, mode):
-        """4-state from the integrated state of ``mode``."""
-        if mode == 0:
-            return np.array(y[:4], dtype=float)
-        return np.array([y[0], y[1], (y[0] - mode * self.beta) / self.N, y[1] / self.N])
-
-    def reduced(self, x, mode):
-        return np.array(x[:4] if mode == 0 else x[:2], dtype=float)
-
-    def free_acc(self, t, x, u):
-        """Backlash mode (eq 14): (domega_m/dt, domega_l/dt)."""
-        return (u - self.Bm * x[1]) / self.Jm, (-self.Bl * x[3] - self.TL(t)) / self.Jl
-
-    def contact_acc(self, t, wm, u):
-        """Contact mode (eq 6): domega_m/dt of the rigid body."""
-        return (u - self.B * wm - self.TL(t) / self.N) / self.J
-
-    def gear_torque(self, t, wm, u):
-        """T_g = J_l domega_l/dt + B_l omega_l + T_L of the rigid motion (eq 3)."""
-        wdl = self.contact_acc(t, wm, u) / self.N
-        return self.Jl * wdl + self.Bl * wm / self.N + self.TL(t)
-
-    def gap_guard(self, x):
-        return _EPS_GAP * (abs(x[0]) + self.N * abs(x[2]) + self.beta) + 1e-300
-
-    def impact(self, x, sigma):
-        """Newton impact on flank sigma; returns (x_after, v_rel, energy lost, bounced)."""
-        m1 = self.Jm
-        m2 = self.Jl / self.N**2
-        v1 = x[1]
-        v2 = self.N * x[3]
-        vrel = v1 - v2
-        e = self.e
-        if abs(vrel) < self.vstick:
-            e = 0.0
-        M = m1 + m2
-        p = m1 * v1 + m2 * v2
-        if e == 0.0:
-            w1 = w2 = p / M
-        else:
-            # velocities after: momentum kept, relative velocity -e vrel
-            w1 = (p - m2 * e * vrel) / M
-            w2 = (p + m1 * e * vrel) / M
-        xa = np.array([x[0], w1, (x[0] - sigma * self.beta) / self.N, w2 / self.N])
-        mu = m1 * m2 / M
-        return xa, vrel, 0.5 * mu * (1.0 - e * e) * vrel * vrel, e > 0.0
-
-
-
-# ----------------------------------------------------------------------------
-# controllers: packed kernels or a user object (the Controller protocol)
-# ----------------------------------------------------------------------------
-class _PackedController:
-    def __init__(self, sc: Scenario):
-        from gearplay.control import kernels
-        from gearplay.control.paper_smc import K_BETA, K_GAPTOL, K_LIMIT, K_N, K_READING
-        from gearplay.sim.packing import packed as _packed
-
-        _, _, self.R, self.RT, self.RV, self.C, self.CS, _ = _packed(sc)
-        self._k = kernels
-        self.limit = float(self.C[K_LIMIT])
-        self.is_paper = int(self.C[0]) == kernels.KIND_CODE["paper-smc"]
-        self._N = float(self.C[K_N])
-        self._beta = float(self.C[K_BETA])
-        self._tol = float(self.C[K_GAPTOL])
-        self._literal = self.C[K_READING] == 1.0
-
-    def mode(self, t, x):
-        return int(self._k.supervise(self.C, self.CS, float(t), np.asarray(x, dtype=np.float64)))
-
-    def torque(self, t, x, cmode):
-        u, s, x1d, x3d = self._k.law(self.C, self.CS, float(t), np.asarray(x, dtype=np.float64), int(cmode), self.R, self.RT, self.RV)
-        return float(u), float(s), float(x1d), float(x3d)
-
-    def post_sample(self, t, x, u, cmode):
-        self._k.post_sample(self.C, self.CS, float(t), np.asarray(x, dtype=np.float64), float(u), int(cmode))
-
-    def switch_function(self, cmode):
-        """Continuous phi(t, x) > 0 iff the decision differs from ``cmode``, or None."""
-        if not self.is_paper:
-            return None
-        return _paper_switch(self._N, self._beta, self._tol, self._literal, cmode)
-
-
-def _paper_switch(N, beta, tol, literal, cmode):
-    """Switching function of ``paper_supervise`` (control/paper_smc.py).
-
-    The contact-mode law runs iff (a_p >= 0 and q_p > 0) or (a_n >= 0 and q_n > 0)
-    with a_p = tol - |delta - beta|, a_n = tol - |delta + beta|, q_p = x2
-    (corrected) or x1 (literal), q_n = -x2. phi_CM = max(min(a_p, q_p), min(a_n, q_n))
-    is continuous, >= 0 under CM and <= 0 under BM; the event function is
-    phi_CM while the backlash law runs and -phi_CM while the contact law runs.
-    """
-    sgn = 1.0 if cmode == 1 else -1.0  # BM = 1 in paper_smc
-
-    def phi(t, x):
-        delta = x[0] - N * x[2]
-        ap = tol - abs(delta - beta)
-        an = tol - abs(delta + beta)
-        qp = x[0] if literal else x[1]
-        return sgn * max(min(ap, qp), min(an, -x[1]))
-
-    return phi
-
-
-class _UserController:
-    def __init__(self, obj, sc: Scenario):
-        self.obj = obj
-        lim = sc.controller.torque_limit
-        self.limit = math.inf if lim is None else float(lim)
-        self.is_paper = False
-
-    def mode(self, t, x):
-        return int(self.obj.mode(float(t), np.array(x, dtype=float)))
-
-    def torque(self, t, x, cmode):
-        r = self.obj.torque(float(t), np.array(x, dtype=float), int(cmode))
-        u, s, x1d, x3d = (tuple(r) + (0.0, 0.0, 0.0))[:4]
-        return float(u), float(s), float(x1d), float(x3d)
-
-    def post_sample(self, t, x, u, cmode):
-        fn = getattr(self.obj, "post_sample", None)
-        if fn is not None:
-            fn(float(t), np.array(x, dtype=float), float(u), int(cmode))
-
-    def switch_function(self, cmode):
-        return None
-
-
-def _indicator(ctl, cmode):
-    """Generic switching function: +1 where the decision differs from ``cmode``, else -1."""
-
-    def phi(t, x):
-        return 1.0 if ctl.mode(t, x) != cmode else -1.0
-
-    return phi
-
-
-# ----------------------------------------------------------------------------
 # the run
 # ----------------------------------------------------------------------------
 class _Run:
-    def __init__(self, sc: Scenario, ctl):
+    def __init__(self, sc: Scenario, ctl, method: str = METHOD, rtol: float = RTOL, atol: float = ATOL):
         self.sc = sc
+        self.method, self.rtol, self.atol = method, float(rtol), float(atol)
         self.pl = _Plant(sc)
         self.ctl = ctl
         sim = sc.simulation
         self.duration = float(sim.duration)
         self.out_dt = 1.0 / sim.output_rate
         self.n_out = int(np.floor(sim.duration * sim.output_rate + 1e-9)) + 1
-        self.OUT = np.zeros((self.n_out, _N_COLS))
+        self.OUT = np.zeros((self.n_out, OUT_COLS))
         self.j = 0  # next output row
         self.events: list[tuple] = []
         self.max_events = int(sim.max_events)
@@ -343,7 +192,7 @@ class _Run:
 
     def _check_budget(self, t, x):
         if len(self.events) > self.max_events:
-            self._fail(1, t, x)
+            self._fail(STATUS_EVENT_BUDGET, t, x)
 
     def _sat(self, u):
         lim = self.ctl.limit
@@ -351,15 +200,15 @@ class _Run:
 
     def _write(self, t, x, u, s, x1d, x3d):
         r = self.OUT[self.j]
-        r[0] = t
-        r[1:5] = x[:4]
-        r[5] = u
-        r[6] = self.mode
-        r[7] = self.cmode
-        r[8] = s
-        r[9] = x1d
-        r[10] = x3d
-        r[11] = self.pl.TL(t)
+        r[OUT_T] = t
+        r[OUT_THM:OUT_THM + X_SIZE] = x[:X_SIZE]
+        r[OUT_TORQUE] = u
+        r[OUT_PMODE] = self.mode
+        r[OUT_CMODE] = self.cmode
+        r[OUT_S] = s
+        r[OUT_X1D] = x1d
+        r[OUT_X3D] = x3d
+        r[OUT_TL] = self.pl.TL(t)
         self.j += 1
 
     # -- mode logic (the rules of the plant.py docstring) -------------------------
@@ -377,7 +226,7 @@ class _Run:
     def _closure(self, t, x, sigma, u):
         pl = self.pl
         xa, vrel, eloss, bounced = pl.impact(x, sigma)
-        self._record(t, EV_IMPACT, sigma, vrel, eloss, bounced)
+        self._record(t, EVT_IMPACT, sigma, vrel, eloss, bounced)
         self.x = xa
         if bounced:
             self.mode = 0
@@ -389,7 +238,7 @@ class _Run:
         else:
             self.mode = 0
             return
-        self._record(t, EV_CONTACT, sigma)
+        self._record(t, EVT_CONTACT, sigma)
 
     def _exit(self, t, x, u):
         pl = self.pl
@@ -402,10 +251,10 @@ class _Run:
                 self.exit = _EXIT_TORQUE
                 return
         if pl.beta == 0.0:
-            self._record(t, EV_FLIP, -sigma)
+            self._record(t, EVT_FLIP, -sigma)
             self.mode, self.exit = -sigma, _EXIT_TORQUE
             return
-        self._record(t, EV_SEPARATION, sigma)
+        self._record(t, EVT_SEPARATION, sigma)
         self.mode = 0
 
     # -- right-hand side and event functions of the current segment ---------------
@@ -484,7 +333,7 @@ class _Run:
             self._stuck = self._stuck + 1 if t == self._t_last else 0
             self._t_last = t
             if self.restarts > _MAX_RESTARTS or self._stuck > _MAX_STUCK:
-                self._fail(3, t, self.x)
+                self._fail(STATUS_STEP_BUDGET, t, self.x)
             if t >= tb:
                 # the interval ended on an event: its remaining rows see the state after it
                 while self.j < self.n_out and self.j * self.out_dt <= out_end + 1e-12 * (1.0 + out_end):
@@ -518,12 +367,12 @@ class _Run:
             # dense output only when a row falls strictly inside, or after an event
             tolb = 1e-12 * (1.0 + tb)
             want = continuous or (self.j < self.n_out and t + tolb < self.j * self.out_dt < tb - tolb)
-            kw = dict(method=METHOD, rtol=RTOL, atol=ATOL, events=fns, first_step=h0)
+            kw = dict(method=self.method, rtol=self.rtol, atol=self.atol, events=fns, first_step=h0)
             sol = solve_ivp(rhs, (t, tb), y0, dense_output=want, **kw)
             if sol.status == 1 and not want:  # same integration again, now with the interpolant
                 sol = solve_ivp(rhs, (t, tb), y0, dense_output=True, **kw)
             if sol.status == -1:
-                self._fail(3, t, self.x)
+                self._fail(STATUS_STEP_BUDGET, t, self.x)
             if sol.sol is not None and len(sol.sol.ts) >= 2:
                 self._h_hint = max(float(np.max(np.diff(sol.sol.ts))), 1e-9)
             t_stop = float(sol.t[-1])
@@ -533,43 +382,16 @@ class _Run:
                     if len(te) and te[-1] == t_stop:
                         key = k
                         break
-            dense = sol.sol
-            if dense is None:  # no event and no row inside: only the end state is needed
-                y_end = sol.y[:, -1]
-
-                def dense(tt, y_end=y_end):
-                    return y_end
-            t_ev = t_stop
-            if key is not None:
-                if key[0] == "close":
-                    t_ev = self._refine_close(dense, t, t_ev, key[1])
-                # a crossing scipy cannot see, because the function crossed twice inside the
-                # last step: a graze of the flank (found at the apex), or the supervisor's
-                # band [beta - tol, beta] run through by the closure that ended the step
-                found = self._missed(evs, dense, t, t_ev, key)
-                if found is not None and (key[0] in ("apex", "valley", "sat") or found[0] < t_ev):
-                    t_ev, key = found
-                    if key[0] == "close":
-                        t_ev = self._refine_close(dense, t, t_ev, key[1])
-            # output rows in [t, t_ev) (or up to the interval end)
-            lim = t_ev if key is not None else out_end
-            while self.j < self.n_out:
-                to = self.j * self.out_dt
-                if key is not None and to >= t_ev:
-                    break
-                if key is None and to > lim + 1e-12 * (1.0 + lim):
-                    break
-                to = min(max(to, t), t_ev)
-                x = np.asarray(full(dense(to)), dtype=float)
-                self._out_row(to, x, u_of, continuous, t_ctl)
+            dense, t_ev, key = self._locate(sol, evs, t, t_stop, key)
+            self._rows_until(t, t_ev, key, out_end, full, dense, u_of, continuous, t_ctl)
             if key is None:
                 self.x = self.pl.full(sol.y[:, -1], self.mode)
                 if not np.all(np.isfinite(self.x)):
-                    self._fail(2, tb, self.x)
+                    self._fail(STATUS_NONFINITE, tb, self.x)
                 break
             x_ev = np.asarray(full(dense(t_ev)), dtype=float)
             if not np.all(np.isfinite(x_ev)):
-                self._fail(2, t_ev, x_ev)
+                self._fail(STATUS_NONFINITE, t_ev, x_ev)
             kind = key[0]
             if kind not in ("apex", "valley", "sat"):
                 skip = set()
@@ -580,18 +402,7 @@ class _Run:
                     self.cmode = self.ctl.mode(t_ctl(t_ev), self.x)
                 t = t_ev
             elif kind == "sup":
-                # a supervisor that switches back and forth on its surface (a Filippov
-                # sliding regime of the switching law) has no well-defined event sequence
-                self._chatter = self._chatter + 1 if t_ev - self._t_sup < _CHATTER_DT * (1.0 + abs(t_ev)) else 0
-                self._t_sup = t_ev
-                if self._chatter > _CHATTER_MAX:
-                    x = ", ".join(f"{v:.6g}" for v in x_ev)
-                    raise SimulationError(
-                        f"simulation stopped at t = {t_ev:.9g} s: the controller's supervisor chatters "
-                        f"({_CHATTER_MAX} switches less than {_CHATTER_DT:g} s apart, a sliding regime of the "
-                        f"switching law that continuous-time control cannot resolve); state (theta_m, omega_m, "
-                        f"theta_l, omega_l) = ({x})"
-                    )
+                self._check_chatter(t_ev, x_ev)
                 t, self.x, self.cmode = self._probe(dense, t_ev, full, t_ctl)
             else:  # apex / valley of the gap, actuator limit: a plain restart
                 self.x = self.pl.full(self.pl.reduced(x_ev, self.mode), self.mode)
@@ -602,6 +413,59 @@ class _Run:
                 t = t_ev
                 if continuous:
                     self.cmode = self.ctl.mode(t_ctl(t), self.x)
+
+    def _locate(self, sol, evs, t, t_stop, key):
+        """(dense, t_ev, key): the interpolant of the integration that ended at t_stop and its event.
+
+        A closure is refined on the interpolant; a crossing scipy cannot see,
+        because the function crossed twice inside the last step (a graze of
+        the flank, found at the apex, or the supervisor's band [beta - tol,
+        beta] run through by the closure that ended the step) is found by
+        :meth:`_missed` and wins if it comes first.
+        """
+        dense = sol.sol
+        if dense is None:  # no event and no row inside: only the end state is needed
+            y_end = sol.y[:, -1]
+
+            def dense(tt, y_end=y_end):
+                return y_end
+        t_ev = t_stop
+        if key is not None:
+            if key[0] == "close":
+                t_ev = self._refine_close(dense, t, t_ev, key[1])
+            found = self._missed(evs, dense, t, t_ev, key)
+            if found is not None and (key[0] in ("apex", "valley", "sat") or found[0] < t_ev):
+                t_ev, key = found
+                if key[0] == "close":
+                    t_ev = self._refine_close(dense, t, t_ev, key[1])
+        return dense, t_ev, key
+
+    def _rows_until(self, t, t_ev, key, out_end, full, dense, u_of, continuous, t_ctl):
+        """Output rows in [t, t_ev) after an event, or up to ``out_end`` without one."""
+        lim = t_ev if key is not None else out_end
+        while self.j < self.n_out:
+            to = self.j * self.out_dt
+            if key is not None and to >= t_ev:
+                break
+            if key is None and to > lim + 1e-12 * (1.0 + lim):
+                break
+            to = min(max(to, t), t_ev)
+            x = np.asarray(full(dense(to)), dtype=float)
+            self._out_row(to, x, u_of, continuous, t_ctl)
+
+    def _check_chatter(self, t_ev, x_ev):
+        """A supervisor that switches back and forth on its surface (a Filippov sliding regime of
+        the switching law) has no well-defined event sequence: stop after _CHATTER_MAX fast switches."""
+        self._chatter = self._chatter + 1 if t_ev - self._t_sup < _CHATTER_DT * (1.0 + abs(t_ev)) else 0
+        self._t_sup = t_ev
+        if self._chatter > _CHATTER_MAX:
+            x = ", ".join(f"{v:.6g}" for v in x_ev)
+            raise SimulationError(
+                f"simulation stopped at t = {t_ev:.9g} s: the controller's supervisor chatters "
+                f"({_CHATTER_MAX} switches less than {_CHATTER_DT:g} s apart, a sliding regime of the "
+                f"switching law that continuous-time control cannot resolve); state (theta_m, omega_m, "
+                f"theta_l, omega_l) = ({x})"
+            )
 
     def _apply(self, key, t, x, u):
         if key[0] == "close":
@@ -775,11 +639,12 @@ class _Run:
             self._write(t, self.x, u, s, x1d, x3d)
 
     def result(self) -> Result:
-        ev = np.array(self.events, dtype=float).reshape(-1, 6)
+        ev = np.array(self.events, dtype=float).reshape(-1, EV_COLS)
         return Result.from_arrays(self.sc, self.OUT[: self.j], ev)
 
 
-def simulate_reference(scenario: Scenario, controller=None) -> Result:
+def simulate_reference(scenario: Scenario, controller=None, *, method: str = METHOD, rtol: float = RTOL,
+                       atol: float = ATOL) -> Result:
     """Run ``scenario`` on the independent scipy path.
 
     Parameters
@@ -792,6 +657,9 @@ def simulate_reference(scenario: Scenario, controller=None) -> Result:
         (``mode(t, x)``, ``torque(t, x, mode)`` and optionally
         ``post_sample(t, x, u, mode)``); the scenario's ``torque_limit``
         is applied to its torque. Default: the scenario's packed controller.
+    method, rtol, atol
+        The ``scipy.integrate.solve_ivp`` method and tolerances (default
+        DOP853, 1e-11, 1e-13: the tight reference of the tests).
 
     Returns
     -------
@@ -808,7 +676,7 @@ def simulate_reference(scenario: Scenario, controller=None) -> Result:
 
     _check_initial_state(scenario)
     ctl = _PackedController(scenario) if controller is None else _UserController(controller, scenario)
-    run = _Run(scenario, ctl)
+    run = _Run(scenario, ctl, method, rtol, atol)
     if scenario.controller.sample_rate > 0:
         run.run_sampled()
     else:

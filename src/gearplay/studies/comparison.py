@@ -214,34 +214,15 @@ def _g(v, digits=4) -> str:
 
 
 def _design_lines(scenario, kind) -> list[str]:
+    """``- kind: ...`` lines from the controller spec's describe() (gearplay.control.registry)."""
+    from gearplay.control.registry import spec_of
+
     sc = with_kind(scenario, kind)
     try:
-        if kind == "hybrid-smc":
-            from gearplay.control.hybrid_design import design_hybrid
-
-            d = design_hybrid(sc)
-            return [
-                f"- hybrid-smc: omega_b = lambda = K = {d.bandwidth:.4g} 1/s (1 / planned crossing time {d.crossing_time:.4g} s); "
-                f"landing: a_b = {d.a_b:.4g} rad/s^2, K_b = {d.gap_bandwidth:.4g} 1/s, K_g = {d.curve_slope:.4g} 1/s, "
-                f"v_land <= {d.landing_speed:.3g} rad/s (creep {d.creep_speed:.3g}); observer L = {d.observer_bandwidth:.4g} 1/s; "
-                f"flank hysteresis T_h = {d.flank_hysteresis:.3g} N m, small need T_s = {d.small_need:.3g} N m, preview {d.preview:.4g} s; "
-                f"step profile a_ref = {d.a_ref:.4g} rad/s^2" + ("" if d.step_profile else " (off)")
-            ]
-        if kind == "pid":
-            from gearplay.control.pid import design_pid
-
-            d = design_pid(sc)
-            return [
-                f"- pid: omega_v = {d.speed_bandwidth:.4g} rad/s, K_v = {d.K_v:.4g} N m s/rad, K_i = {d.K_i:.4g} N m/rad, "
-                f"K_p = {d.K_p:.4g} 1/s" + (f", step profile a_ref = {d.a_ref:.4g} rad/s^2" if d.step_profile else "")
-            ]
-        if kind == "paper-smc":
-            c = sc.controller
-            return [f"- paper-smc: lambda_cm = {c.lambda_cm:g}, lambda_bm = {c.lambda_bm:g}, {c.smoothing} smoothing (gamma = {c.gamma:g}), "
-                    f"gains '{c.gains}', reading '{c.reading}'"]
+        lines = spec_of(kind).part("describe")(sc)
     except ValueError as exc:  # pragma: no cover - the run itself would have failed first
         return [f"- {kind}: {exc}"]
-    return [f"- {kind}: no design numbers"]
+    return [f"- {kind}: {line}" for line in lines] or [f"- {kind}: no design numbers"]
 
 
 def _markdown(scenario, results, metrics_of, columns, rows, files) -> str:

@@ -1,0 +1,80 @@
+"""The controller kinds gearplay knows: ``CONTROLLERS``, kind name -> :class:`ControllerSpec`.
+
+Adding a kind is one module (its kernels, ``pack``, ``describe``; see
+:mod:`gearplay.control.spec` and docs/ARCHITECTURE.md) plus one entry here.
+Every list of kinds (the scenario schema, ``[controller.design]`` keys,
+``gearplay compare``, ``gearplay compile``) is read from this dict.
+
+Import-light: the parts of each spec are imported from its module on first
+use, so reading the kinds and their design keys loads no numba.
+"""
+
+from __future__ import annotations
+
+from gearplay.control.spec import ControllerSpec, DesignKey
+
+__all__ = ["CONTROLLERS", "spec_of", "kind_names", "design_keys"]
+
+_F, _B = float, bool
+
+CONTROLLERS: dict[str, ControllerSpec] = {
+    s.name: s
+    for s in (
+        ControllerSpec(
+            "paper-smc", module="gearplay.control.paper_smc",
+            doc="the paper's hybrid sliding-mode controller (section 4, eqs 18-39)",
+            design_keys=(
+                DesignKey("gap_tolerance", _F, None, "rad",
+                          "a gap within this distance of a flank is 'on the flank' (default 1e-9 max(1, beta))"),
+            ),
+        ),
+        ControllerSpec(
+            "hybrid-smc", module="gearplay.control.hybrid_smc", sampled_only=True,
+            doc="gearplay's working hybrid controller (docs/hybrid-smc.md)",
+            design_keys=(
+                DesignKey("gap_tolerance", _F, None, "rad", "as for paper-smc"),
+                DesignKey("bandwidth", _F, None, "1/s", "contact bandwidth; default 1 / planned crossing time"),
+                DesignKey("observer_bandwidth", _F, None, "1/s", "default 2 pi f_s / 50"),
+                DesignKey("gap_bandwidth", _F, None, "1/s", "default 2 pi f_s / 20"),
+                DesignKey("landing_speed", _F, 0.01, "rad/s", "impact speed limit of the landing (motor side)"),
+                DesignKey("creep_speed", _F, None, "rad/s", "default landing_speed / 1000"),
+                DesignKey("torque_margin", _F, 0.85, "", "fraction of the worst-case torque-limited acceleration planned"),
+                DesignKey("preview", _F, None, "s", "default the planned crossing time; 0 disables"),
+                DesignKey("flank_hysteresis", _F, None, "N m", "load side; default 0.25 x the T_L bound"),
+                DesignKey("coast_tolerance", _F, None, "rad", "load side; default 0.01 beta / N"),
+                DesignKey("step_profile", _B, True, "", "shape step references into torque-feasible profiles"),
+                DesignKey("design_torque", _F, None, "N m", "planned torque if controller.torque_limit is not set"),
+            ),
+        ),
+        ControllerSpec(
+            "pid", module="gearplay.control.pid", sampled_only=True,
+            doc="cascade position-speed PI baseline (docs/hybrid-smc.md, 'Baseline')",
+            design_keys=(
+                DesignKey("speed_bandwidth", _F, None, "rad/s", "default min(2 pi f_s / 100, 4 / t_gap)"),
+                DesignKey("position_factor", _F, 10.0, "", "omega_v / K_p"),
+                DesignKey("step_profile", _B, True, "", "shape step references into torque-feasible profiles"),
+                DesignKey("torque_margin", _F, 0.85, "", "profile acceleration as a fraction of the worst case"),
+                DesignKey("design_torque", _F, None, "N m", "torque the step profile plans with if torque_limit is None"),
+            ),
+        ),
+        ControllerSpec("none", module="gearplay.control.open_loop", doc="zero motor torque (open loop)"),
+    )
+}
+
+
+def kind_names() -> tuple:
+    """The registered kind names, in registry order."""
+    return tuple(CONTROLLERS)
+
+
+def spec_of(kind: str) -> ControllerSpec:
+    """The spec of ``kind``; ValueError naming ``controller.kind`` if unknown."""
+    try:
+        return CONTROLLERS[kind]
+    except KeyError:
+        raise ValueError(f"controller.kind: unknown {kind!r} (known: {', '.join(CONTROLLERS)})") from None
+
+
+def design_keys() -> dict[str, dict[str, type]]:
+    """``{kind: {key: type}}`` of every registered kind."""
+    return {name: s.key_types() for name, s in CONTROLLERS.items()}

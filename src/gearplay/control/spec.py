@@ -1,0 +1,163 @@
+"""What a controller is to gearplay: a frozen :class:`ControllerSpec`.
+
+A spec names the controller kind, declares its ``[controller.design]`` keys
+(types, defaults, units) and says where its parts are:
+
+``pack(scenario, C, CS) -> None``
+    fills the kind's block of the packed parameters ``C`` (layout
+    :mod:`gearplay.layout`: header ``K_*`` filled already) and its initial
+    discrete state ``CS``; raises ``ValueError("controller.<field>: ...")``
+    for a plant or setting its design cannot handle.
+``supervise(C, CS, t, y) -> cmode``
+    which law runs (``CM`` = 0 contact-mode law, ``BM`` = 1 backlash-mode law).
+``law(C, CS, t, y, cmode, R, RT, RV) -> (u, s, x1d, x3d)``
+    the torque before the actuator limit [N m], the active sliding (or error)
+    variable, and the motor / load references [rad] for the record.
+``post_sample(C, CS, t, y, u, cmode) -> None``
+    the discrete-state update after a sample (estimators, integrators,
+    hysteresis), given the applied (limited) torque u. Sampled control only:
+    in continuous time CS stays at its initial value, as a right-hand side
+    must hold no hidden state.
+``describe(scenario) -> list[str]``
+    the design's derived values in a few lines (``gearplay compare``).
+
+The kernels are numba functions (``@gearplay._jit.njit``) with exactly these
+signatures; the compiled engines inline them into a loop compiled once per
+spec. ``y`` is what the controller measures: today the exact plant state
+(theta_m, omega_m, theta_l, omega_l; slots ``X_*``); with sensors it becomes
+the measurement vector and a controller keeps its estimates in ``CS``. A
+kernel must not allocate arrays and ``supervise`` must not write ``CS``.
+
+Parts are given either as callables or as names in the spec's ``module``
+(default attribute names ``pack``, ``supervise``, ``law``, ``post_sample``,
+``describe``), so the registry stays import-light: the scenario loader reads
+a spec's design keys without importing numba.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+from typing import Any, Callable, Optional
+
+__all__ = ["DesignKey", "ControllerSpec"]
+
+_TYPES = (float, int, bool, str, tuple)
+
+
+@dataclass(frozen=True)
+class DesignKey:
+    """One ``[controller.design]`` key.
+
+    Parameters
+    ----------
+    name : str
+    type : type
+        ``float``, ``int``, ``bool``, ``str`` or ``tuple`` (an array of numbers).
+    default : object or None
+        The value the design uses when the key is not set (None: derived by the
+        design, see ``doc``).
+    unit : str
+    doc : str
+    """
+
+    name: str
+    type: type
+    default: Any = None
+    unit: str = ""
+    doc: str = ""
+
+    def __post_init__(self):
+        if self.type not in _TYPES:
+            raise TypeError(f"design key {self.name!r}: type must be one of {_TYPES}, got {self.type!r}")
+
+
+_PARTS = ("pack", "supervise", "law", "post_sample", "describe")
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """A controller kind: its name, design keys, packing, kernels and description.
+
+    Parameters
+    ----------
+    name : str
+        The kind, as written in ``controller.kind``.
+    design_keys : tuple of DesignKey
+    module : str, optional
+        Dotted name of the module that holds the parts not given as callables.
+    pack, supervise, law, post_sample, describe : callable or str, optional
+        The parts (see the module docstring); a str is an attribute name in
+        ``module``; None means the default attribute name in ``module``.
+    sampled_only : bool
+        The design needs ``controller.sample_rate > 0`` (no continuous engine).
+    doc : str
+        One line for listings.
+    """
+
+    name: str
+    design_keys: tuple = ()
+    module: Optional[str] = None
+    pack: Any = None
+    supervise: Any = None
+    law: Any = None
+    post_sample: Any = None
+    describe: Any = None
+    sampled_only: bool = False
+    doc: str = ""
+    _cache: dict = field(default_factory=dict, compare=False, repr=False, hash=False)
+
+    def __post_init__(self):
+        names = [k.name for k in self.design_keys]
+        if len(set(names)) != len(names):
+            raise ValueError(f"controller {self.name!r}: design keys declared twice")
+        if self.module is None:
+            missing = [p for p in _PARTS[:4] if not callable(getattr(self, p))]
+            if missing:
+                raise ValueError(f"controller {self.name!r}: give {', '.join(missing)} or a module")
+
+    # -- design keys ------------------------------------------------------------------
+    def key_types(self) -> dict[str, type]:
+        """``{key: type}`` of the accepted ``[controller.design]`` keys."""
+        return {k.name: k.type for k in self.design_keys}
+
+    def defaults(self) -> dict[str, Any]:
+        """``{key: default}`` (None: the design derives it)."""
+        return {k.name: k.default for k in self.design_keys}
+
+    # -- parts --------------------------------------------------------------------------
+    def part(self, which: str) -> Callable:
+        """The callable ``which`` (one of pack, supervise, law, post_sample, describe), imported on first use."""
+        if which not in _PARTS:
+            raise KeyError(which)
+        got = self._cache.get(which)
+        if got is not None:
+            return got
+        val = getattr(self, which)
+        if not callable(val):
+            if self.module is None:
+                if which == "describe":
+                    return _no_description
+                raise AttributeError(f"controller {self.name!r} has no {which}")
+            mod = importlib.import_module(self.module)
+            val = getattr(mod, val or which, None)
+            if val is None:
+                if which == "describe":
+                    val = _no_description
+                else:
+                    raise AttributeError(f"controller {self.name!r}: {self.module} has no {which}")
+        self._cache[which] = val
+        return val
+
+    def kernels(self) -> tuple:
+        """(supervise, law, post_sample)."""
+        return self.part("supervise"), self.part("law"), self.part("post_sample")
+
+    @property
+    def slug(self) -> str:
+        """The name as a Python identifier fragment (cache names of the compiled loops)."""
+        return "".join(ch if ch.isalnum() else "_" for ch in self.name)
+
+
+def _no_description(sc) -> list:
+    return []

@@ -1,0 +1,212 @@
+"""The one place that names the slots of every packed array and every code of the engines.
+
+The compiled engines exchange flat ``float64`` arrays; this module gives
+every slot a name, and no other module indexes these arrays with a literal
+number (``tests/test_architecture.py`` checks src and tests):
+
+=========  ==================================================================
+array      contents
+=========  ==================================================================
+``x``      plant state: theta_m [rad], omega_m [rad/s], theta_l [rad], omega_l [rad/s]
+``P``      plant parameters (:func:`gearplay.model.plant.pack_plant`)
+``D``      load torque T_L(t) = offset + amplitude sin(W t + phase)
+``R``      reference (:func:`gearplay.model.reference.pack`); ``RT``/``RV``: level times/values
+``C``      controller parameters: the shared header ``K_*`` (every kind), shared blocks
+           (``PR_*``: the step-profile generator), then each controller kind's own block,
+           declared by its module with :meth:`ArrayLayout.block`
+``CS``     controller discrete state, one block per kind (from slot 0)
+``OUT``    output rows (columns ``OUT_*``, names :data:`OUT_NAMES` = ``Result.columns``)
+``EV``     events (columns ``EV_*``, names :data:`EV_NAMES`); type codes ``EVT_*``
+``fail``   the time and state at which a run stopped (``FAIL_T``, ``FAIL_X``)
+=========  ==================================================================
+
+Blocks are checked when they are declared: a kind's block may not overlap
+the header or a shared block it uses and must fit in the array; two kinds'
+blocks may overlap (a C array holds one kind). A slot is a plain ``int``
+module constant, so numba compiles ``C[K_LIMIT]`` to a constant offset.
+
+Import-light: no numpy, no numba.
+"""
+
+from __future__ import annotations
+
+__all__ = ["ArrayLayout", "LayoutError"]
+
+
+class LayoutError(ValueError):
+    """Two blocks of one array overlap, or a block does not fit."""
+
+
+class ArrayLayout:
+    """Named slots of one packed array.
+
+    Parameters
+    ----------
+    name : str
+        The array's name (``"C"``, ``"P"`` ...), for messages.
+    size : int
+        Number of slots the array is allocated with.
+    """
+
+    def __init__(self, name: str, size: int):
+        self.name = name
+        self.size = int(size)
+        self._header_end = 0
+        self._shared: dict[str, tuple[int, int]] = {}
+        self._blocks: dict[str, tuple[int, int, tuple]] = {}
+        self.names: dict[str, dict[str, int]] = {}
+
+    # -- declaration ----------------------------------------------------------------
+    def _claim(self, owner: str, names, start: int) -> tuple:
+        names = tuple(names.split()) if isinstance(names, str) else tuple(names)
+        end = start + len(names)
+        if end > self.size:
+            raise LayoutError(f"{self.name}: block {owner!r} needs slots {start}..{end - 1}, the array has {self.size}")
+        self.names[owner] = {n: start + i for i, n in enumerate(names)}
+        return tuple(range(start, end))
+
+    def header(self, names) -> tuple:
+        """Slots every user of the array shares, from slot 0 (declared once)."""
+        if self._header_end:
+            raise LayoutError(f"{self.name}: header declared twice")
+        slots = self._claim("header", names, 0)
+        self._header_end = len(slots)
+        return slots
+
+    def shared(self, owner: str, names, start: int) -> tuple:
+        """A block several kinds use, at a fixed ``start`` after the header."""
+        if start < self._header_end:
+            raise LayoutError(f"{self.name}: shared block {owner!r} at {start} overlaps the header (0..{self._header_end - 1})")
+        for o, (a, b) in self._shared.items():
+            if start < b and a < start + len(tuple(names.split() if isinstance(names, str) else names)):
+                raise LayoutError(f"{self.name}: shared block {owner!r} overlaps {o!r} ({a}..{b - 1})")
+        slots = self._claim(owner, names, start)
+        self._shared[owner] = (slots[0], slots[-1] + 1) if slots else (start, start)
+        return slots
+
+    def block(self, owner: str, names, uses=()) -> tuple:
+        """The own block of ``owner`` (a controller kind): after the header and the shared blocks it uses."""
+        if owner in self._blocks:
+            raise LayoutError(f"{self.name}: block {owner!r} declared twice")
+        start = self._header_end
+        for u in uses:
+            if u not in self._shared:
+                raise LayoutError(f"{self.name}: block {owner!r} uses unknown shared block {u!r}")
+            start = max(start, self._shared[u][1])
+        slots = self._claim(owner, names, start)
+        self._blocks[owner] = (start, start + len(slots), tuple(uses))
+        return slots
+
+    def end_of(self, owner: str) -> int:
+        """One past the last slot of ``owner``'s block (the kind's share of the array)."""
+        return self._blocks[owner][1]
+
+
+# ----------------------------------------------------------------------------------
+# state x
+# ----------------------------------------------------------------------------------
+X = ArrayLayout("x", 4)
+X_THM, X_WM, X_THL, X_WL = X.header("theta_m omega_m theta_l omega_l")
+X_SIZE = X.size
+
+# ----------------------------------------------------------------------------------
+# P: plant parameters
+# ----------------------------------------------------------------------------------
+PL = ArrayLayout("P", 9)
+(P_JM,  # motor inertia J_m [kg m^2]
+ P_JL,  # load inertia J_l [kg m^2]
+ P_BM,  # motor damping B_m [N m s/rad]
+ P_BL,  # load damping B_l [N m s/rad]
+ P_N,  # gear ratio N
+ P_BETA,  # half play beta [rad, motor side]
+ P_E,  # coefficient of restitution
+ P_CONTACT,  # contact model code (CONTACT_*)
+ P_VSTICK,  # relative speed below which an impact sticks [rad/s]
+ ) = PL.header("JM JL BM BL N BETA E CONTACT VSTICK")
+P_SIZE = PL.size
+CONTACT_RIGID, CONTACT_PAPER = 0, 1
+
+# ----------------------------------------------------------------------------------
+# D: load torque
+# ----------------------------------------------------------------------------------
+DL = ArrayLayout("D", 4)
+D_OFFSET, D_AMP, D_W, D_PHASE = DL.header("offset amplitude omega phase")  # [N m], [N m], [rad/s], [rad]
+D_SIZE = DL.size
+
+# ----------------------------------------------------------------------------------
+# R: reference
+# ----------------------------------------------------------------------------------
+RL = ArrayLayout("R", 11)
+(R_KIND,  # reference kind code (model.reference.SINE / STEPS / P2P)
+ R_AMP,  # sine amplitude [rad]
+ R_W,  # sine angular frequency [rad/s]
+ R_PHASE,  # sine phase [rad]
+ R_OFFSET,  # sine offset [rad]
+ R_TRANSITION,  # point-to-point transition time [s]
+ R_NLEVELS,  # number of levels in RT / RV
+ R_X3D0,  # load angle before the first level [rad]
+ R_TMEMO,  # memo of one sine evaluation: its time (NaN = empty),
+ R_SMEMO,  # sin(W t_memo + phase),
+ R_CMEMO,  # cos(W t_memo + phase)
+ ) = RL.header("kind amplitude omega phase offset transition n_levels x3d_initial t_memo s_memo c_memo")
+R_SIZE = RL.size
+
+# ----------------------------------------------------------------------------------
+# C: controller parameters (header shared by every kind)
+# ----------------------------------------------------------------------------------
+CL = ArrayLayout("C", 64)
+(K_KIND,  # registry code of the controller kind
+ K_RATE,  # sample rate [Hz] (0 = continuous)
+ K_LIMIT,  # actuator limit |T_m| [N m] (inf = none)
+ K_SMOOTH,  # smoothing of the sign function (paper eq 39: SMOOTH_*)
+ K_GAMMA,  # slope of the atan / tanh smoothing [s/rad]
+ K_BL,  # sat boundary layer [rad/s]
+ K_LCM,  # lambda_cm [1/s]
+ K_LBM,  # lambda_bm [1/s]
+ K_READING,  # 1 literal, 0 corrected (docs/errata.md)
+ K_GAINS,  # 1 rigorous, 0 paper
+ K_JM, K_JL, K_BM, K_BLD, K_N, K_BETA,  # the nominal plant
+ K_DAC, K_DBC, K_DC, K_DA1, K_DA2, K_DBB, K_DB,  # coefficient bounds (Table 4)
+ K_GAPTOL,  # "on the flank" tolerance [rad]
+ K_ACN, K_JN, K_A1N, K_A2N, K_JMN,  # nominal coefficients a_cn, 1/b_cn, a_1n, a_2n, 1/b_bn
+ ) = CL.header("kind rate limit smooth gamma boundary_layer lambda_cm lambda_bm reading gains "
+               "Jm Jl Bm Bl N beta da_c db_c d_c da_1 da_2 db_b d_b gap_tolerance a_cn J_n a_1n a_2n J_mn")
+# the step-profile generator (control.hybrid_smc.shaped_reference), used by hybrid-smc and pid
+(PR_AREF,  # profile acceleration [rad/s^2, load side]
+ PR_TC,  # coast time [s]
+ PR_H,  # sample period [s]
+ PR_PROFILE,  # 1: shape step references
+ PR_CDAMP,  # B_l / J_l of the nominal load [1/s] (coast phase)
+ ) = CL.shared("profile", "a_ref coast_time sample_period profile coast_damping", start=32)
+C_SIZE = CL.size
+
+# CS: controller discrete state, each kind's block from slot 0
+CSL = ArrayLayout("CS", 32)
+CS_SIZE = CSL.size
+
+# ----------------------------------------------------------------------------------
+# OUT: output rows, EV: events, fail: where a run stopped
+# ----------------------------------------------------------------------------------
+OUT_NAMES = ("t", "theta_m", "omega_m", "theta_l", "omega_l", "torque", "plant_mode", "controller_mode",
+             "sliding", "x1d", "x3d", "T_L")
+OUT_T, OUT_THM, OUT_WM, OUT_THL, OUT_WL, OUT_TORQUE, OUT_PMODE, OUT_CMODE, OUT_S, OUT_X1D, OUT_X3D, OUT_TL = range(
+    len(OUT_NAMES))
+OUT_COLS = len(OUT_NAMES)
+
+EV_NAMES = ("time", "type", "side", "relative_velocity", "energy_lost", "bounced")
+EV_T, EV_TYPE, EV_SIDE, EV_VREL, EV_ELOSS, EV_BOUNCED = range(len(EV_NAMES))
+EV_COLS = len(EV_NAMES)
+# event type codes (column EV_TYPE)
+EVT_IMPACT, EVT_CONTACT, EVT_SEPARATION, EVT_FLIP = 1, 2, 3, 4
+EVENT_NAMES = {EVT_IMPACT: "impact", EVT_CONTACT: "contact", EVT_SEPARATION: "separation", EVT_FLIP: "flank-change"}
+
+FAIL_T = 0  # fail[FAIL_T]: time [s]; fail[FAIL_X + i]: state component i
+FAIL_X = 1
+FAIL_SIZE = 1 + X_SIZE
+
+# status codes returned by the engines
+STATUS_OK, STATUS_EVENT_BUDGET, STATUS_NONFINITE, STATUS_STEP_BUDGET = 0, 1, 2, 3
+
+# plant modes (OUT_PMODE) and controller modes (OUT_CMODE)
+FREE = 0  # backlash; +1 / -1: contact on the +beta / -beta flank
+CM, BM = 0, 1  # contact-mode law, backlash-mode law

@@ -1,0 +1,204 @@
+"""How the engines' loops are compiled: one copy per controller spec, with its kernels inlined.
+
+A loop of :mod:`gearplay.sim.sampled` or :mod:`gearplay.sim.continuous` is
+written once, as a plain Python function that calls the controller through
+module globals (``_k_supervise``, ``_k_law``, ``_k_post_sample``). For each
+:class:`~gearplay.control.spec.ControllerSpec`, :func:`spec_copy` makes a copy
+of the loop whose globals are that spec's kernels, and compiles it: a loop
+contains only the controller it runs, and no kind is dispatched per sample.
+
+Why inlined copies without reference counting (:func:`inline_clone`): each
+call of a separately compiled numba function that takes arrays costs two
+atomic reference-count updates per array argument at every level of the call
+chain; for the paper controller that was ~10x the arithmetic of a sample
+(docs/performance.md). So the kernels and the loop's small helpers are
+compiled with ``forceinline=True`` and ``_nrt=False`` into the loop.
+Consequences for kernel authors: per-sample kernels must not allocate
+arrays (set ``GEARPLAY_ENGINE_PLAIN=1`` to run them as ordinary calls,
+slower, if one has to).
+
+Cache names. A built-in spec's loop is cached by numba under
+``<loop>_<spec slug>_<TAG>`` (:mod:`gearplay._jit`: TAG hashes the kernel
+sources, so an edit of any kernel recompiles). A user spec's loop is not
+cached on disk (its kernels live outside the package's sources, which TAG
+cannot see), so it compiles once per process.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import types as _pytypes
+
+from gearplay._jit import JIT, TAG, njit
+
+PLAIN = os.environ.get("GEARPLAY_ENGINE_PLAIN", "") not in ("", "0")
+
+__all__ = ["PLAIN", "per_spec", "inline_clone", "kernel_clones", "spec_copy", "spec_kernels"]
+
+
+def _code_names(code):
+    names = set(code.co_names)
+    for c in code.co_consts:
+        if isinstance(c, _pytypes.CodeType):
+            names |= _code_names(c)
+    return names
+
+
+def _is_dispatcher(obj) -> bool:
+    if not JIT:
+        return False
+    from numba.core.dispatcher import Dispatcher
+
+    return isinstance(obj, Dispatcher)
+
+
+def _copy_function(py, g, qualname):
+    """The Python function ``py`` with globals ``g`` and qualified name ``qualname``."""
+    f2 = _pytypes.FunctionType(py.__code__, g, py.__name__, py.__defaults__, py.__closure__)
+    f2.__qualname__ = qualname
+    f2.__doc__ = py.__doc__
+    return f2
+
+
+def _builtin(spec) -> bool:
+    from gearplay.control.registry import CONTROLLERS
+
+    return CONTROLLERS.get(spec.name) is spec
+
+
+def per_spec(build):
+    """``build(spec)`` memoized per controller spec, built under a lock (the threads of a batch).
+
+    Building makes dispatchers only (compiling happens at their first call);
+    the lock keeps two threads from making, and compiling, two copies. A
+    built-in spec is keyed by its name, a user spec by its identity (kept
+    alive by the memo).
+    """
+    built: dict = {}
+    lock = threading.Lock()
+
+    def get(spec):
+        key = spec.name if _builtin(spec) else ("user", id(spec))
+        with lock:
+            if key not in built:
+                built[key] = (spec, build(spec))
+            return built[key][1]
+
+    get.__doc__ = build.__doc__
+    return get
+
+
+def _clonable(obj) -> bool:
+    """A numba function (or, without numba, a plain function of gearplay) whose globals a clone may rebind."""
+    if JIT:
+        return _is_dispatcher(obj)
+    return isinstance(obj, _pytypes.FunctionType) and (obj.__module__ or "").startswith("gearplay.")
+
+
+def inline_clone(fn, _memo=None, inline=True, subs=None):
+    """A private copy of the numba function ``fn`` compiled for inlining without reference counting.
+
+    The copy is compiled with ``forceinline=True`` (LLVM ``alwaysinline``)
+    and ``_nrt=False``; the numba functions it calls through module globals
+    are replaced by such copies too, so the whole call tree is inlined into
+    the caller with no reference counting left. Private copies (rather than
+    flags inherited by ``fn`` itself) because a numba function keeps one
+    compiled version per signature, whoever compiled it first. The copies
+    are not cached themselves: they are compiled only when the function that
+    calls them is, and cached inside it. ``fn`` itself is untouched.
+
+    Parameters
+    ----------
+    fn : numba dispatcher
+    _memo : dict, optional
+        Copies made so far (one per (function, inline) pair); share it within one loop.
+    inline : bool
+        False: the copy itself is an ordinary (not inlined) call, still
+        without reference counting, with its callees inlined into it -- for a
+        kernel called from many places of a loop that runs it rarely enough:
+        one copy of its code instead of one per call site (compile time).
+    subs : dict, optional
+        Globals rebound in every copied function that uses them (the
+        controller kernels ``_k_supervise``, ``_k_law``, ``_k_post_sample``).
+        The memo must then be one per ``subs``.
+
+    With ``GEARPLAY_ENGINE_PLAIN`` the copies are ordinary numba functions
+    (reference counting, no forced inlining); without numba
+    (``GEARPLAY_NOJIT``) plain Python copies (with ``subs`` rebound).
+    """
+    subs = subs or {}
+    if not _clonable(fn) or (not JIT and not subs):
+        return fn
+    memo = {} if _memo is None else _memo
+    key = (fn, inline)
+    if key in memo:
+        return memo[key]
+    py = fn.py_func if JIT else fn
+    g = dict(py.__globals__)
+    for name in _code_names(py.__code__):
+        if name in subs:
+            g[name] = subs[name]
+        elif _clonable(g.get(name)):
+            g[name] = inline_clone(g[name], memo, subs=subs)
+    f2 = _copy_function(py, g, py.__qualname__)
+    if not JIT:
+        out = f2
+    else:
+        import numba
+
+        out = numba.njit(nogil=True)(f2) if PLAIN else numba.njit(forceinline=inline, _nrt=False, nogil=True)(f2)
+    memo[key] = out
+    return out
+
+
+def kernel_clones(py, memo, calls=None, subs=None):
+    """Globals for :func:`spec_copy` of ``py``: each numba function it calls, as an :func:`inline_clone`.
+
+    ``calls`` maps a function to the copy to use instead (e.g. an
+    ``inline=False`` clone); ``memo`` and ``subs`` as for :func:`inline_clone`
+    (``subs`` are also bound directly).
+    """
+    calls = calls or {}
+    subs = subs or {}
+    py = getattr(py, "py_func", py)
+    g = py.__globals__
+    out = {name: calls.get(g[name]) or inline_clone(g[name], memo, subs=subs)
+           for name in _code_names(py.__code__) if name not in subs and _clonable(g.get(name))}
+    out.update({k: v for k, v in subs.items() if k in _code_names(py.__code__)})
+    return out
+
+
+def spec_kernels(spec, memo):
+    """``{"_k_supervise": ..., "_k_law": ..., "_k_post_sample": ...}``: the spec's kernels as a loop calls them.
+
+    Inlined clones (:func:`inline_clone`); with ``GEARPLAY_ENGINE_PLAIN`` or
+    without numba the kernels themselves.
+    """
+    sup, law, post = spec.kernels()
+    if PLAIN or not JIT:
+        return {"_k_supervise": sup, "_k_law": law, "_k_post_sample": post}
+    return {"_k_supervise": inline_clone(sup, memo), "_k_law": inline_clone(law, memo),
+            "_k_post_sample": inline_clone(post, memo)}
+
+
+def spec_copy(fn, spec, overrides, **flags):
+    """A copy of the module-level function ``fn`` for controller ``spec``, compiled.
+
+    ``fn``: the plain Python function (or a dispatcher: its ``py_func``);
+    ``overrides``: globals replaced in the copy (the spec's kernels and the
+    spec copies of the functions it calls). Compiled by
+    :func:`gearplay._jit.njit` with ``flags`` under the name
+    ``<name>_<spec slug>``: one cache entry per built-in spec; a user spec's
+    copy is not cached on disk. Without numba: the plain Python copy.
+    """
+    py = getattr(fn, "py_func", fn)
+    name = py.__qualname__
+    if TAG and name.endswith("_" + TAG):
+        name = name[: -len(TAG) - 1]
+    f2 = _copy_function(py, {**py.__globals__, **overrides}, f"{name}_{spec.slug}")
+    if not JIT:
+        return f2
+    if not _builtin(spec):
+        flags["cache"] = False
+    return njit(**flags)(f2)

@@ -1,0 +1,194 @@
+"""The scipy engine's plant and controller adapters, written again from the equations.
+
+:class:`_Plant` re-implements the hybrid plant of :mod:`gearplay.model.plant`
+from its docstring equations in plain numpy (no shared code with the
+compiled engines: it is the independent check); :class:`_PackedController`
+runs a packed built-in controller's kernels from Python, :class:`_UserController`
+a plain-Python :class:`gearplay.control.packing.Controller`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gearplay.model.config import Scenario
+
+# rounding guards of the event functions (a crossing smaller than this is no event)
+_EPS_GAP = 8e-16  # relative to |theta_m| + N |theta_l| + beta
+_TOL_SPEED = 1e-13  # rad/s
+_TOL_TORQUE = 1e-15  # N m, relative to 1 + |T_m|
+
+
+# ----------------------------------------------------------------------------
+# the plant, written again from the plant.py docstring equations
+# ----------------------------------------------------------------------------
+class _Plant:
+    def __init__(self, sc: Scenario):
+        p = sc.plant
+        self.Jm = float(p.motor_inertia)
+        self.Jl = float(p.load_inertia)
+        self.Bm = float(p.motor_damping)
+        self.Bl = float(p.load_damping)
+        self.N = float(p.gear_ratio)
+        self.beta = float(p.backlash)
+        self.e = float(p.restitution)
+        self.paper = p.contact == "paper"
+        self.vstick = float(p.stick_velocity)
+        self.J = self.Jm + self.Jl / self.N**2
+        self.B = self.Bm + self.Bl / self.N**2
+        d = sc.disturbance
+        # T_L(t) = T0 + A sin(W t + phi)
+        self.T0, self.A, self.W, self.phi = 0.0, 0.0, 0.0, 0.0
+        if d.kind == "sine":
+            self.T0, self.A, self.W, self.phi = float(d.offset), float(d.amplitude), 2 * math.pi / d.period, float(d.phase)
+        elif d.kind == "constant":
+            self.T0 = float(d.offset + d.amplitude)
+
+    def TL(self, t):
+        if self.A == 0.0:
+            return self.T0
+        return self.T0 + self.A * math.sin(self.W * t + self.phi)
+
+    def full(self, y, mode):
+        """4-state from the integrated state of ``mode``."""
+        if mode == 0:
+            return np.array(y[:4], dtype=float)
+        return np.array([y[0], y[1], (y[0] - mode * self.beta) / self.N, y[1] / self.N])
+
+    def reduced(self, x, mode):
+        return np.array(x[:4] if mode == 0 else x[:2], dtype=float)
+
+    def free_acc(self, t, x, u):
+        """Backlash mode (eq 14): (domega_m/dt, domega_l/dt)."""
+        return (u - self.Bm * x[1]) / self.Jm, (-self.Bl * x[3] - self.TL(t)) / self.Jl
+
+    def contact_acc(self, t, wm, u):
+        """Contact mode (eq 6): domega_m/dt of the rigid body."""
+        return (u - self.B * wm - self.TL(t) / self.N) / self.J
+
+    def gear_torque(self, t, wm, u):
+        """T_g = J_l domega_l/dt + B_l omega_l + T_L of the rigid motion (eq 3)."""
+        wdl = self.contact_acc(t, wm, u) / self.N
+        return self.Jl * wdl + self.Bl * wm / self.N + self.TL(t)
+
+    def gap_guard(self, x):
+        return _EPS_GAP * (abs(x[0]) + self.N * abs(x[2]) + self.beta) + 1e-300
+
+    def impact(self, x, sigma):
+        """Newton impact on flank sigma; returns (x_after, v_rel, energy lost, bounced)."""
+        m1 = self.Jm
+        m2 = self.Jl / self.N**2
+        v1 = x[1]
+        v2 = self.N * x[3]
+        vrel = v1 - v2
+        e = self.e
+        if abs(vrel) < self.vstick:
+            e = 0.0
+        M = m1 + m2
+        p = m1 * v1 + m2 * v2
+        if e == 0.0:
+            w1 = w2 = p / M
+        else:
+            # velocities after: momentum kept, relative velocity -e vrel
+            w1 = (p - m2 * e * vrel) / M
+            w2 = (p + m1 * e * vrel) / M
+        xa = np.array([x[0], w1, (x[0] - sigma * self.beta) / self.N, w2 / self.N])
+        mu = m1 * m2 / M
+        return xa, vrel, 0.5 * mu * (1.0 - e * e) * vrel * vrel, e > 0.0
+
+
+
+# ----------------------------------------------------------------------------
+# controllers: packed kernels or a user object (the Controller protocol)
+# ----------------------------------------------------------------------------
+class _PackedController:
+    """A controller spec's kernels called from Python (the scipy engine's view of a packed controller)."""
+
+    def __init__(self, sc: Scenario, spec=None):
+        from gearplay.control.registry import CONTROLLERS, spec_of
+        from gearplay.layout import K_BETA, K_GAPTOL, K_LIMIT, K_N, K_READING
+        from gearplay.sim.packing import packed
+
+        spec = spec or spec_of(sc.controller.kind)
+        _, _, self.R, self.RT, self.RV, self.C, self.CS, _ = packed(sc, spec)
+        self._sup, self._law, self._post = spec.kernels()
+        self.limit = float(self.C[K_LIMIT])
+        self.is_paper = spec is CONTROLLERS["paper-smc"]
+        self._N = float(self.C[K_N])
+        self._beta = float(self.C[K_BETA])
+        self._tol = float(self.C[K_GAPTOL])
+        self._literal = self.C[K_READING] == 1.0
+
+    def mode(self, t, x):
+        return int(self._sup(self.C, self.CS, float(t), np.asarray(x, dtype=np.float64)))
+
+    def torque(self, t, x, cmode):
+        u, s, x1d, x3d = self._law(self.C, self.CS, float(t), np.asarray(x, dtype=np.float64), int(cmode), self.R, self.RT, self.RV)
+        return float(u), float(s), float(x1d), float(x3d)
+
+    def post_sample(self, t, x, u, cmode):
+        self._post(self.C, self.CS, float(t), np.asarray(x, dtype=np.float64), float(u), int(cmode))
+
+    def switch_function(self, cmode):
+        """Continuous phi(t, x) > 0 iff the decision differs from ``cmode``, or None."""
+        if not self.is_paper:
+            return None
+        return _paper_switch(self._N, self._beta, self._tol, self._literal, cmode)
+
+
+def _paper_switch(N, beta, tol, literal, cmode):
+    """Switching function of ``paper_supervise`` (control/paper_smc.py).
+
+    The contact-mode law runs iff (a_p >= 0 and q_p > 0) or (a_n >= 0 and q_n > 0)
+    with a_p = tol - |delta - beta|, a_n = tol - |delta + beta|, q_p = x2
+    (corrected) or x1 (literal), q_n = -x2. phi_CM = max(min(a_p, q_p), min(a_n, q_n))
+    is continuous, >= 0 under CM and <= 0 under BM; the event function is
+    phi_CM while the backlash law runs and -phi_CM while the contact law runs.
+    """
+    sgn = 1.0 if cmode == 1 else -1.0  # BM = 1 in paper_smc
+
+    def phi(t, x):
+        delta = x[0] - N * x[2]
+        ap = tol - abs(delta - beta)
+        an = tol - abs(delta + beta)
+        qp = x[0] if literal else x[1]
+        return sgn * max(min(ap, qp), min(an, -x[1]))
+
+    return phi
+
+
+class _UserController:
+    def __init__(self, obj, sc: Scenario):
+        self.obj = obj
+        lim = sc.controller.torque_limit
+        self.limit = math.inf if lim is None else float(lim)
+        self.is_paper = False
+
+    def mode(self, t, x):
+        return int(self.obj.mode(float(t), np.array(x, dtype=float)))
+
+    def torque(self, t, x, cmode):
+        r = self.obj.torque(float(t), np.array(x, dtype=float), int(cmode))
+        u, s, x1d, x3d = (tuple(r) + (0.0, 0.0, 0.0))[:4]
+        return float(u), float(s), float(x1d), float(x3d)
+
+    def post_sample(self, t, x, u, cmode):
+        fn = getattr(self.obj, "post_sample", None)
+        if fn is not None:
+            fn(float(t), np.array(x, dtype=float), float(u), int(cmode))
+
+    def switch_function(self, cmode):
+        return None
+
+
+def _indicator(ctl, cmode):
+    """Generic switching function: +1 where the decision differs from ``cmode``, else -1."""
+
+    def phi(t, x):
+        return 1.0 if ctl.mode(t, x) != cmode else -1.0
+
+    return phi
+
+
