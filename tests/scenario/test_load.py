@@ -18,7 +18,7 @@ from gearplay.model.config import (
 )
 from gearplay.control.design_keys import DESIGN_KEYS
 from gearplay.model.params import CoefficientBounds, PlantParams, paper_table2, paper_table4_bounds
-from gearplay.scenario.load import (
+from gearplay.scenario import (
     ScenarioError,
     apply_overrides,
     builtin_scenarios,
@@ -108,18 +108,18 @@ def test_paper_test2_reference():
 # schema mirrors the dataclasses
 # ----------------------------------------------------------------------------
 def test_schema_fields_are_the_dataclass_fields():
-    from gearplay.scenario import load as S
+    from gearplay.scenario import schema as S
 
     names = lambda dc: {f.name for f in dataclasses.fields(dc)}  # noqa: E731
-    assert set(S._PlantModel.model_fields) == names(PlantParams)
-    assert set(S._NominalModel.model_fields) == set(S.PHYSICAL_KEYS)
-    assert set(S._BoundsModel.model_fields) == names(CoefficientBounds)
-    assert set(S._ControllerModel.model_fields) == (names(ControllerConfig) - {"options"}) | {"design"}
-    assert set(S._ReferenceModel.model_fields) == names(ReferenceConfig)
-    assert set(S._DisturbanceModel.model_fields) == names(DisturbanceConfig)
-    assert set(S._SimulationModel.model_fields) == names(SimulationConfig)
-    assert set(S._UncertaintyModel.model_fields) == names(UncertaintyConfig)
-    assert set(S._ScenarioModel.model_fields) == names(Scenario)
+    assert set(S.PlantModel.model_fields) == names(PlantParams)
+    assert set(S.NominalModel.model_fields) == set(S.PHYSICAL_KEYS)
+    assert set(S.BoundsModel.model_fields) == names(CoefficientBounds)
+    assert set(S.ControllerModel.model_fields) == (names(ControllerConfig) - {"options"}) | {"design"}
+    assert set(S.ReferenceModel.model_fields) == names(ReferenceConfig)
+    assert set(S.DisturbanceModel.model_fields) == names(DisturbanceConfig)
+    assert set(S.SimulationModel.model_fields) == names(SimulationConfig)
+    assert set(S.UncertaintyModel.model_fields) == names(UncertaintyConfig)
+    assert set(S.ScenarioModel.model_fields) == names(Scenario)
 
 
 def test_defaults_are_the_dataclass_defaults():
@@ -508,7 +508,7 @@ def _rich_scenario() -> Scenario:
     )
 
 
-@pytest.mark.parametrize("which", ["paper-test1", "paper-test2", "rich"])
+@pytest.mark.parametrize("which", ["rich", *builtin_scenarios()])
 def test_toml_round_trip(tmp_path, which):
     sc = _rich_scenario() if which == "rich" else load_scenario(which)
     text = scenario_to_toml(sc)
@@ -539,5 +539,15 @@ def test_toml_writer_values():
     d = {"a": 1, "b": 1e-11, "c": -0.0, "d": True, "e": "x\"y", "f": [1.5, 2], "g": {"h": {"i": 1}}, "we ird": 2,
          "j": {"k": []}, "l": 1e300}
     assert tomllib.loads(toml_dumps(d)) == d
-    with pytest.raises(ValueError):
-        toml_dumps({"a": math.nan})
+    with pytest.raises(ValueError, match=r"^g\.x\[1\]: cannot write a non-finite float"):
+        toml_dumps({"g": {"x": [1.0, math.nan]}})
+    assert tomllib.loads(toml_dumps({"t": (1, 2.5)})) == {"t": [1, 2.5]}
+
+
+def test_resolved_toml_notes_are_comments_at_the_top():
+    text = scenario_to_toml(load_scenario("paper-test1"))
+    head = text.split("\n\n", 1)[0].splitlines()
+    assert all(line.startswith("# ") for line in head)
+    assert any("controller.torque_limit not set" in line for line in head)
+    assert any("Table 4" in line for line in head)
+    assert "#" not in text.split("\n\n", 1)[1]

@@ -146,7 +146,7 @@ def test_flatten_keeps_scalar_leaves():
 
 
 def _toml_file(tmp_path, sc):
-    from gearplay.scenario.load import scenario_to_toml
+    from gearplay.scenario import scenario_to_toml
 
     path = tmp_path / "mc.toml"
     path.write_text(scenario_to_toml(sc), encoding="utf-8")

@@ -41,7 +41,7 @@ class _Parser(argparse.ArgumentParser):
 # helpers
 # ----------------------------------------------------------------------------
 def _overrides(items) -> dict:
-    from gearplay.scenario.load import parse_overrides
+    from gearplay.scenario import parse_overrides
 
     return parse_overrides(items)
 
@@ -181,7 +181,7 @@ def cmd_scenarios(args) -> int:
 
 
 def cmd_show(args) -> int:
-    from gearplay.scenario.load import load_scenario, scenario_to_toml
+    from gearplay.scenario import load_scenario, scenario_to_toml
 
     sc = load_scenario(args.scenario, _overrides(args.set))
     sys.stdout.write(scenario_to_toml(sc))
@@ -203,7 +203,7 @@ def cmd_run(args) -> int:
 
     overrides = _overrides(args.set)
     out = check_out_dir(args.out)
-    from gearplay.scenario.load import load_scenario, scenario_to_toml
+    from gearplay.scenario import load_scenario, scenario_to_toml
     from gearplay.sim.run import simulate
 
     sc = load_scenario(args.scenario, overrides)

@@ -296,7 +296,7 @@ def main(args) -> int:
     """``gearplay compare``; ``args`` has scenario, controllers, set, out."""
     from gearplay.apps.cli import check_out_dir, write_outputs
     from gearplay.results.measures import metrics
-    from gearplay.scenario.load import load_scenario, parse_overrides
+    from gearplay.scenario import load_scenario, parse_overrides
 
     kinds = _kinds(args.controllers or "")
     overrides = parse_overrides(args.set or [])

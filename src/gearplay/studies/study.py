@@ -125,7 +125,7 @@ class StudyResult:
 # ----------------------------------------------------------------------------
 def _box(scenario, fields=None) -> list[tuple[str, float]]:
     """(field, rel) pairs: the scenario's uncertainty box, or a subset / explicit pairs."""
-    from gearplay.scenario.load import UNCERTAIN_FIELDS
+    from gearplay.scenario import UNCERTAIN_FIELDS
 
     rel = dict(scenario.uncertainty.rel)
     if fields is None:
@@ -274,7 +274,7 @@ def sweep(scenario, key: str, values: Sequence, workers: Optional[int] = None, *
     scenario's rules (a plant override also changes a model that is not
     given separately); pin it with ``controller.nominal`` if needed.
     """
-    from gearplay.scenario.load import scenario_from_dict, scenario_to_dict
+    from gearplay.scenario import scenario_from_dict, scenario_to_dict
 
     values = list(values)
     if not values:
@@ -383,7 +383,7 @@ def main(args) -> int:
     import sys
     import time
 
-    from gearplay.scenario.load import load_scenario, parse_overrides
+    from gearplay.scenario import load_scenario, parse_overrides
 
     overrides = getattr(args, "overrides", None) or parse_overrides(getattr(args, "set", None) or [])
     sc = load_scenario(args.scenario, overrides or None)

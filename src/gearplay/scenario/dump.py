@@ -1,0 +1,137 @@
+"""Scenarios back to data and TOML text: :func:`scenario_to_dict`, :func:`scenario_to_toml`.
+
+The TOML text is written by tomli-w; ``load_scenario`` of what
+:func:`scenario_to_toml` writes gives an equal :class:`~gearplay.model.config.Scenario`.
+tomli-w writes no comments, so the notes on absent fields (no torque limit, no
+nominal model, derived bounds) go into the comment block at the top of the file.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import fields
+
+import tomli_w
+
+from gearplay.model.config import Scenario
+from gearplay.model.params import CoefficientBounds, paper_table4_bounds
+from gearplay.scenario.overrides import plain
+from gearplay.scenario.schema import BOUNDS_TABLE4, PHYSICAL_KEYS
+
+__all__ = ["scenario_to_dict", "scenario_to_toml", "toml_dumps"]
+
+
+def _check_finite(v, where: str) -> None:
+    if isinstance(v, dict):
+        for k, x in v.items():
+            _check_finite(x, f"{where}.{k}" if where else str(k))
+    elif isinstance(v, list):
+        for i, x in enumerate(v):
+            _check_finite(x, f"{where}[{i}]")
+    elif isinstance(v, float) and not math.isfinite(v):
+        raise ValueError(f"{where}: cannot write a non-finite float ({v}) to a scenario file")
+
+
+def toml_dumps(data: dict) -> str:
+    """``data`` as TOML text (tomli-w): scalars and arrays inline, nested dicts as tables.
+
+    Tuples and numpy values are written as arrays and Python numbers; a NaN or
+    infinite float raises ValueError naming its dotted key (a scenario file
+    holds finite numbers only).
+    """
+    data = plain(data)
+    _check_finite(data, "")
+    return tomli_w.dumps(data)
+
+
+def _f(x) -> float:
+    return float(x)
+
+
+def scenario_to_dict(sc: Scenario) -> dict:
+    """The fully resolved raw data of a scenario (loads back to an equal Scenario).
+
+    ``None`` fields (``torque_limit``, ``nominal``, ``bounds``) are left out,
+    which is what "absent" means in a file.
+    """
+    p = sc.plant
+    plant = {"contact": p.contact}
+    plant.update({k: _f(getattr(p, k)) for k in ("backlash", "gear_ratio", "motor_inertia", "load_inertia",
+                                                  "motor_damping", "load_damping", "restitution", "stick_velocity")})
+    c = sc.controller
+    ctrl: dict = {"kind": c.kind, "sample_rate": _f(c.sample_rate)}
+    if c.torque_limit is not None:
+        ctrl["torque_limit"] = _f(c.torque_limit)
+    ctrl.update(
+        smoothing=c.smoothing,
+        gamma=_f(c.gamma),
+        boundary_layer=_f(c.boundary_layer),
+        lambda_cm=_f(c.lambda_cm),
+        lambda_bm=_f(c.lambda_bm),
+        reading=c.reading,
+        gains=c.gains,
+        coeff_rel=_f(c.coeff_rel),
+        load_torque_max=_f(c.load_torque_max),
+    )
+    if c.nominal is not None:
+        ctrl["nominal"] = {k: _f(getattr(c.nominal, k)) for k in PHYSICAL_KEYS}
+    if c.bounds is not None:
+        ctrl["bounds"] = {f.name: _f(getattr(c.bounds, f.name)) for f in fields(CoefficientBounds)}
+    if c.options:
+        ctrl["design"] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in c.options}
+    r = sc.reference
+    ref = {
+        "kind": r.kind,
+        "amplitude": _f(r.amplitude),
+        "period": _f(r.period),
+        "phase": _f(r.phase),
+        "offset": _f(r.offset),
+        "times": [_f(x) for x in r.times],
+        "values": [_f(x) for x in r.values],
+        "transition": _f(r.transition),
+    }
+    d = sc.disturbance
+    dist = {"kind": d.kind, "amplitude": _f(d.amplitude), "period": _f(d.period), "phase": _f(d.phase), "offset": _f(d.offset)}
+    s = sc.simulation
+    sim = {
+        "duration": _f(s.duration),
+        "output_rate": _f(s.output_rate),
+        "initial_state": [_f(x) for x in s.initial_state],
+        "engine": s.engine,
+        "rtol": _f(s.rtol),
+        "atol": _f(s.atol),
+        "max_events": int(s.max_events),
+        "seed": int(s.seed),
+    }
+    u = sc.uncertainty
+    unc = {"draws": int(u.draws), "rel": {k: _f(v) for k, v in u.rel}}
+    return {
+        "name": sc.name,
+        "description": sc.description,
+        "plant": plant,
+        "controller": ctrl,
+        "reference": ref,
+        "disturbance": dist,
+        "simulation": sim,
+        "uncertainty": unc,
+    }
+
+
+def scenario_to_toml(sc: Scenario) -> str:
+    """The fully resolved scenario as TOML text; loading it gives an equal Scenario.
+
+    Every field is written; fields that are ``None`` (no torque limit, no
+    separate nominal model, bounds derived from ``coeff_rel``) are absent and
+    explained in the comment block at the top.
+    """
+    c = sc.controller
+    notes = ["gearplay scenario (fully resolved; units SI: rad, rad/s, N m, kg m^2, s, Hz)"]
+    if c.torque_limit is None:
+        notes.append("controller.torque_limit not set: the actuator is unlimited")
+    if c.nominal is None:
+        notes.append("no [controller.nominal]: the controller's model is the plant itself")
+    if c.bounds is None:
+        notes.append("no [controller.bounds]: bounds derived from coeff_rel and load_torque_max")
+    elif c.bounds == paper_table4_bounds():
+        notes.append(f'[controller.bounds]: the paper\'s Table 4 values (bounds = "{BOUNDS_TABLE4}")')
+    return "".join(f"# {n}\n" for n in notes) + "\n" + toml_dumps(scenario_to_dict(sc))
