@@ -387,6 +387,11 @@ REJECT = [
     ({"simulation.duration": -5}, "simulation.duration: must be > 0 (got -5)"),
     ({"simulation.output_rate": 0}, "simulation.output_rate: must be > 0"),
     ({"simulation.output_rate": 1e9}, "simulation.output_rate: duration x output_rate"),
+    (
+        {"controller.sample_rate": 1e9},
+        "controller.sample_rate: duration x sample_rate = 1e+11 samples exceeds the limit of 1e+08",
+    ),
+    ({"simulation.duration": 1e5, "simulation.output_rate": 1.0, "controller.sample_rate": 1e4}, "controller.sample_rate: duration x sample_rate = 1e+09"),
     ({"simulation.engine": "fast"}, "simulation.engine: must be one of"),
     ({"simulation.rtol": 0.0}, "simulation.rtol: must be > 0"),
     ({"simulation.max_events": 1.5}, "simulation.max_events: must be an integer (got 1.5)"),

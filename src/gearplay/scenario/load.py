@@ -49,7 +49,7 @@ from gearplay.model.config import (
 from gearplay.model.params import CoefficientBounds, PlantParams
 from gearplay.scenario.errors import ScenarioError, format_error, one_line, show
 from gearplay.scenario.overrides import apply_overrides, expand_bounds_string
-from gearplay.scenario.schema import MAX_SAMPLES, UNCERTAIN_FIELDS, ReferenceModel, ScenarioModel
+from gearplay.scenario.schema import MAX_CONTROL_SAMPLES, MAX_SAMPLES, UNCERTAIN_FIELDS, ReferenceModel, ScenarioModel
 from gearplay.textio import fmt_num
 
 __all__ = ["load_scenario", "scenario_from_dict", "builtin_scenarios", "builtin_path"]
@@ -136,6 +136,15 @@ def _check_levels(ref: ReferenceModel) -> None:
             )
 
 
+def _check_count(field: str, rate_name: str, duration: float, rate: float, limit: int) -> None:
+    """The number of samples ``duration x rate`` must not exceed ``limit`` (else a run would hang or run out of memory)."""
+    n = float(duration) * float(rate)
+    if n > limit:
+        raise ScenarioError(
+            f"{field}: duration x {rate_name} = {fmt_num(n, 3)} samples exceeds the limit of {fmt_num(float(limit), 3)}"
+        )
+
+
 def _build(m: ScenarioModel, default_name: str) -> Scenario:
     p = m.plant
     plant = PlantParams(**p.model_dump())
@@ -169,11 +178,8 @@ def _build(m: ScenarioModel, default_name: str) -> Scenario:
         raise ScenarioError(
             f"simulation.initial_state: must have 4 entries (theta_m, omega_m, theta_l, omega_l), got {len(s.initial_state)}"
         )
-    n_samples = s.duration * s.output_rate
-    if n_samples > MAX_SAMPLES:
-        raise ScenarioError(
-            f"simulation.output_rate: duration x output_rate = {fmt_num(float(n_samples), 3)} samples exceeds the limit of {fmt_num(float(MAX_SAMPLES), 3)}"
-        )
+    _check_count("simulation.output_rate", "output_rate", s.duration, s.output_rate, MAX_SAMPLES)
+    _check_count("controller.sample_rate", "sample_rate", s.duration, controller.sample_rate, MAX_CONTROL_SAMPLES)
     gap = s.initial_state[0] - plant.gear_ratio * s.initial_state[2]
     if abs(gap) > plant.backlash * (1 + 1e-12) + 1e-15:
         raise ScenarioError(

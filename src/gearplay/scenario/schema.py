@@ -31,13 +31,17 @@ from gearplay.model.params import CONTACT_MODELS, PlantParams
 
 __all__ = [
     "ScenarioModel", "PlantModel", "NominalModel", "BoundsModel", "ControllerModel", "ReferenceModel",
-    "DisturbanceModel", "SimulationModel", "UncertaintyModel", "PHYSICAL_KEYS", "MAX_SAMPLES", "BOUNDS_TABLE4", "UNCERTAIN_FIELDS"]
+    "DisturbanceModel", "SimulationModel", "UncertaintyModel", "PHYSICAL_KEYS", "MAX_SAMPLES", "MAX_CONTROL_SAMPLES", "BOUNDS_TABLE4", "UNCERTAIN_FIELDS"]
 
 #: The six physical plant keys (also the keys of ``[controller.nominal]``).
 PHYSICAL_KEYS = ("motor_inertia", "load_inertia", "motor_damping", "load_damping", "gear_ratio", "backlash")
 
 #: Largest number of output samples (duration x output_rate) a scenario may ask for.
 MAX_SAMPLES = 20_000_000
+
+#: Largest number of control samples (duration x controller.sample_rate) a scenario may ask for:
+#: the compiled sampled engine takes some 2.5e-7 s a sample, so this bounds a run to tens of seconds.
+MAX_CONTROL_SAMPLES = 100_000_000
 
 #: The string form of ``[controller.bounds]``: the paper's Table 4.
 BOUNDS_TABLE4 = "paper-table4"
