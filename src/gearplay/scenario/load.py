@@ -49,7 +49,7 @@ from gearplay.model.config import (
 from gearplay.model.params import CoefficientBounds, PlantParams
 from gearplay.scenario.errors import ScenarioError, format_error, one_line, show
 from gearplay.scenario.overrides import apply_overrides, expand_bounds_string
-from gearplay.scenario.schema import MAX_CONTROL_SAMPLES, MAX_SAMPLES, UNCERTAIN_FIELDS, ReferenceModel, ScenarioModel
+from gearplay.scenario.schema import MAX_CONTROL_SAMPLES, MAX_SAMPLES, MIN_SAMPLE_RATE, UNCERTAIN_FIELDS, ReferenceModel, ScenarioModel
 from gearplay.textio import fmt_num
 
 __all__ = ["load_scenario", "scenario_from_dict", "builtin_scenarios", "builtin_path"]
@@ -160,17 +160,18 @@ def _build(m: ScenarioModel, default_name: str) -> Scenario:
         **c.model_dump(exclude={"nominal", "bounds", "design"}), nominal=nominal, bounds=bounds, options=options
     )
 
-    r = m.reference
-    if r.kind == "sine":
-        if not r.period > 0:
-            raise ScenarioError(f"reference.period: must be > 0 for a sine reference (got {fmt_num(r.period)})")
-    else:
+    if 0 < c.sample_rate < MIN_SAMPLE_RATE:
+        raise ScenarioError(
+            f"controller.sample_rate: must be 0 (continuous-time control) or >= {fmt_num(MIN_SAMPLE_RATE)} Hz "
+            f"(got {show(c.sample_rate)})"
+        )
+
+    r = m.reference  # the schema bounds period (> 0) for every kind
+    if r.kind != "sine":
         _check_levels(r)
     reference = ReferenceConfig(**r.model_dump(exclude={"times", "values"}), times=tuple(r.times), values=tuple(r.values))
 
     d = m.disturbance
-    if d.kind == "sine" and not d.period > 0:
-        raise ScenarioError(f"disturbance.period: must be > 0 for a sine disturbance (got {fmt_num(d.period)})")
     disturbance = DisturbanceConfig(**d.model_dump())
 
     s = m.simulation

@@ -9,6 +9,7 @@ range of every key is listed in docs/scenario.md.
 from __future__ import annotations
 
 from dataclasses import fields
+import typing
 from typing import Annotated, Any, Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field
@@ -63,50 +64,82 @@ class _Model(BaseModel):
     model_config = _CFG
 
 
+# -- physical ranges (SI; docs/scenario.md lists every key with its unit, default and range) --------------
+INERTIA = {"ge": 1e-9, "le": 1e6}  # [kg m^2]: a micro motor's rotor .. a ship's propeller shaft
+DAMPING = {"ge": 0.0, "le": 1e6}  # [N m s/rad]
+BACKLASH = {"ge": 0.0, "le": 10.0}  # [rad] half-play, motor side
+GEAR_RATIO = {"ge": 1e-3, "le": 1e4}  # [-]
+SPEED_LIMIT = {"ge": 0.0, "le": 1e3}  # [rad/s]
+TORQUE = {"ge": 1e-9, "le": 1e6}  # [N m] an actuator limit
+TORQUE_BOUND = {"ge": 0.0, "le": 1e6}  # [N m] a bound on |T_L|
+SIGNED_TORQUE = {"ge": -1e6, "le": 1e6}  # [N m]
+COEFF_BOUND = {"ge": 0.0, "le": 1e15}  # [1/s], [1/(kg m^2)], [rad/s^2]: coefficient bounds
+SAMPLE_RATE = {"ge": 0.0, "le": 1e7}  # [Hz]; 0 = continuous time, else >= MIN_SAMPLE_RATE (checked in load)
+SLOPE = {"ge": 1e-6, "le": 1e6}  # [1/s] sliding-surface slopes
+GAMMA = {"ge": 1e-6, "le": 1e9}  # [s/rad] atan / tanh slope
+LAYER = {"ge": 1e-12, "le": 1e6}  # [rad/s] boundary layer
+ANGLE = {"ge": -1e6, "le": 1e6}  # [rad] positions, amplitudes, offsets, phases
+SPEED = {"ge": -1e6, "le": 1e6}  # [rad/s]
+PERIOD = {"ge": 1e-6, "le": 1e9}  # [s]
+TIME = {"ge": 0.0, "le": 1e9}  # [s] times of a level reference, transition
+DURATION = {"ge": 1e-6, "le": 1e7}  # [s]
+OUTPUT_RATE = {"ge": 1e-3, "le": 1e7}  # [Hz]
+RTOL = {"ge": 1e-14, "le": 1.0}  # [-]
+ATOL = {"ge": 1e-15, "le": 1.0}  # [rad, rad/s]
+REL = {"ge": 0.0, "lt": 1.0}  # [-] relative half-widths and bounds
+
+#: Smallest non-zero controller.sample_rate [Hz].
+MIN_SAMPLE_RATE = 1.0
+
+
+def _opt(**rng):
+    return Field(None, **rng)
+
+
 class PlantModel(_Model):
     contact: Literal[CONTACT_MODELS] = _PLANT_DEFAULTS["contact"]
-    backlash: float = Field(ge=0)
-    gear_ratio: float = Field(gt=0)
-    motor_inertia: float = Field(gt=0)
-    load_inertia: float = Field(gt=0)
-    motor_damping: float = Field(ge=0)
-    load_damping: float = Field(ge=0)
+    backlash: float = Field(**BACKLASH)
+    gear_ratio: float = Field(**GEAR_RATIO)
+    motor_inertia: float = Field(**INERTIA)
+    load_inertia: float = Field(**INERTIA)
+    motor_damping: float = Field(**DAMPING)
+    load_damping: float = Field(**DAMPING)
     restitution: float = Field(_PLANT_DEFAULTS["restitution"], ge=0, le=1)
-    stick_velocity: float = Field(_PLANT_DEFAULTS["stick_velocity"], ge=0)
+    stick_velocity: float = Field(_PLANT_DEFAULTS["stick_velocity"], **SPEED_LIMIT)
 
 
 class NominalModel(_Model):
-    backlash: Optional[float] = Field(None, ge=0)
-    gear_ratio: Optional[float] = Field(None, gt=0)
-    motor_inertia: Optional[float] = Field(None, gt=0)
-    load_inertia: Optional[float] = Field(None, gt=0)
-    motor_damping: Optional[float] = Field(None, ge=0)
-    load_damping: Optional[float] = Field(None, ge=0)
+    backlash: Optional[float] = _opt(**BACKLASH)
+    gear_ratio: Optional[float] = _opt(**GEAR_RATIO)
+    motor_inertia: Optional[float] = _opt(**INERTIA)
+    load_inertia: Optional[float] = _opt(**INERTIA)
+    motor_damping: Optional[float] = _opt(**DAMPING)
+    load_damping: Optional[float] = _opt(**DAMPING)
 
 
 class BoundsModel(_Model):
-    da_c: float = Field(ge=0)
-    db_c: float = Field(ge=0)
-    d_c: float = Field(ge=0)
-    da_1: float = Field(ge=0)
-    da_2: float = Field(ge=0)
-    db_b: float = Field(ge=0)
-    d_b: float = Field(ge=0)
+    da_c: float = Field(**COEFF_BOUND)
+    db_c: float = Field(**COEFF_BOUND)
+    d_c: float = Field(**COEFF_BOUND)
+    da_1: float = Field(**COEFF_BOUND)
+    da_2: float = Field(**COEFF_BOUND)
+    db_b: float = Field(**COEFF_BOUND)
+    d_b: float = Field(**COEFF_BOUND)
 
 
 class ControllerModel(_Model):
     kind: Literal[CONTROLLER_KINDS] = _C.kind
-    sample_rate: float = Field(_C.sample_rate, ge=0)
-    torque_limit: Optional[float] = Field(_C.torque_limit, gt=0)
+    sample_rate: float = Field(_C.sample_rate, **SAMPLE_RATE)
+    torque_limit: Optional[float] = Field(_C.torque_limit, **TORQUE)
     smoothing: Literal[SMOOTHINGS] = _C.smoothing
-    gamma: float = Field(_C.gamma, gt=0)
-    boundary_layer: float = Field(_C.boundary_layer, gt=0)
-    lambda_cm: float = Field(_C.lambda_cm, gt=0)
-    lambda_bm: float = Field(_C.lambda_bm, gt=0)
+    gamma: float = Field(_C.gamma, **GAMMA)
+    boundary_layer: float = Field(_C.boundary_layer, **LAYER)
+    lambda_cm: float = Field(_C.lambda_cm, **SLOPE)
+    lambda_bm: float = Field(_C.lambda_bm, **SLOPE)
     reading: Literal[READINGS] = _C.reading
     gains: Literal[GAIN_RULES] = _C.gains
-    coeff_rel: float = Field(_C.coeff_rel, ge=0, lt=1)
-    load_torque_max: float = Field(_C.load_torque_max, ge=0)
+    coeff_rel: float = Field(_C.coeff_rel, **REL)
+    load_torque_max: float = Field(_C.load_torque_max, **TORQUE_BOUND)
     nominal: Optional[NominalModel] = None
     bounds: Optional[BoundsModel] = None
     design: dict[str, Any] = Field(default_factory=dict)
@@ -114,37 +147,37 @@ class ControllerModel(_Model):
 
 class ReferenceModel(_Model):
     kind: Literal[REFERENCE_KINDS] = _R.kind
-    amplitude: float = _R.amplitude
-    period: float = _R.period
-    phase: float = _R.phase
-    offset: float = _R.offset
-    times: list[float] = Field(default_factory=lambda: list(_R.times))
-    values: list[float] = Field(default_factory=lambda: list(_R.values))
-    transition: float = Field(_R.transition, ge=0)
+    amplitude: float = Field(_R.amplitude, **ANGLE)
+    period: float = Field(_R.period, **PERIOD)
+    phase: float = Field(_R.phase, **ANGLE)
+    offset: float = Field(_R.offset, **ANGLE)
+    times: list[Annotated[float, Field(**TIME)]] = Field(default_factory=lambda: list(_R.times))
+    values: list[Annotated[float, Field(**ANGLE)]] = Field(default_factory=lambda: list(_R.values))
+    transition: float = Field(_R.transition, **TIME)
 
 
 class DisturbanceModel(_Model):
     kind: Literal[DISTURBANCE_KINDS] = _D.kind
-    amplitude: float = _D.amplitude
-    period: float = _D.period
-    phase: float = _D.phase
-    offset: float = _D.offset
+    amplitude: float = Field(_D.amplitude, **SIGNED_TORQUE)
+    period: float = Field(_D.period, **PERIOD)
+    phase: float = Field(_D.phase, **ANGLE)
+    offset: float = Field(_D.offset, **SIGNED_TORQUE)
 
 
 class SimulationModel(_Model):
-    duration: float = Field(_S.duration, gt=0)
-    output_rate: float = Field(_S.output_rate, gt=0)
-    initial_state: list[float] = Field(default_factory=lambda: list(_S.initial_state))
+    duration: float = Field(_S.duration, **DURATION)
+    output_rate: float = Field(_S.output_rate, **OUTPUT_RATE)
+    initial_state: list[Annotated[float, Field(**ANGLE)]] = Field(default_factory=lambda: list(_S.initial_state))
     engine: Literal[ENGINES] = _S.engine
-    rtol: float = Field(_S.rtol, gt=0)
-    atol: float = Field(_S.atol, gt=0)
-    max_events: int = Field(_S.max_events, gt=0)
-    seed: int = Field(_S.seed, ge=0)
+    rtol: float = Field(_S.rtol, **RTOL)
+    atol: float = Field(_S.atol, **ATOL)
+    max_events: int = Field(_S.max_events, ge=1, le=10**9)
+    seed: int = Field(_S.seed, ge=0, le=2**63 - 1)
 
 
 class UncertaintyModel(_Model):
-    rel: dict[str, Annotated[float, Field(ge=0, lt=1)]] = Field(default_factory=lambda: dict(_U.rel))
-    draws: int = Field(_U.draws, gt=0)
+    rel: dict[str, Annotated[float, Field(**REL)]] = Field(default_factory=lambda: dict(_U.rel))
+    draws: int = Field(_U.draws, ge=1, le=10**6)
 
 
 class ScenarioModel(_Model):
@@ -157,3 +190,43 @@ class ScenarioModel(_Model):
     simulation: SimulationModel = Field(default_factory=SimulationModel)
     uncertainty: UncertaintyModel = Field(default_factory=UncertaintyModel)
 
+
+def field_ranges(model: type[BaseModel] = None, prefix: str = "") -> dict:
+    """Every numeric key of the schema -> its range ``{"ge"|"gt": lo, "le"|"lt": hi}``.
+
+    Dotted keys (``"plant.backlash"``); array items appear as ``"reference.times[]"``
+    and table values as ``"uncertainty.rel.<field>"``. The source of the ranges
+    listed in docs/scenario.md (a test checks that page against this table).
+    """
+    import annotated_types as at
+
+    model = model or ScenarioModel
+    out: dict = {}
+
+    def bounds_of(metadata) -> dict:
+        rng = {}
+        for m in metadata:
+            for key, cls in (("ge", at.Ge), ("gt", at.Gt), ("le", at.Le), ("lt", at.Lt)):
+                if isinstance(m, cls):
+                    rng[key] = getattr(m, key)
+        return rng
+
+    for name, f in model.model_fields.items():
+        key = f"{prefix}{name}"
+        ann = f.annotation
+        args = [a for a in typing.get_args(ann) if a is not type(None)]
+        sub = [a for a in [ann, *args] if isinstance(a, type) and issubclass(a, BaseModel)]
+        if sub:
+            out.update(field_ranges(sub[0], key + "."))
+            continue
+        rng = bounds_of(f.metadata)
+        if rng:
+            out[key] = rng
+            continue
+        for a in args:  # list[Annotated[float, Field(...)]] / dict[str, Annotated[...]]
+            if typing.get_origin(a) is Annotated:
+                rng = {}
+                for m in typing.get_args(a)[1:]:
+                    rng.update(bounds_of(getattr(m, "metadata", ())))
+                out[key + ("[]" if typing.get_origin(ann) is list else ".<field>")] = rng
+    return out
