@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
+from gearplay.textio import fmt_num
+
 DESIGN_DEFAULTS = {
     "bandwidth": None,  # [1/s]; default 1 / planned crossing time
     "observer_bandwidth": None,  # [1/s]; default 2 pi f_s / 50
@@ -65,8 +67,7 @@ class HybridDesign:
 
 
 def _opt(c, key):
-    v = c.option(key, None)
-    return DESIGN_DEFAULTS[key] if v is None else v
+    return design_option(c, key, DESIGN_DEFAULTS)
 
 
 def design_torque(c, kind: str) -> float:
@@ -77,7 +78,7 @@ def design_torque(c, kind: str) -> float:
         if lim <= 0:
             raise ValueError(f"controller.torque_limit: must be > 0 for {kind} (got {lim})")
         return float(lim)
-    dt = c.option("design_torque", None)
+    dt = design_option(c, "design_torque", {"design_torque": None})
     if dt is None:
         raise ValueError(
             f"controller.torque_limit: {kind} plans its accelerations from the actuator limit; "
@@ -91,6 +92,24 @@ def design_torque(c, kind: str) -> float:
 def crossing_time(two_beta: float, a_acc: float, a_b: float, v_end: float, k_g: float) -> float:
     """Planned time [s] to traverse ``two_beta`` [rad] of play from rest (relative).
 
+    Parameters
+    ----------
+    two_beta : float
+        The play to traverse, 2 beta [rad, motor side].
+    a_acc, a_b : float
+        Full-torque acceleration and landing deceleration [rad/s^2], > 0.
+    v_end : float
+        Landing (creep) speed [rad/s], > 0.
+    k_g : float
+        Slope of the braking curve near the flank [1/s], > 0.
+
+    Returns
+    -------
+    float
+        The crossing time [s].
+
+    Notes
+    -----
     Full acceleration a_acc up to the braking curve v*(d) = v_end + r - c,
     r = sqrt(2 a_b d + c^2), c = a_b / K_g, then along the curve to the flank.
     With r_p the value of r at the switch (v_p = r_p + k, k = v_end - c), the
@@ -98,19 +117,105 @@ def crossing_time(two_beta: float, a_acc: float, a_b: float, v_end: float, k_g: 
     is a quadratic in r_p, and the time on the curve is, from dd = r dr / a_b,
 
         t_curve = [ (r_p - c) - k ln((r_p + k) / (c + k)) ] / a_b.
+
+    If full acceleration over the whole play does not even reach v_end
+    (v_end^2 >= 2 a_acc 2 beta: a very weak actuator), the curve is never met
+    and the crossing is pure acceleration, t = sqrt(2 (2 beta) / a_acc).
     """
     if two_beta <= 0:
         return 0.0
+    if v_end * v_end >= 2.0 * a_acc * two_beta:
+        return math.sqrt(2.0 * two_beta / a_acc)
+    t_stable = _crossing_time_stable(two_beta, a_acc, a_b, v_end, k_g)
+    t_direct = _crossing_time_direct(two_beta, a_acc, a_b, v_end, k_g)
+    # the direct form (historical: the committed results were computed with it) where it is accurate
+    if t_direct is not None and math.isfinite(t_direct) and abs(t_direct - t_stable) <= 1e-9 * t_stable:
+        return t_direct
+    return t_stable
+
+
+def _crossing_time_direct(two_beta, a_acc, a_b, v_end, k_g):
+    """The quadratic in r_p solved as written; None where rounding makes it fail (c >> v_end)."""
     c = a_b / k_g
     k = v_end - c
     qa = 0.5 / a_acc + 0.5 / a_b
     qb = k / a_acc
     qc = 0.5 * k * k / a_acc - 0.5 * c * c / a_b - two_beta
-    rp = (-qb + math.sqrt(qb * qb - 4.0 * qa * qc)) / (2.0 * qa)
-    rp = max(rp, c)
+    disc = qb * qb - 4.0 * qa * qc
+    if not disc >= 0:
+        return None
+    rp = max((-qb + math.sqrt(disc)) / (2.0 * qa), c)
     vp = rp + k
-    t_curve = ((rp - c) - k * math.log((rp + k) / (c + k))) / a_b
-    return vp / a_acc + t_curve
+    if not (vp > 0 and c + k > 0):
+        return None
+    return vp / a_acc + ((rp - c) - k * math.log(vp / (c + k))) / a_b
+
+
+def _crossing_time_stable(two_beta, a_acc, a_b, v_end, k_g):
+    """The same time in u = r_p - c (speed above v_end at the switch), free of cancellation.
+
+    With r^2 - c^2 = u (u + 2c) and c / a_b = 1 / K_g the balance is
+    A u^2 + B u + C = 0, A = 1/(2 a_acc) + 1/(2 a_b), B = v_end / a_acc + 1 / K_g,
+    C = v_end^2 / (2 a_acc) - 2 beta < 0, so u = 2|C| / (B + sqrt(B^2 + 4 A |C|)), and
+    t = (v_end + u) / a_acc + (u - v_end L) / a_b + L / K_g with L = ln(1 + u / v_end).
+    """
+    qa = 0.5 / a_acc + 0.5 / a_b
+    qb = v_end / a_acc + 1.0 / k_g
+    qc = two_beta - 0.5 * v_end * v_end / a_acc  # = |C| > 0
+    u = 2.0 * qc / (qb + math.sqrt(qb * qb + 4.0 * qa * qc))
+    L = math.log1p(u / v_end)
+    return (v_end + u) / a_acc + (u - v_end * L) / a_b + L / k_g
+
+
+#: Ranges of the numeric [controller.design] keys of hybrid-smc and pid: key -> (lo, hi, lo_open).
+#: Units as in DESIGN_DEFAULTS; docs/scenario.md lists them.
+DESIGN_RANGES = {
+    "bandwidth": (1e-6, 1e9, False),  # [1/s]
+    "observer_bandwidth": (1e-6, 1e9, False),  # [1/s]
+    "gap_bandwidth": (1e-6, 1e9, False),  # [1/s]
+    "landing_speed": (1e-9, 1e6, False),  # [rad/s]
+    "creep_speed": (1e-12, 1e6, False),  # [rad/s]
+    "torque_margin": (0.0, 1.0, True),  # [-]
+    "preview": (0.0, 1e9, False),  # [s]
+    "flank_hysteresis": (0.0, 1e6, False),  # [N m]
+    "coast_tolerance": (0.0, 10.0, False),  # [rad]
+    "design_torque": (1e-9, 1e6, False),  # [N m], like controller.torque_limit
+    "gap_tolerance": (0.0, 10.0, False),  # [rad]
+    "speed_bandwidth": (1e-6, 1e9, False),  # [rad/s] (pid)
+    "position_factor": (1.0, 1e6, True),  # [-] (pid)
+}
+
+
+def design_option(c, key: str, defaults: dict):
+    """The value of design key ``key`` (or its default), checked against :data:`DESIGN_RANGES`.
+
+    Raises
+    ------
+    ValueError
+        ``controller.design.<key>: must be in (lo, hi] (got v)`` for a value outside its range.
+    """
+    v = c.option(key, None)
+    if v is None:
+        return defaults[key]
+    if key in DESIGN_RANGES and not isinstance(v, bool):
+        lo, hi, lo_open = DESIGN_RANGES[key]
+        ok = math.isfinite(v) and (v > lo if lo_open else v >= lo) and v <= hi
+        if not ok:
+            raise ValueError(
+                f"controller.design.{key}: must be in {'(' if lo_open else '['}{fmt_num(lo)}, {fmt_num(hi)}] (got {v!r})"
+            )
+    return v
+
+
+def check_finite_design(d, kind: str, where: str) -> None:
+    """Raise the field-naming ValueError if a design came out non-finite (an impossible combination)."""
+    vals = d.as_dict()
+    bad = [k for k, v in vals.items() if isinstance(v, float) and not math.isfinite(v)]
+    if bad:
+        raise ValueError(
+            f"{where}: {kind}'s design is not possible with this plant, torque limit and sample rate "
+            f"({bad[0]} = {vals[bad[0]]})"
+        )
 
 
 def design_hybrid(sc) -> HybridDesign:
@@ -145,6 +250,12 @@ def design_hybrid(sc) -> HybridDesign:
     bc_min = nom.b_c - b.db_c
     if bc_min <= 0:
         bc_min = 0.5 * nom.b_c
+    # the switching gains k_c = da_c |x2| + d_c and k_b = ... + N d_b (eqs 27, 38) divide the boundary
+    # layers: hybrid-smc needs non-zero disturbance bounds
+    for name, val in (("d_c", b.d_c), ("d_b", b.d_b)):
+        if not val > 0:
+            where = f"controller.bounds.{name}" if c.bounds is not None else "controller.load_torque_max"
+            raise ValueError(f"{where}: hybrid-smc needs a load-torque bound > 0 (bound {name} = {fmt_num(val)})")
     a_b = eta * tlim * bb_min
     a_acc = tlim / nom.motor_inertia
     v_land = float(_opt(c, "landing_speed"))
@@ -176,7 +287,7 @@ def design_hybrid(sc) -> HybridDesign:
     # proportional reaching gain
     phi_c = max(b.d_c / wb, 1e-12)
     phi_b = max(N * b.d_b / kb, 1e-12)
-    return HybridDesign(
+    d = HybridDesign(
         sample_period=h,
         torque=tlim,
         bandwidth=wb,
@@ -203,5 +314,7 @@ def design_hybrid(sc) -> HybridDesign:
         contact_margin=0.025 * tl_max,
         load_torque_bound=tl_max,
     )
+    check_finite_design(d, "hybrid-smc", "controller")
+    return d
 
 

@@ -82,15 +82,39 @@ def _opt(c, key):
 
 
 def design_pid(sc) -> PIDDesign:
-    """Cascade gains from the nominal rigid model and the sample rate."""
+    """Cascade gains from the nominal rigid model and the sample rate.
+
+    Parameters
+    ----------
+    sc : Scenario
+        Its nominal model (J, B of eq 5), ``controller.sample_rate`` [Hz],
+        ``controller.torque_limit`` [N m] and ``[controller.design]`` keys.
+
+    Returns
+    -------
+    PIDDesign
+
+    Raises
+    ------
+    ValueError
+        One line naming the field that makes the design impossible.
+
+    Notes
+    -----
+    Double pole at omega_v of J s^2 + (B + K_v) s + K_i: K_v = 2 J omega_v - B,
+    K_i = J omega_v^2; K_p = omega_v / position_factor; omega_v defaults to
+    min(2 pi f_s / 100, 4 / t_gap), t_gap = 2 sqrt(2 beta J_m / T_lim).
+    """
+    from gearplay.control.hybrid_design import check_finite_design, design_option
     from gearplay.model.config import resolved_bounds
+    from gearplay.textio import fmt_num
 
     c = sc.controller
     nom = sc.nominal
     if not c.sample_rate or c.sample_rate <= 0:
         raise ValueError("controller.sample_rate: pid is a sampled-data design, needs sample_rate > 0")
     h = 1.0 / c.sample_rate
-    wv = _opt(c, "speed_bandwidth")
+    wv = design_option(c, "speed_bandwidth", DESIGN_DEFAULTS)
     if wv is None:
         wv = 2 * math.pi * c.sample_rate / 100.0
         if c.torque_limit is not None and math.isfinite(c.torque_limit) and nom.backlash > 0:
@@ -99,13 +123,18 @@ def design_pid(sc) -> PIDDesign:
             t_gap = 2.0 * math.sqrt(2.0 * nom.backlash * nom.motor_inertia / c.torque_limit)
             wv = min(wv, 4.0 / t_gap)
     wv = float(wv)
-    pf = float(_opt(c, "position_factor"))
+    pf = float(design_option(c, "position_factor", DESIGN_DEFAULTS))
     if pf <= 1:
         raise ValueError(f"controller.design.position_factor: must be > 1, got {pf}")
     kv = 2.0 * nom.J * wv - nom.B
+    if not kv > 0:
+        raise ValueError(
+            f"controller.design.speed_bandwidth: pid's speed gain K_v = 2 J omega_v - B must be > 0 "
+            f"(omega_v = {fmt_num(wv)} rad/s, B / (2 J) = {fmt_num(nom.B / (2.0 * nom.J))} rad/s): raise speed_bandwidth"
+        )
     ki = nom.J * wv * wv
     kp = wv / pf
-    eta = float(_opt(c, "torque_margin"))
+    eta = float(design_option(c, "torque_margin", DESIGN_DEFAULTS))
     b = resolved_bounds(sc)
     bc_min = nom.b_c - b.db_c
     if bc_min <= 0:
@@ -116,7 +145,9 @@ def design_pid(sc) -> PIDDesign:
         from gearplay.control.hybrid_design import design_torque
 
         a_ref = eta * design_torque(c, "pid (step_profile)") * bc_min / nom.gear_ratio
-    return PIDDesign(wv, kv, ki, kp, a_ref, prof, h)
+    d = PIDDesign(wv, kv, ki, kp, a_ref, prof, h)
+    check_finite_design(d, "pid", "controller")
+    return d
 
 
 def pack_pid(sc, C, CS) -> None:
