@@ -287,12 +287,30 @@ _SAMPLE = {float: 0.25, int: 3, bool: True, str: "x", tuple: [1.0, 2.0], list: [
 def test_design_keys_accepted_and_sorted(kind):
     keys = DESIGN_KEYS[kind]
     design = {k: _SAMPLE[t] for k, t in keys.items() if t in _SAMPLE}
+    if "position_factor" in design:
+        design["position_factor"] = 2.5  # its range is (1, 1e6]
     sc = scenario_from_dict(minimal(controller={"kind": kind, "design": design}))
     assert [k for k, _ in sc.controller.options] == sorted(design)
     for k, v in sc.controller.options:
         assert v == (tuple(design[k]) if isinstance(design[k], list) else design[k])
     with pytest.raises(ScenarioError, match=rf"^controller\.design\.not_a_key: unknown design key for controller kind '{kind}'"):
         scenario_from_dict(minimal(controller={"kind": kind, "design": {"not_a_key": 1.0}}))
+
+
+@pytest.mark.parametrize(
+    "kind, key, value, expected",
+    [
+        ("pid", "position_factor", 0.25, "controller.design.position_factor: must be in (1, 1e+06] (got 0.25)"),
+        ("hybrid-smc", "torque_margin", 5e-324, "controller.design.torque_margin: must be in [0.001, 1] (got 5e-324)"),
+        ("hybrid-smc", "gap_bandwidth", 1e-300, "controller.design.gap_bandwidth: must be in [1e-06, 1e+09]"),
+        ("paper-smc", "gap_tolerance", -1.0, "controller.design.gap_tolerance: must be in [0, 10] (got -1.0)"),
+        ("hybrid-smc", "design_torque", 1e300, "controller.design.design_torque: must be in [1e-09, 1e+06]"),
+    ],
+)
+def test_design_key_ranges_checked_at_load(kind, key, value, expected):
+    with pytest.raises(ScenarioError) as ei:
+        scenario_from_dict(minimal(controller={"kind": kind, "design": {key: value}}))
+    assert str(ei.value).startswith(expected), str(ei.value)
 
 
 def test_paper_smc_gap_tolerance():

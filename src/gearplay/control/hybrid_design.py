@@ -175,7 +175,7 @@ DESIGN_RANGES = {
     "gap_bandwidth": (1e-6, 1e9, False),  # [1/s]
     "landing_speed": (1e-9, 1e6, False),  # [rad/s]
     "creep_speed": (1e-12, 1e6, False),  # [rad/s]
-    "torque_margin": (0.0, 1.0, True),  # [-]
+    "torque_margin": (1e-3, 1.0, False),  # [-]
     "preview": (0.0, 1e9, False),  # [s]
     "flank_hysteresis": (0.0, 1e6, False),  # [N m]
     "coast_tolerance": (0.0, 10.0, False),  # [rad]
@@ -186,17 +186,9 @@ DESIGN_RANGES = {
 }
 
 
-def design_option(c, key: str, defaults: dict):
-    """The value of design key ``key`` (or its default), checked against :data:`DESIGN_RANGES`.
-
-    Raises
-    ------
-    ValueError
-        ``controller.design.<key>: must be in (lo, hi] (got v)`` for a value outside its range.
-    """
-    v = c.option(key, None)
-    if v is None:
-        return defaults[key]
+def check_design_value(key: str, v) -> None:
+    """Raise ``ValueError("controller.design.<key>: must be in [lo, hi] (got v)")`` if a numeric
+    design value lies outside its :data:`DESIGN_RANGES` entry (keys without an entry pass)."""
     if key in DESIGN_RANGES and not isinstance(v, bool):
         lo, hi, lo_open = DESIGN_RANGES[key]
         ok = math.isfinite(v) and (v > lo if lo_open else v >= lo) and v <= hi
@@ -204,6 +196,20 @@ def design_option(c, key: str, defaults: dict):
             raise ValueError(
                 f"controller.design.{key}: must be in {'(' if lo_open else '['}{fmt_num(lo)}, {fmt_num(hi)}] (got {v!r})"
             )
+
+
+def design_option(c, key: str, defaults: dict):
+    """The value of design key ``key`` of controller config ``c`` (or ``defaults[key]``), range-checked.
+
+    Raises
+    ------
+    ValueError
+        ``controller.design.<key>: must be in [lo, hi] (got v)`` for a value outside :data:`DESIGN_RANGES`.
+    """
+    v = c.option(key, None)
+    if v is None:
+        return defaults[key]
+    check_design_value(key, v)
     return v
 
 
@@ -222,8 +228,30 @@ def design_hybrid(sc) -> HybridDesign:
     """The hybrid-smc gains of a scenario, from the nominal model, the bounds,
     the torque limit, the sample rate and the ``[controller.design]`` choices.
 
-    Raises ValueError if the scenario has no sample rate or no torque limit
-    (the design is sampled-data and plans accelerations from the limit).
+    Parameters
+    ----------
+    sc : Scenario
+        Its nominal model, bounds, ``controller.sample_rate`` [Hz],
+        ``controller.torque_limit`` [N m] and design keys (docs/scenario.md).
+
+    Returns
+    -------
+    HybridDesign
+
+    Raises
+    ------
+    ValueError
+        One line starting with the field that makes the design impossible: no
+        sample rate or torque limit (the design is sampled-data and plans its
+        accelerations from the limit), a design key outside
+        :data:`DESIGN_RANGES`, a zero disturbance bound d_c or d_b, or a
+        combination whose design is not finite.
+
+    Notes
+    -----
+    a_acc = T_lim / J_m, a_b = eta T_lim (b_bn - |Delta b_b|), K_b = 2 pi f_s / 20,
+    K_g = K_b / 4, omega_b = 1 / t_c with t_c from :func:`crossing_time`
+    (docs/hybrid-smc.md, "Design procedure").
     """
     from gearplay.model.config import resolved_bounds
 
@@ -237,6 +265,7 @@ def design_hybrid(sc) -> HybridDesign:
     ws = 2 * math.pi * c.sample_rate
     N = nom.gear_ratio
     beta = nom.backlash
+    check_design_value("gap_tolerance", c.option("gap_tolerance", 0.0))  # packed by gearplay.control.packing
     eta = float(_opt(c, "torque_margin"))
     if not 0 < eta <= 1:
         raise ValueError(f"controller.design.torque_margin: must be in (0, 1], got {eta}")
@@ -261,7 +290,9 @@ def design_hybrid(sc) -> HybridDesign:
     v_land = float(_opt(c, "landing_speed"))
     v_creep = float(_opt(c, "creep_speed") or v_land / 1000.0)
     if not (0 < v_creep <= v_land):
-        raise ValueError("controller.design: need 0 < creep_speed <= landing_speed")
+        raise ValueError(
+            f"controller.design.creep_speed: must be > 0 and <= landing_speed = {fmt_num(v_land)} rad/s (got {fmt_num(v_creep)})"
+        )
     t_c = crossing_time(2 * beta, a_acc, a_b, v_creep, kg)
     wb = float(_opt(c, "bandwidth") or (1.0 / t_c if t_c > 0 else ws / 200.0))
     lobs = float(_opt(c, "observer_bandwidth") or ws / 50.0)

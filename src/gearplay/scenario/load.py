@@ -98,6 +98,7 @@ def _design_options(kind: str, design: dict) -> tuple:
     if not design:
         return ()
     from gearplay.control.design_keys import DESIGN_KEYS
+    from gearplay.control.hybrid_design import check_design_value  # the design keys' ranges
 
     allowed = DESIGN_KEYS.get(kind, {})
     out = []
@@ -106,7 +107,12 @@ def _design_options(kind: str, design: dict) -> tuple:
         if key not in allowed:
             names = ", ".join(sorted(allowed)) or "none"
             raise ScenarioError(f"{loc}: unknown design key for controller kind {kind!r} (allowed: {names})")
-        out.append((key, _typed_design_value(loc, value, allowed[key])))
+        typed = _typed_design_value(loc, value, allowed[key])
+        try:
+            check_design_value(key, typed)
+        except ValueError as exc:
+            raise ScenarioError(str(exc)) from None
+        out.append((key, typed))
     return tuple(sorted(out))
 
 

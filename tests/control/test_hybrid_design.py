@@ -1,0 +1,126 @@
+"""The design functions (hybrid-smc, pid): crossing time, and field-naming errors for impossible designs."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from gearplay.control.hybrid_design import (
+    _crossing_time_direct,
+    _crossing_time_stable,
+    crossing_time,
+    design_hybrid,
+)
+from gearplay.control.pid import design_pid
+from gearplay.model.config import ControllerConfig, Scenario, SimulationConfig
+from gearplay.model.params import CoefficientBounds, paper_table2, paper_table4_bounds
+
+
+def _planned_time(two_beta, a_acc, a_b, v_end, k_g, n=200_001):
+    """The crossing time by brute force: bisection for the switch, then the integral of dd / v*(d)."""
+    c = a_b / k_g
+
+    def v_acc(d):  # full acceleration from rest at distance two_beta
+        return math.sqrt(2.0 * a_acc * (two_beta - d))
+
+    def v_curve(d):
+        return v_end + math.sqrt(2.0 * a_b * d + c * c) - c
+
+    lo, hi = 0.0, two_beta
+    for _ in range(200):
+        m = 0.5 * (lo + hi)
+        lo, hi = (m, hi) if v_acc(m) > v_curve(m) else (lo, m)
+    d_p = lo
+    # 1/v* is sharp near the flank (width ~ v_end / K_g): a geometric grid resolves it
+    d = np.concatenate([[0.0], np.geomspace(1e-6 * min(d_p, v_end / k_g), d_p, n)])
+    v = v_end + np.sqrt(2.0 * a_b * d + c * c) - c
+    return v_acc(d_p) / a_acc + np.trapezoid(1.0 / v, d)
+
+
+@settings(max_examples=60, deadline=None, database=None)
+@given(
+    two_beta=st.floats(1e-4, 10.0), a_acc=st.floats(1e-3, 1e4), a_b=st.floats(1e-3, 1e4),
+    v_end=st.floats(1e-8, 1e-2), k_g=st.floats(1e-1, 1e4),
+)
+def test_crossing_time_matches_the_planned_motion(two_beta, a_acc, a_b, v_end, k_g):
+    t = crossing_time(two_beta, a_acc, a_b, v_end, k_g)
+    if v_end * v_end >= 2.0 * a_acc * two_beta:
+        assert t == pytest.approx(math.sqrt(2.0 * two_beta / a_acc), rel=1e-12)
+    else:
+        assert t == pytest.approx(_planned_time(two_beta, a_acc, a_b, v_end, k_g), rel=1e-4)
+
+
+def test_crossing_time_stable_where_the_direct_form_cancels():
+    # c = a_b / K_g = 6.6e4 rad/s >> v_end: the direct quadratic in r_p loses 25 % of the time
+    args = (1.6571510289565622e-4, 0.01305271643284031, 8687.190588400046, 5.5431129796224866e-05, 0.13153338090178818)
+    ref = _planned_time(*args)
+    assert _crossing_time_direct(*args) == pytest.approx(1.8918, rel=1e-4)  # what the direct form gave
+    assert crossing_time(*args) == pytest.approx(ref, rel=1e-6)
+    assert _crossing_time_stable(*args) == crossing_time(*args)
+
+
+def test_crossing_time_keeps_the_direct_form_for_the_paper_plant():
+    # Table 2 plant, |T_m| <= 0.4 N m, 10 kHz: the committed results were computed with the direct form
+    args = (0.2, 20.0, 8.5, 1e-5, 2 * math.pi * 1e4 / 80)
+    assert crossing_time(*args) == _crossing_time_direct(*args)
+
+
+def test_crossing_time_weak_actuator_is_pure_acceleration():
+    # the torque limit 1e-12 N m once gave "math domain error": the curve is never reached
+    a_acc = 1e-12 / 0.02
+    t = crossing_time(0.2, a_acc, 0.85e-12 * 25, 1e-5, 785.4)
+    assert t == pytest.approx(math.sqrt(2 * 0.2 / a_acc))
+
+
+def make_scenario(controller, **sim):
+    return Scenario("design", paper_table2(), controller, simulation=SimulationConfig(**sim))
+
+
+def _hybrid(**ctrl):
+    base = {"kind": "hybrid-smc", "torque_limit": 0.4, "bounds": paper_table4_bounds()}
+    base.update(ctrl)
+    return make_scenario(controller=ControllerConfig(**base), duration=0.05)
+
+
+def test_hybrid_design_tiny_torque_limit_is_finite():
+    d = design_hybrid(_hybrid(torque_limit=1e-12))
+    assert all(math.isfinite(v) for v in d.as_dict().values() if isinstance(v, float))
+
+
+@pytest.mark.parametrize(
+    "ctrl, expected",
+    [
+        ({"bounds": CoefficientBounds(0.0403, 16.5, 0.0, 0.05, 0.02121, 25.0, 0.00303)}, "controller.bounds.d_c: hybrid-smc needs"),
+        ({"bounds": CoefficientBounds(0.0403, 16.5, 0.00412, 0.05, 0.02121, 25.0, 0.0)}, "controller.bounds.d_b: hybrid-smc needs"),
+        ({"bounds": None, "load_torque_max": 0.0}, "controller.load_torque_max: hybrid-smc needs"),
+        ({"options": (("torque_margin", 0.0),)}, "controller.design.torque_margin: must be in [0.001, 1]"),
+        ({"options": (("creep_speed", 5e-324),)}, "controller.design.creep_speed: must be in [1e-12, 1e+06]"),
+        ({"options": (("gap_tolerance", math.inf),)}, "controller.design.gap_tolerance: must be in [0, 10]"),
+        ({"sample_rate": 0.0}, "controller.sample_rate: hybrid-smc is a sampled-data design"),
+        ({"torque_limit": None}, "controller.torque_limit: hybrid-smc plans"),
+    ],
+)
+def test_hybrid_design_names_the_field(ctrl, expected):
+    with pytest.raises(ValueError) as ei:
+        design_hybrid(_hybrid(**ctrl))
+    assert str(ei.value).startswith(expected), str(ei.value)
+
+
+def test_pid_design_needs_a_positive_speed_gain():
+    sc = make_scenario(
+        controller=ControllerConfig(kind="pid", torque_limit=0.4, options=(("speed_bandwidth", 1e-3),)), duration=0.05
+    )
+    with pytest.raises(ValueError, match=r"^controller\.design\.speed_bandwidth: pid's speed gain K_v"):
+        design_pid(sc)
+    ok = make_scenario(controller=ControllerConfig(kind="pid", torque_limit=0.4), duration=0.05)
+    assert design_pid(ok).K_v > 0
+
+
+def test_pid_design_key_range():
+    sc = make_scenario(controller=ControllerConfig(kind="pid", torque_limit=0.4, options=(("position_factor", 1e300),)))
+    with pytest.raises(ValueError, match=r"^controller\.design\.position_factor: must be in \(1, 1e\+06\]"):
+        design_pid(sc)
