@@ -224,6 +224,15 @@ def check_finite_design(d, kind: str, where: str) -> None:
         )
 
 
+def _check_disturbance_bounds(c, b) -> None:
+    """hybrid-smc needs d_c > 0 and d_b > 0: its switching gains k_c = da_c |x2| + d_c and
+    k_b = ... + N d_b (eqs 27, 38) divide the boundary-layer arguments."""
+    for name, val in (("d_c", b.d_c), ("d_b", b.d_b)):
+        if not val > 0:
+            where = f"controller.bounds.{name}" if c.bounds is not None else "controller.load_torque_max"
+            raise ValueError(f"{where}: hybrid-smc needs a load-torque bound > 0 (bound {name} = {fmt_num(val)})")
+
+
 def design_hybrid(sc) -> HybridDesign:
     """The hybrid-smc gains of a scenario, from the nominal model, the bounds,
     the torque limit, the sample rate and the ``[controller.design]`` choices.
@@ -279,12 +288,7 @@ def design_hybrid(sc) -> HybridDesign:
     bc_min = nom.b_c - b.db_c
     if bc_min <= 0:
         bc_min = 0.5 * nom.b_c
-    # the switching gains k_c = da_c |x2| + d_c and k_b = ... + N d_b (eqs 27, 38) divide the boundary
-    # layers: hybrid-smc needs non-zero disturbance bounds
-    for name, val in (("d_c", b.d_c), ("d_b", b.d_b)):
-        if not val > 0:
-            where = f"controller.bounds.{name}" if c.bounds is not None else "controller.load_torque_max"
-            raise ValueError(f"{where}: hybrid-smc needs a load-torque bound > 0 (bound {name} = {fmt_num(val)})")
+    _check_disturbance_bounds(c, b)
     a_b = eta * tlim * bb_min
     a_acc = tlim / nom.motor_inertia
     v_land = float(_opt(c, "landing_speed"))
