@@ -170,7 +170,7 @@ def test_subprocess_rejection_is_one_line(tmp_path):
         capture_output=True, text=True, timeout=120,
     )
     assert r.returncode == 2
-    assert r.stderr == "gearplay: plant.motor_inertia: must be > 0 (got -0.02)\n"
+    assert r.stderr == "gearplay: plant.motor_inertia: must be >= 1e-09 (got -0.02)\n"
     assert _snapshot(out) == {"sentinel.txt": b"x"}
 
 
@@ -178,21 +178,21 @@ def test_subprocess_rejection_is_one_line(tmp_path):
 # rejected input: exit 2, one stderr line naming the field, DIR untouched
 # ----------------------------------------------------------------------------
 BAD_SETS = [
-    (["--set", "plant.motor_inertia=-0.02"], "plant.motor_inertia: must be > 0 (got -0.02)"),
+    (["--set", "plant.motor_inertia=-0.02"], "plant.motor_inertia: must be >= 1e-09 (got -0.02)"),
     (["--set", "plant.bogus=1"], "plant.bogus: unknown key"),
     (["--set", "plant.backlash=abc"], "plant.backlash: must be a number"),
     (["--set", "plant.backlash=nan"], "plant.backlash: must be finite"),
-    (["--set", "plant.gear_ratio=0"], "plant.gear_ratio: must be > 0"),
+    (["--set", "plant.gear_ratio=0"], "plant.gear_ratio: must be >= 0.001"),
     (["--set", "plant.backlash=-0.1"], "plant.backlash: must be >= 0"),
     (["--set", "plant.load_damping=-1"], "plant.load_damping: must be >= 0"),
     (["--set", "plant.restitution=2"], "plant.restitution: must be <= 1"),
-    (["--set", "simulation.duration=0"], "simulation.duration: must be > 0"),
-    (["--set", "simulation.output_rate=-1"], "simulation.output_rate: must be > 0"),
+    (["--set", "simulation.duration=0"], "simulation.duration: must be >= 1e-06"),
+    (["--set", "simulation.output_rate=-1"], "simulation.output_rate: must be >= 0.001"),
     (["--set", "controller.sample_rate=-1"], "controller.sample_rate: must be >= 0"),
-    (["--set", "controller.torque_limit=0"], "controller.torque_limit: must be > 0"),
+    (["--set", "controller.torque_limit=0"], "controller.torque_limit: must be >= 1e-09"),
     (["--set", "controller.kind=lqr"], "controller.kind: must be one of"),
     (["--set", "controller.design.bandwidth=20"], "controller.design.bandwidth: unknown design key"),
-    (["--set", "reference.period=0"], "reference.period: must be > 0"),
+    (["--set", "reference.period=0"], "reference.period: must be >= 1e-06"),
     (
         ["--set", "reference.kind=steps", "--set", "reference.times=[0, 5, 3]", "--set", "reference.values=[1, 2, 3]"],
         "reference.times: must be strictly increasing",

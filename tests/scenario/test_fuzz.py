@@ -16,6 +16,7 @@ import contextlib
 import io
 import math
 import os
+import re
 import tempfile
 
 import pytest
@@ -216,7 +217,7 @@ def test_numeric_key_runs_or_one_line(name, key, value, frac):
         lines = err.splitlines()
         assert len(lines) == 1 and lines[0].startswith("gearplay: "), err
         field = lines[0][len("gearplay: "):]
-        assert field.split(".")[0].split(":")[0].split("[")[0] in SECTIONS, err
+        assert re.match(r"[a-z<>_]+", field).group(0) in SECTIONS, err  # names a field (or "simulation stopped ...")
         if key in INT_KEYS or not _in_range(key, value):
             assert field.startswith(key.replace("[]", "").replace(".<field>", ".motor_inertia")), err
     else:
