@@ -18,7 +18,7 @@ from gearplay.model.config import (
 )
 from gearplay.control.design_keys import DESIGN_KEYS
 from gearplay.model.params import CoefficientBounds, PlantParams, paper_table2, paper_table4_bounds
-from gearplay.scenario.load import (
+from gearplay.scenario import (
     ScenarioError,
     apply_overrides,
     builtin_scenarios,
@@ -108,18 +108,18 @@ def test_paper_test2_reference():
 # schema mirrors the dataclasses
 # ----------------------------------------------------------------------------
 def test_schema_fields_are_the_dataclass_fields():
-    from gearplay.scenario import load as S
+    from gearplay.scenario import schema as S
 
     names = lambda dc: {f.name for f in dataclasses.fields(dc)}  # noqa: E731
-    assert set(S._PlantModel.model_fields) == names(PlantParams)
-    assert set(S._NominalModel.model_fields) == set(S.PHYSICAL_KEYS)
-    assert set(S._BoundsModel.model_fields) == names(CoefficientBounds)
-    assert set(S._ControllerModel.model_fields) == (names(ControllerConfig) - {"options"}) | {"design"}
-    assert set(S._ReferenceModel.model_fields) == names(ReferenceConfig)
-    assert set(S._DisturbanceModel.model_fields) == names(DisturbanceConfig)
-    assert set(S._SimulationModel.model_fields) == names(SimulationConfig)
-    assert set(S._UncertaintyModel.model_fields) == names(UncertaintyConfig)
-    assert set(S._ScenarioModel.model_fields) == names(Scenario)
+    assert set(S.PlantModel.model_fields) == names(PlantParams)
+    assert set(S.NominalModel.model_fields) == set(S.PHYSICAL_KEYS)
+    assert set(S.BoundsModel.model_fields) == names(CoefficientBounds)
+    assert set(S.ControllerModel.model_fields) == (names(ControllerConfig) - {"options"}) | {"design"}
+    assert set(S.ReferenceModel.model_fields) == names(ReferenceConfig)
+    assert set(S.DisturbanceModel.model_fields) == names(DisturbanceConfig)
+    assert set(S.SimulationModel.model_fields) == names(SimulationConfig)
+    assert set(S.UncertaintyModel.model_fields) == names(UncertaintyConfig)
+    assert set(S.ScenarioModel.model_fields) == names(Scenario)
 
 
 def test_defaults_are_the_dataclass_defaults():
@@ -287,12 +287,30 @@ _SAMPLE = {float: 0.25, int: 3, bool: True, str: "x", tuple: [1.0, 2.0], list: [
 def test_design_keys_accepted_and_sorted(kind):
     keys = DESIGN_KEYS[kind]
     design = {k: _SAMPLE[t] for k, t in keys.items() if t in _SAMPLE}
+    if "position_factor" in design:
+        design["position_factor"] = 2.5  # its range is (1, 1e6]
     sc = scenario_from_dict(minimal(controller={"kind": kind, "design": design}))
     assert [k for k, _ in sc.controller.options] == sorted(design)
     for k, v in sc.controller.options:
         assert v == (tuple(design[k]) if isinstance(design[k], list) else design[k])
     with pytest.raises(ScenarioError, match=rf"^controller\.design\.not_a_key: unknown design key for controller kind '{kind}'"):
         scenario_from_dict(minimal(controller={"kind": kind, "design": {"not_a_key": 1.0}}))
+
+
+@pytest.mark.parametrize(
+    "kind, key, value, expected",
+    [
+        ("pid", "position_factor", 0.25, "controller.design.position_factor: must be in (1, 1e+06] (got 0.25)"),
+        ("hybrid-smc", "torque_margin", 5e-324, "controller.design.torque_margin: must be in [0.001, 1] (got 5e-324)"),
+        ("hybrid-smc", "gap_bandwidth", 1e-300, "controller.design.gap_bandwidth: must be in [1e-06, 1e+09]"),
+        ("paper-smc", "gap_tolerance", -1.0, "controller.design.gap_tolerance: must be in [0, 10] (got -1.0)"),
+        ("hybrid-smc", "design_torque", 1e300, "controller.design.design_torque: must be in [1e-09, 1e+06]"),
+    ],
+)
+def test_design_key_ranges_checked_at_load(kind, key, value, expected):
+    with pytest.raises(ScenarioError) as ei:
+        scenario_from_dict(minimal(controller={"kind": kind, "design": {key: value}}))
+    assert str(ei.value).startswith(expected), str(ei.value)
 
 
 def test_paper_smc_gap_tolerance():
@@ -324,9 +342,9 @@ def test_uncertainty_rel():
 # ----------------------------------------------------------------------------
 REJECT = [
     # (overrides on paper-test1, start of the expected message)
-    ({"plant.motor_inertia": -0.02}, "plant.motor_inertia: must be > 0 (got -0.02)"),
-    ({"plant.load_inertia": 0.0}, "plant.load_inertia: must be > 0 (got 0.0)"),
-    ({"plant.gear_ratio": 0}, "plant.gear_ratio: must be > 0"),
+    ({"plant.motor_inertia": -0.02}, "plant.motor_inertia: must be >= 1e-09 (got -0.02)"),
+    ({"plant.load_inertia": 0.0}, "plant.load_inertia: must be >= 1e-09 (got 0.0)"),
+    ({"plant.gear_ratio": 0}, "plant.gear_ratio: must be >= 0.001 (got 0)"),
     ({"plant.backlash": -0.1}, "plant.backlash: must be >= 0"),
     ({"plant.motor_damping": -1e-3}, "plant.motor_damping: must be >= 0"),
     ({"plant.load_damping": -1.0}, "plant.load_damping: must be >= 0"),
@@ -342,24 +360,35 @@ REJECT = [
     ({"controller.kind": "lqr"}, "controller.kind: must be one of"),
     ({"controller.kind": 3}, "controller.kind: must be one of"),
     ({"controller.sample_rate": -1.0}, "controller.sample_rate: must be >= 0"),
-    ({"controller.torque_limit": 0.0}, "controller.torque_limit: must be > 0"),
-    ({"controller.torque_limit": -2.0}, "controller.torque_limit: must be > 0"),
+    ({"controller.torque_limit": 0.0}, "controller.torque_limit: must be >= 1e-09"),
+    ({"controller.torque_limit": -2.0}, "controller.torque_limit: must be >= 1e-09"),
+    ({"controller.torque_limit": 1e-300}, "controller.torque_limit: must be >= 1e-09 (got 1e-300)"),
+    ({"controller.sample_rate": 1e-300}, "controller.sample_rate: must be 0 (continuous-time control) or >= 1 Hz (got 1e-300)"),
+    ({"controller.sample_rate": 1e300}, "controller.sample_rate: must be <= 1e+07 (got 1e+300)"),
+    ({"plant.motor_damping": 1e300}, "plant.motor_damping: must be <= 1e+06 (got 1e+300)"),
+    ({"plant.gear_ratio": 1e-300}, "plant.gear_ratio: must be >= 0.001"),
+    ({"plant.backlash": 11.0}, "plant.backlash: must be <= 10"),
+    ({"reference.amplitude": 1e300}, "reference.amplitude: must be <= 1e+06"),
+    ({"simulation.initial_state": [0, 1e300, 0, 0]}, "simulation.initial_state[1]: must be <= 1e+06"),
+    ({"simulation.max_events": 10**30}, "simulation.max_events: must be <= 1000000000"),
+    ({"simulation.rtol": 1e-300}, "simulation.rtol: must be >= 1e-14"),
     ({"controller.smoothing": "erf"}, "controller.smoothing: must be one of"),
     ({"controller.reading": "loose"}, "controller.reading: must be one of"),
     ({"controller.gains": "other"}, "controller.gains: must be one of"),
-    ({"controller.gamma": 0.0}, "controller.gamma: must be > 0"),
-    ({"controller.lambda_cm": -25.0}, "controller.lambda_cm: must be > 0"),
+    ({"controller.gamma": 0.0}, "controller.gamma: must be >= 1e-06"),
+    ({"controller.lambda_cm": -25.0}, "controller.lambda_cm: must be >= 1e-06"),
     ({"controller.coeff_rel": 1.0}, "controller.coeff_rel: must be < 1"),
     ({"controller.coeff_rel": -0.1}, "controller.coeff_rel: must be >= 0"),
     ({"controller.load_torque_max": -1e-3}, "controller.load_torque_max: must be >= 0"),
     ({"controller.bounds": "table5"}, "controller.bounds: must be a table of the seven bounds or the string 'paper-table4'"),
     ({"controller.bounds": {"da_c": 1.0}}, "controller.bounds.db_c: required but missing"),
     ({"controller.bounds.db_b": -1.0}, "controller.bounds.db_b: must be >= 0"),
-    ({"controller.nominal.motor_inertia": -1.0}, "controller.nominal.motor_inertia: must be > 0"),
+    ({"controller.nominal.motor_inertia": -1.0}, "controller.nominal.motor_inertia: must be >= 1e-09"),
     ({"controller.nominal.restitution": 0.5}, "controller.nominal.restitution: unknown key"),
     ({"controller.design": 3}, "controller.design: must be a table"),
     ({"reference.kind": "ramp"}, "reference.kind: must be one of"),
-    ({"reference.period": 0.0}, "reference.period: must be > 0 for a sine reference"),
+    ({"reference.period": 0.0}, "reference.period: must be >= 1e-06 (got 0.0)"),
+    ({"reference.kind": "steps", "reference.period": -1.0}, "reference.period: must be >= 1e-06"),
     ({"reference.amplitude": math.inf}, "reference.amplitude: must be finite"),
     ({"reference.kind": "steps", "reference.times": [], "reference.values": []}, "reference.times: a 'steps' reference needs"),
     ({"reference.kind": "steps", "reference.times": [1, 2], "reference.values": [1, 2]}, "reference.times: must start at 0 (got 1)"),
@@ -381,16 +410,21 @@ REJECT = [
     ),
     ({"reference.transition": -1.0}, "reference.transition: must be >= 0"),
     ({"disturbance.kind": "noise"}, "disturbance.kind: must be one of"),
-    ({"disturbance.period": -50.0}, "disturbance.period: must be > 0 for a sine disturbance"),
+    ({"disturbance.period": -50.0}, "disturbance.period: must be >= 1e-06 (got -50.0)"),
     ({"disturbance.amplitude": math.nan}, "disturbance.amplitude: must be finite"),
-    ({"simulation.duration": 0.0}, "simulation.duration: must be > 0 (got 0.0)"),
-    ({"simulation.duration": -5}, "simulation.duration: must be > 0 (got -5)"),
-    ({"simulation.output_rate": 0}, "simulation.output_rate: must be > 0"),
-    ({"simulation.output_rate": 1e9}, "simulation.output_rate: duration x output_rate"),
+    ({"simulation.duration": 0.0}, "simulation.duration: must be >= 1e-06 (got 0.0)"),
+    ({"simulation.duration": -5}, "simulation.duration: must be >= 1e-06 (got -5)"),
+    ({"simulation.output_rate": 0}, "simulation.output_rate: must be >= 0.001"),
+    ({"simulation.output_rate": 1e6}, "simulation.output_rate: duration x output_rate = 1e+08 samples exceeds the limit of 2e+07"),
+    (
+        {"controller.sample_rate": 1e7},
+        "controller.sample_rate: duration x sample_rate = 1e+09 samples exceeds the limit of 1e+08",
+    ),
+    ({"simulation.duration": 1e5, "simulation.output_rate": 1.0, "controller.sample_rate": 1e4}, "controller.sample_rate: duration x sample_rate = 1e+09"),
     ({"simulation.engine": "fast"}, "simulation.engine: must be one of"),
-    ({"simulation.rtol": 0.0}, "simulation.rtol: must be > 0"),
+    ({"simulation.rtol": 0.0}, "simulation.rtol: must be >= 1e-14"),
     ({"simulation.max_events": 1.5}, "simulation.max_events: must be an integer (got 1.5)"),
-    ({"simulation.max_events": 0}, "simulation.max_events: must be > 0"),
+    ({"simulation.max_events": 0}, "simulation.max_events: must be >= 1"),
     ({"simulation.seed": -1}, "simulation.seed: must be >= 0"),
     ({"simulation.initial_state": [0, 0, 0]}, "simulation.initial_state: must have 4 entries"),
     ({"simulation.initial_state": [0, math.nan, 0, 0]}, "simulation.initial_state[1]: must be finite"),
@@ -400,7 +434,7 @@ REJECT = [
         "simulation.initial_state: gap theta_m - N theta_l = 0.2 rad lies outside +/-backlash = +/-0.1 rad",
     ),
     ({"simulation.initial_state": [-0.2, 0, 0, 0]}, "simulation.initial_state: gap theta_m - N theta_l = -0.2 rad"),
-    ({"uncertainty.draws": 0}, "uncertainty.draws: must be > 0"),
+    ({"uncertainty.draws": 0}, "uncertainty.draws: must be >= 1"),
     ({"uncertainty.rel.motor_inertia": 1.0}, "uncertainty.rel.motor_inertia: must be < 1"),
     ({"uncertainty.rel.motor_inertia": math.nan}, "uncertainty.rel.motor_inertia: must be finite"),
     ({"uncertainty.rel.colour": 0.1}, "uncertainty.rel.colour: not a numeric plant field"),
@@ -508,7 +542,7 @@ def _rich_scenario() -> Scenario:
     )
 
 
-@pytest.mark.parametrize("which", ["paper-test1", "paper-test2", "rich"])
+@pytest.mark.parametrize("which", ["rich", *builtin_scenarios()])
 def test_toml_round_trip(tmp_path, which):
     sc = _rich_scenario() if which == "rich" else load_scenario(which)
     text = scenario_to_toml(sc)
@@ -539,5 +573,15 @@ def test_toml_writer_values():
     d = {"a": 1, "b": 1e-11, "c": -0.0, "d": True, "e": "x\"y", "f": [1.5, 2], "g": {"h": {"i": 1}}, "we ird": 2,
          "j": {"k": []}, "l": 1e300}
     assert tomllib.loads(toml_dumps(d)) == d
-    with pytest.raises(ValueError):
-        toml_dumps({"a": math.nan})
+    with pytest.raises(ValueError, match=r"^g\.x\[1\]: cannot write a non-finite float"):
+        toml_dumps({"g": {"x": [1.0, math.nan]}})
+    assert tomllib.loads(toml_dumps({"t": (1, 2.5)})) == {"t": [1, 2.5]}
+
+
+def test_resolved_toml_notes_are_comments_at_the_top():
+    text = scenario_to_toml(load_scenario("paper-test1"))
+    head = text.split("\n\n", 1)[0].splitlines()
+    assert all(line.startswith("# ") for line in head)
+    assert any("controller.torque_limit not set" in line for line in head)
+    assert any("Table 4" in line for line in head)
+    assert "#" not in text.split("\n\n", 1)[1]
