@@ -188,9 +188,11 @@ CS_SIZE = CSL.size
 # OUT: output rows, EV: events, fail: where a run stopped
 # ----------------------------------------------------------------------------------
 OUT_NAMES = ("t", "theta_m", "omega_m", "theta_l", "omega_l", "torque", "plant_mode", "controller_mode",
-             "sliding", "x1d", "x3d", "T_L")
-OUT_T, OUT_THM, OUT_WM, OUT_THL, OUT_WL, OUT_TORQUE, OUT_PMODE, OUT_CMODE, OUT_S, OUT_X1D, OUT_X3D, OUT_TL = range(
-    len(OUT_NAMES))
+             "sliding", "x1d", "x3d", "T_L", "torque_zoh")
+# torque: the torque applied over the interval that ends at the row's time (sampled: the command of the
+# sample before, held); torque_zoh: the command applied from the row's time on (docs/metrics.md)
+(OUT_T, OUT_THM, OUT_WM, OUT_THL, OUT_WL, OUT_TORQUE, OUT_PMODE, OUT_CMODE, OUT_S, OUT_X1D, OUT_X3D, OUT_TL,
+ OUT_TZOH) = range(len(OUT_NAMES))
 OUT_COLS = len(OUT_NAMES)
 
 EV_NAMES = ("time", "type", "side", "relative_velocity", "energy_lost", "bounced")

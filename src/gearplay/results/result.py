@@ -26,13 +26,14 @@ UNITS = {
     "omega_m": "rad/s",
     "theta_l": "rad",
     "omega_l": "rad/s",
-    "torque": "N m",
+    "torque": "N m (sampled control: the torque applied over the interval that ends at this row's time)",
     "plant_mode": "0 backlash, +1/-1 contact on +beta/-beta flank",
     "controller_mode": "0 contact-mode law, 1 backlash-mode law",
     "sliding": "rad/s (active sliding variable)",
     "x1d": "rad",
     "x3d": "rad",
     "T_L": "N m",
+    "torque_zoh": "N m (the command applied from this row's time on: the zero-order-hold reading)",
 }
 EVENT_COLUMNS = EV_NAMES  # the event columns (gearplay.layout: EV_*)
 

@@ -51,6 +51,7 @@ from gearplay.layout import (
     OUT_THM,
     OUT_TL,
     OUT_TORQUE,
+    OUT_TZOH,
     OUT_WL,
     OUT_WM,
     OUT_X1D,
@@ -308,6 +309,7 @@ def write_out(OUT, j, t, x, u, mode, cmode, s, x1d, x3d, TL):
     OUT[j, OUT_X1D] = x1d
     OUT[j, OUT_X3D] = x3d
     OUT[j, OUT_TL] = TL
+    OUT[j, OUT_TZOH] = u  # the held torque; a row at the end of a sample gets the next command (sampled loop)
 
 
 @njit

@@ -20,8 +20,8 @@ rigorous a-priori bound (:func:`_no_event_s`)::
 
 (M bounds the relative acceleration from the torque, the damping and the load-torque rate; the
 analogous bounds on omega_m and T_g in contact) shows that no event function can cross zero
-within the sample. An output row due at the end of the sample takes x1d, x3d from the next
-sample's law call.
+within the sample. An output row due at the end of the sample takes x1d, x3d (and torque_zoh,
+the next command) from the next sample's law call.
 
 *Exact path* (:func:`_sample_general`): every other sample -- the bound fails (an event may
 happen), an output time falls strictly inside the sample, the first and the last sample --
@@ -51,6 +51,8 @@ from gearplay.layout import (
     FAIL_T,
     FAIL_X,
     FREE,
+    OUT_T,
+    OUT_TZOH,
     OUT_X1D,
     OUT_X3D,
     P_BETA,
@@ -395,6 +397,7 @@ def _sampled_core(P, D, R, RT, RV, C, CS, x, buf, rtab, duration, h, out_dt, OUT
     sw0 = 0.0
     cw0 = 1.0
     pend = -1  # output row written by the fast path whose x1d, x3d are still to fill in
+    pend_z = -1  # output row at the end of a sample whose torque_zoh (the next command) is still to fill in
     pend_t = 0.0
     pend_cm = _i64(0)
     # a sine reference: sin/cos(W_r t_k + phase) handed to the law (reference.set_sine_memo),
@@ -430,6 +433,9 @@ def _sampled_core(P, D, R, RT, RV, C, CS, x, buf, rtab, duration, h, out_dt, OUT
                 OUT[pend, OUT_X3D] = x3d
             pend = -1
         u = _k_saturate(C, ur)
+        if pend_z >= 0:
+            OUT[pend_z, OUT_TZOH] = u
+            pend_z = -1
         _k_post_sample(C, CS, tk, x, u, cmode)
         if k == 0:
             mode, exitk = initial_mode(P, D, tk, x, u)
@@ -444,10 +450,13 @@ def _sampled_core(P, D, R, RT, RV, C, CS, x, buf, rtab, duration, h, out_dt, OUT
             fast = _k_no_event(mode, exitk, h, x[0], x[1], x[2], x[3], u, TL0, K)
         if not fast:
             trig_ok = False
+            j0 = j
             status, j, n_ev, mode, exitk = _sample_general(P, D, R, RT, RV, C, CS, x, buf, tk, t_end, u, s, cmode,
                                                            mode, exitk, j, out_dt, OUT, EV, n_ev, max_events, fail)
             if status != STATUS_OK:
                 return status, j, n_ev
+            if j > j0 and OUT[j - 1, OUT_T] >= t_end - 1e-15 * (1.0 + t_end):
+                pend_z = j - 1
             continue
         # ---- fast path: one event-free sample with the precomputed coefficients, over t_end - tk (the
         # difference of two grid times, as on the exact path: h + dh, dh the rounding of the grid)
@@ -472,9 +481,14 @@ def _sampled_core(P, D, R, RT, RV, C, CS, x, buf, rtab, duration, h, out_dt, OUT
             TLr = off + amp * (sw0 * cph + cw0 * sph)
             _k_write_out(OUT, j, tr, x, u, mode, cmode, s, 0.0, 0.0, TLr)
             pend = j
+            pend_z = j
             pend_t = tr
             pend_cm = cmode
             j += 1
+    if pend_z >= 0:
+        # the last row: the command the controller computes at the end of the run
+        ur, _, _, _ = _k_law(C, CS, duration, x, _k_supervise(C, CS, duration, x), R, RT, RV)
+        OUT[pend_z, OUT_TZOH] = _k_saturate(C, ur)
     return STATUS_OK, j, n_ev
 
 

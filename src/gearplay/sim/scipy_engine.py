@@ -131,6 +131,7 @@ from gearplay.layout import (
     OUT_THM,
     OUT_TL,
     OUT_TORQUE,
+    OUT_TZOH,
     OUT_X1D,
     OUT_X3D,
     STATUS_EVENT_BUDGET,
@@ -209,6 +210,7 @@ class _Run:
         r[OUT_X1D] = x1d
         r[OUT_X3D] = x3d
         r[OUT_TL] = self.pl.TL(t)
+        r[OUT_TZOH] = u  # sampled: a row at the end of a sample gets the next command (run_sampled)
         self.j += 1
 
     # -- mode logic (the rules of the plant.py docstring) -------------------------
@@ -592,12 +594,24 @@ class _Run:
             self.cmode = self.ctl.mode(tk, x)
             ur, self._s, _, _ = self.ctl.torque(tk, x, self.cmode)
             u = self._u = self._sat(ur)
+            self._zoh_from(tk, u)
             self.ctl.post_sample(tk, x, u, self.cmode)
             if k == 0:
                 self._initial_mode(tk, u)
                 self._out_row(0.0, self.x, None, False, None)
             self._interval(tk, t_end, lambda t, y, u=u: u, t_end, False)
         self._finish_outputs()
+        # the last row: the command the controller computes at the end of the run
+        t = self.duration
+        cm = self.ctl.mode(t, self.x.copy())
+        self._zoh_from(t, self._sat(self.ctl.torque(t, self.x.copy(), cm)[0]))
+
+    def _zoh_from(self, t, u):
+        """Rows written at time t (the end of the previous sample) hold torque_zoh = u, the command from t on."""
+        i = self.j - 1
+        while i >= 0 and self.OUT[i, OUT_T] >= t - 1e-15 * (1.0 + t):
+            self.OUT[i, OUT_TZOH] = u
+            i -= 1
 
     def run_continuous(self, breakpoints):
         ctl = self.ctl
