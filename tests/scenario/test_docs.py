@@ -8,9 +8,11 @@ import re
 import pytest
 
 from gearplay.control.design_keys import DESIGN_KEYS
-from gearplay.control.hybrid_design import DESIGN_RANGES
+from gearplay.control.registry import design_ranges
 from gearplay.scenario.schema import field_ranges
 from gearplay.textio import fmt_num
+
+DESIGN_RANGES = design_ranges()
 
 DOC = os.path.join(os.path.dirname(__file__), "..", "..", "docs", "scenario.md")
 ROWS = {}

@@ -26,9 +26,11 @@ from hypothesis import strategies as st
 
 from gearplay.apps.cli import main
 from gearplay.control.design_keys import DESIGN_KEYS
-from gearplay.control.hybrid_design import DESIGN_RANGES
+from gearplay.control.registry import design_ranges
 from gearplay.scenario import ScenarioError, load_scenario, scenario_from_dict, scenario_to_dict
 from gearplay.scenario.schema import ScenarioModel, field_ranges
+
+DESIGN_RANGES = design_ranges()
 
 RANGES = field_ranges()
 SPECIAL = [0.0, -0.0, math.nan, math.inf, -math.inf, 1e-300, -1e-300, 1e300, -1e300, 5e-324, 1.0, -1.0]

@@ -155,35 +155,10 @@ def _crossing_time_stable(two_beta, a_acc, a_b, v_end, k_g):
     return (v_end + u) / a_acc + (u - v_end * L) / a_b + L / k_g
 
 
-#: Ranges of the numeric [controller.design] keys of hybrid-smc and pid: key -> (lo, hi, lo_open).
-#: Units as in DESIGN_DEFAULTS; docs/scenario.md lists them.
-DESIGN_RANGES = {
-    "bandwidth": (1e-6, 1e9, False),  # [1/s]
-    "observer_bandwidth": (1e-6, 1e9, False),  # [1/s]
-    "gap_bandwidth": (1e-6, 1e9, False),  # [1/s]
-    "landing_speed": (1e-9, 1e6, False),  # [rad/s]
-    "creep_speed": (1e-12, 1e6, False),  # [rad/s]
-    "torque_margin": (1e-3, 1.0, False),  # [-]
-    "preview": (0.0, 1e9, False),  # [s]
-    "flank_hysteresis": (0.0, 1e6, False),  # [N m]
-    "coast_tolerance": (0.0, 10.0, False),  # [rad]
-    "design_torque": (1e-9, 1e6, False),  # [N m], like controller.torque_limit
-    "gap_tolerance": (0.0, 10.0, False),  # [rad]
-    "speed_bandwidth": (1e-6, 1e9, False),  # [rad/s] (pid)
-    "position_factor": (1.0, 1e6, True),  # [-] (pid)
-}
-
-
-def check_design_value(key: str, v) -> None:
-    """Raise ``ValueError("controller.design.<key>: must be in [lo, hi] (got v)")`` if a numeric
-    design value lies outside its :data:`DESIGN_RANGES` entry (keys without an entry pass)."""
-    if key in DESIGN_RANGES and not isinstance(v, bool):
-        lo, hi, lo_open = DESIGN_RANGES[key]
-        ok = math.isfinite(v) and (v > lo if lo_open else v >= lo) and v <= hi
-        if not ok:
-            raise ValueError(
-                f"controller.design.{key}: must be in {'(' if lo_open else '['}{fmt_num(lo)}, {fmt_num(hi)}] (got {v!r})"
-            )
+def check_design_value(key: str, v, kind: str = "hybrid-smc") -> None:
+    """Raise ``ValueError("controller.design.<key>: must be in [lo, hi] (got v)")`` if a numeric design
+    value lies outside the range its :class:`~gearplay.control.spec.DesignKey` declares (the registry)."""
+    CONTROLLERS[kind].check_design(key, v)
 
 
 def design_option(c, key: str, defaults: dict):
@@ -192,12 +167,12 @@ def design_option(c, key: str, defaults: dict):
     Raises
     ------
     ValueError
-        ``controller.design.<key>: must be in [lo, hi] (got v)`` for a value outside :data:`DESIGN_RANGES`.
+        ``controller.design.<key>: must be in [lo, hi] (got v)`` for a value outside the key's range.
     """
     v = c.option(key, None)
     if v is None:
         return defaults[key]
-    check_design_value(key, v)
+    check_design_value(key, v, c.kind if c.kind in CONTROLLERS else "hybrid-smc")
     return v
 
 
@@ -241,7 +216,7 @@ def design_hybrid(sc) -> HybridDesign:
         One line starting with the field that makes the design impossible: no
         sample rate or torque limit (the design is sampled-data and plans its
         accelerations from the limit), a design key outside
-        :data:`DESIGN_RANGES`, a zero disturbance bound d_c or d_b, or a
+        its range (the registry), a zero disturbance bound d_c or d_b, or a
         combination whose design is not finite.
 
     Notes

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from gearplay.control.spec import ControllerSpec, DesignKey
 
-__all__ = ["CONTROLLERS", "spec_of", "kind_names", "design_keys"]
+__all__ = ["CONTROLLERS", "spec_of", "kind_names", "design_keys", "design_ranges"]
 
 _F, _B = float, bool
 
@@ -24,37 +24,45 @@ CONTROLLERS: dict[str, ControllerSpec] = {
             "paper-smc", module="gearplay.control.paper_smc",
             doc="the paper's hybrid sliding-mode controller (section 4, eqs 18-39)",
             design_keys=(
-                DesignKey("gap_tolerance", _F, None, "rad",
-                          "a gap within this distance of a flank is 'on the flank' (default 1e-9 max(1, beta))"),
+                DesignKey("gap_tolerance", _F, None, "rad", "a gap within this distance of a flank is 'on the flank' (default 1e-9 max(1, beta))",
+                          lo=0.0, hi=10.0),
             ),
         ),
         ControllerSpec(
             "hybrid-smc", module="gearplay.control.hybrid_smc", sampled_only=True,
             doc="gearplay's working hybrid controller (docs/hybrid-smc.md)",
             design_keys=(
-                DesignKey("gap_tolerance", _F, None, "rad", "as for paper-smc"),
-                DesignKey("bandwidth", _F, None, "1/s", "contact bandwidth; default 1 / planned crossing time"),
-                DesignKey("observer_bandwidth", _F, None, "1/s", "default 2 pi f_s / 50"),
-                DesignKey("gap_bandwidth", _F, None, "1/s", "default 2 pi f_s / 20"),
-                DesignKey("landing_speed", _F, 0.01, "rad/s", "impact speed limit of the landing (motor side)"),
-                DesignKey("creep_speed", _F, None, "rad/s", "default landing_speed / 1000"),
-                DesignKey("torque_margin", _F, 0.85, "", "fraction of the worst-case torque-limited acceleration planned"),
-                DesignKey("preview", _F, None, "s", "default the planned crossing time; 0 disables"),
-                DesignKey("flank_hysteresis", _F, None, "N m", "load side; default 0.25 x the T_L bound"),
-                DesignKey("coast_tolerance", _F, None, "rad", "load side; default 0.01 beta / N"),
+                DesignKey("gap_tolerance", _F, None, "rad", "as for paper-smc", lo=0.0, hi=10.0),
+                DesignKey("bandwidth", _F, None, "1/s", "contact bandwidth; default 1 / planned crossing time",
+                          lo=1e-6, hi=1e9),
+                DesignKey("observer_bandwidth", _F, None, "1/s", "default 2 pi f_s / 50", lo=1e-6, hi=1e9),
+                DesignKey("gap_bandwidth", _F, None, "1/s", "default 2 pi f_s / 20", lo=1e-6, hi=1e9),
+                DesignKey("landing_speed", _F, 0.01, "rad/s", "impact speed limit of the landing (motor side)",
+                          lo=1e-9, hi=1e6),
+                DesignKey("creep_speed", _F, None, "rad/s", "default landing_speed / 1000", lo=1e-12, hi=1e6),
+                DesignKey("torque_margin", _F, 0.85, "", "fraction of the worst-case torque-limited acceleration planned",
+                          lo=0.001, hi=1.0),
+                DesignKey("preview", _F, None, "s", "default the planned crossing time; 0 disables", lo=0.0, hi=1e9),
+                DesignKey("flank_hysteresis", _F, None, "N m", "load side; default 0.25 x the T_L bound",
+                          lo=0.0, hi=1e6),
+                DesignKey("coast_tolerance", _F, None, "rad", "load side; default 0.01 beta / N", lo=0.0, hi=10.0),
                 DesignKey("step_profile", _B, True, "", "shape step references into torque-feasible profiles"),
-                DesignKey("design_torque", _F, None, "N m", "planned torque if controller.torque_limit is not set"),
+                DesignKey("design_torque", _F, None, "N m", "planned torque if controller.torque_limit is not set",
+                          lo=1e-9, hi=1e6),
             ),
         ),
         ControllerSpec(
             "pid", module="gearplay.control.pid", sampled_only=True,
             doc="cascade position-speed PI baseline (docs/hybrid-smc.md, 'Baseline')",
             design_keys=(
-                DesignKey("speed_bandwidth", _F, None, "rad/s", "default min(2 pi f_s / 100, 4 / t_gap)"),
-                DesignKey("position_factor", _F, 10.0, "", "omega_v / K_p"),
+                DesignKey("speed_bandwidth", _F, None, "rad/s", "default min(2 pi f_s / 100, 4 / t_gap)",
+                          lo=1e-6, hi=1e9),
+                DesignKey("position_factor", _F, 10.0, "", "omega_v / K_p", lo=1.0, hi=1e6, lo_open=True),
                 DesignKey("step_profile", _B, True, "", "shape step references into torque-feasible profiles"),
-                DesignKey("torque_margin", _F, 0.85, "", "profile acceleration as a fraction of the worst case"),
-                DesignKey("design_torque", _F, None, "N m", "torque the step profile plans with if torque_limit is None"),
+                DesignKey("torque_margin", _F, 0.85, "", "profile acceleration as a fraction of the worst case",
+                          lo=0.001, hi=1.0),
+                DesignKey("design_torque", _F, None, "N m", "torque the step profile plans with if torque_limit is None",
+                          lo=1e-9, hi=1e6),
             ),
         ),
         ControllerSpec("none", module="gearplay.control.open_loop", doc="zero motor torque (open loop)"),
@@ -73,6 +81,19 @@ def spec_of(kind: str) -> ControllerSpec:
         return CONTROLLERS[kind]
     except KeyError:
         raise ValueError(f"controller.kind: unknown {kind!r} (known: {', '.join(CONTROLLERS)})") from None
+
+
+def design_ranges() -> dict[str, tuple]:
+    """``{key: (lo, hi, lo_open)}`` of every ranged design key of every kind (a key shared by two kinds
+    has one range; None for an unbounded side)."""
+    out: dict[str, tuple] = {}
+    for s in CONTROLLERS.values():
+        for k in s.design_keys:
+            if k.lo is not None or k.hi is not None:
+                r = (k.lo, k.hi, k.lo_open)
+                if out.setdefault(k.name, r) != r:
+                    raise ValueError(f"design key {k.name!r}: two kinds declare different ranges")
+    return out
 
 
 def design_keys() -> dict[str, dict[str, type]]:

@@ -59,6 +59,10 @@ class DesignKey:
         design, see ``doc``).
     unit : str
     doc : str
+    lo, hi : float, optional
+        The physical range of a numeric key (docs/scenario.md); None: unbounded on that side.
+    lo_open : bool
+        The range excludes ``lo``.
     """
 
     name: str
@@ -66,10 +70,29 @@ class DesignKey:
     default: Any = None
     unit: str = ""
     doc: str = ""
+    lo: Optional[float] = None
+    hi: Optional[float] = None
+    lo_open: bool = False
 
     def __post_init__(self):
         if self.type not in _TYPES:
             raise TypeError(f"design key {self.name!r}: type must be one of {_TYPES}, got {self.type!r}")
+
+    def check(self, v) -> None:
+        """Raise ``ValueError("controller.design.<key>: must be in [lo, hi] (got v)")`` for a numeric
+        value outside the key's range (non-finite values are always outside)."""
+        if self.type not in (float, int) or isinstance(v, bool) or (self.lo is None and self.hi is None):
+            return
+        import math
+
+        lo = -math.inf if self.lo is None else self.lo
+        hi = math.inf if self.hi is None else self.hi
+        ok = math.isfinite(v) and (v > lo if self.lo_open else v >= lo) and v <= hi
+        if not ok:
+            from gearplay.textio import fmt_num
+
+            raise ValueError(f"controller.design.{self.name}: must be in {'(' if self.lo_open else '['}"
+                             f"{fmt_num(lo)}, {fmt_num(hi)}] (got {v!r})")
 
 
 _PARTS = ("pack", "supervise", "law", "post_sample", "describe")
@@ -124,6 +147,12 @@ class ControllerSpec:
     def defaults(self) -> dict[str, Any]:
         """``{key: default}`` (None: the design derives it)."""
         return {k.name: k.default for k in self.design_keys}
+
+    def check_design(self, key: str, v) -> None:
+        """Range check of design key ``key`` (:meth:`DesignKey.check`); unknown keys pass."""
+        for k in self.design_keys:
+            if k.name == key:
+                k.check(v)
 
     # -- parts --------------------------------------------------------------------------
     def part(self, which: str) -> Callable:

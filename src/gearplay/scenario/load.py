@@ -97,10 +97,10 @@ def _typed_design_value(loc: str, value, typ):
 def _design_options(kind: str, design: dict) -> tuple:
     if not design:
         return ()
-    from gearplay.control.design_keys import DESIGN_KEYS
-    from gearplay.control.hybrid_design import check_design_value  # the design keys' ranges
+    from gearplay.control.registry import CONTROLLERS
 
-    allowed = DESIGN_KEYS.get(kind, {})
+    spec = CONTROLLERS.get(kind)
+    allowed = spec.key_types() if spec else {}
     out = []
     for key, value in design.items():
         loc = f"controller.design.{key}"
@@ -109,7 +109,7 @@ def _design_options(kind: str, design: dict) -> tuple:
             raise ScenarioError(f"{loc}: unknown design key for controller kind {kind!r} (allowed: {names})")
         typed = _typed_design_value(loc, value, allowed[key])
         try:
-            check_design_value(key, typed)
+            spec.check_design(key, typed)  # the key's physical range (the registry)
         except ValueError as exc:
             raise ScenarioError(str(exc)) from None
         out.append((key, typed))
