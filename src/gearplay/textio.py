@@ -6,7 +6,9 @@ in the same folder, then :func:`os.replace`: a reader never sees half a file
 and an interrupted write leaves the old one in place). Everything that puts a
 number into JSON goes through :func:`json_clean` (NaN and infinity become
 ``null``, numpy scalars and arrays become Python numbers and lists); every
-number shown to a person goes through :func:`fmt_num`.
+number shown to a person goes through :func:`fmt_num`; every CSV file is built
+by :func:`csv_text` (cells by :func:`csv_cell`: floats as their shortest
+round-trip ``repr``, None as an empty cell).
 
 Import-light (no numpy at import): the CLI imports it.
 """
@@ -18,13 +20,14 @@ import math
 import os
 
 __all__ = ["atomic_write_text", "atomic_write_bytes", "atomic_savetxt", "json_clean", "json_dumps", "finite_or_none",
-           "fmt_num"]
+           "fmt_num", "csv_cell", "csv_text"]
 
 
 def _tmp_path(path) -> str:
+    """A temporary sibling of ``path``, unique per process and call (threads may write at once)."""
     path = os.fspath(path)
     d, name = os.path.split(path)
-    return os.path.join(d, f".{name}.tmp{os.getpid()}")
+    return os.path.join(d, f".{name}.{os.getpid()}.{os.urandom(6).hex()}.tmp")
 
 
 def atomic_write_bytes(path, data: bytes) -> None:
@@ -104,3 +107,31 @@ def fmt_num(v, digits: int = 6, none: str = "n/a", inf: str | None = None) -> st
             return inf
         return f"{v:.{digits}g}"
     return str(v)
+
+
+def csv_cell(v) -> str:
+    """One CSV cell: None as ``""``, bools as ``1``/``0``, floats as ``repr`` (shortest round-trip
+    text; ``inf``, ``nan``), numpy scalars as the Python number they hold, anything else as ``str``."""
+    if v is None:
+        return ""
+    if hasattr(v, "item") and not isinstance(v, (str, bytes)):
+        v = v.item()
+    if isinstance(v, bool):
+        return str(int(v))
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def csv_text(header, rows) -> str:
+    """CSV text (``\\n`` line ends, :mod:`csv` quoting): the ``header`` row, then ``rows``, every
+    cell through :func:`csv_cell`."""
+    import csv
+    import io
+
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow([csv_cell(h) for h in header])
+    for r in rows:
+        w.writerow([csv_cell(v) for v in r])
+    return buf.getvalue()

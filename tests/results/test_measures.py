@@ -322,3 +322,46 @@ def test_series_stats_match_numpy(with_nan):
             assert got == want
     np.testing.assert_allclose(tv, np.sum(np.abs(np.diff(T))), rtol=1e-12)
     assert sw == int(np.count_nonzero(np.diff(data[:, 7])))
+
+
+# ----------------------------------------------------------------------------
+# flat rows (the one flattener of comparison.csv, draws.csv, summary.json)
+# ----------------------------------------------------------------------------
+def test_flatten_metrics_keeps_scalar_leaves_of_any_dict():
+    from gearplay.results.measures import flatten_metrics
+
+    m = {"a": 1.0, "b": {"c": 2, "d": None, "e": [1, 2], "n": math.nan}, "f": True, "g": [{"x": 1}], "s": "text"}
+    assert flatten_metrics(m) == {"a": 1.0, "b.c": 2, "b.d": None, "b.n": None, "f": 1}
+    assert flatten_metrics(None) == {} and flatten_metrics([1.0]) == {}
+
+
+def test_flatten_metrics_summarises_intervals_and_steps():
+    from gearplay.results.measures import STEP_KEYS, flatten_metrics
+
+    ref = ReferenceConfig(kind="steps", times=(0.0, 4.0), values=(1.0, 0.5))
+    # settles on the first level, never reaches the second
+    r = crafted(8.0, reference=ref, theta_l=lambda t: np.where(t < 4.0, 1.0 - np.exp(-5.0 * t), 1.0),
+                events=[_ev(0.5, EV_CONTACT), _ev(1.0, EV_SEPARATION), _ev(1.25, EV_CONTACT),
+                        _ev(2.0, EV_SEPARATION), _ev(2.75, EV_CONTACT)])
+    m = metrics(r)
+    row = flatten_metrics(m)
+    leaves = [k for k in row if not k.startswith(("steps.", "n_backlash", "max_backlash"))]
+    assert leaves[:3] == ["duration", "n_samples", "load_tracking.rms"]  # the dict's order
+    assert row["load_tracking.rms"] == m["load_tracking"]["rms"] and row["n_impacts"] == m["n_impacts"]
+    assert row["n_backlash_intervals"] == len(m["backlash_intervals"]) == 3
+    assert row["max_backlash_interval_after_first"] == pytest.approx(0.75)
+    st = m["steps"]
+    assert st[0]["settling_time_2pct"] is not None and st[1]["settling_time_2pct"] is None
+    assert row["steps.max_settling_time_2pct"] == math.inf  # a level did not settle
+    assert row["steps.max_overshoot_pct"] == max(s["overshoot_pct"] for s in st)
+    assert row["steps.max_steady_state_error"] == pytest.approx(0.5)
+    for i in range(2):
+        for k in STEP_KEYS:
+            assert row[f"steps.{i}.{k}"] == st[i][k]
+    assert list(row)[-1] == f"steps.1.{STEP_KEYS[-1]}"
+    # one interval or none: no "after the first"
+    one = dict(m, backlash_intervals=m["backlash_intervals"][:1])
+    del one["steps"]
+    f1 = flatten_metrics(one)
+    assert f1["n_backlash_intervals"] == 1 and f1["max_backlash_interval_after_first"] is None
+    assert not any(k.startswith("steps.") for k in f1)

@@ -9,7 +9,7 @@ import pytest
 from gearplay.studies import comparison as cmp
 from gearplay.apps.cli import main as cli_main
 from gearplay.model.config import ControllerConfig, ReferenceConfig, Scenario, SimulationConfig
-from gearplay.results.measures import metrics
+from gearplay.results.measures import flatten_metrics, metrics
 from gearplay.model.params import paper_table2
 from gearplay.results.result import Result
 from gearplay.scenario.load import load_scenario
@@ -48,7 +48,7 @@ def test_kinds_are_validated_and_design_keys_of_other_kinds_dropped():
 def test_flatten_metrics_of_a_step_run():
     sc = short(duration=4.0).replace(reference=ReferenceConfig(kind="steps", times=(0.0, 2.0), values=(0.5, 0.0)))
     r = cmp.compare(sc, ["hybrid-smc"])["hybrid-smc"]
-    row = cmp.flatten_metrics(metrics(r))
+    row = flatten_metrics(metrics(r))
     assert row["n_impacts"] == len(metrics(r)["impacts"])
     assert row["steps.0.target"] == 0.5 and row["steps.1.target"] == 0.0
     assert row["steps.max_settling_time_2pct"] == max(row["steps.0.settling_time_2pct"], row["steps.1.settling_time_2pct"])

@@ -15,7 +15,7 @@ from gearplay.control.packing import pack_controller
 from gearplay.results.measures import metrics
 from gearplay.model.params import paper_table2, paper_table4_bounds
 from gearplay.sim.run import simulate
-from gearplay.studies.study import corner_scenarios, corners, draw_scenarios, flatten, main, monte_carlo, sweep
+from gearplay.studies.study import corner_scenarios, corners, draw_scenarios, main, monte_carlo, sweep
 
 BOX = (("backlash", 0.3), ("load_inertia", 0.2), ("motor_inertia", 0.2))
 
@@ -138,11 +138,6 @@ def test_sweep_applies_the_dotted_key_like_an_override():
     assert res.outcomes[0] == metrics(simulate(replace(sc, controller=replace(sc.controller, gamma=50.0))))
     assert isinstance(res.outcomes[2], RunError) and "controller.gamma" in res.outcomes[2].message
     assert res.summary["refused"] == 1
-
-
-def test_flatten_keeps_scalar_leaves():
-    m = {"a": 1.0, "b": {"c": 2, "d": None, "e": [1, 2]}, "f": True, "g": [{"x": 1}]}
-    assert flatten(m) == {"a": 1.0, "b.c": 2, "b.d": None, "f": 1}
 
 
 def _toml_file(tmp_path, sc):

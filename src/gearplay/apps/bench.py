@@ -44,6 +44,8 @@ from dataclasses import replace
 
 import numpy as np
 
+from gearplay.textio import atomic_write_text
+
 __all__ = ["main", "run_bench", "to_markdown", "test1"]
 
 DEFAULT_OUT = os.path.join("benchmarks", "results.md")
@@ -440,12 +442,14 @@ def run_bench(quick: bool = False, log=print) -> dict:
 # output
 # ----------------------------------------------------------------------------
 def _ms(x):
+    """A wall time for the tables: ms below 10 s, s above; ``-`` if not measured."""
     if x is None:
         return "-"
     return f"{x * 1e3:.1f} ms" if x < 10 else f"{x:.1f} s"
 
 
 def _e(x):
+    """An error for the tables: 2 significant digits in exponent form; ``-`` if not measured."""
     return "-" if x is None else f"{x:.1e}"
 
 
@@ -531,11 +535,7 @@ def main(args) -> int:
     rep = run_bench(quick=quick, log=lambda s: print(s, file=sys.stderr, flush=True))
     md = to_markdown(rep)
     print(md)
-    d = os.path.dirname(os.path.abspath(out))
-    os.makedirs(d, exist_ok=True)
-    tmp = f"{out}.tmp{os.getpid()}"
-    with open(tmp, "w", encoding="utf-8") as fh:
-        fh.write(md)
-    os.replace(tmp, out)
+    os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
+    atomic_write_text(out, md)
     print(f"wrote {out}", file=sys.stderr)
     return 0

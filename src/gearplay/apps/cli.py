@@ -23,6 +23,8 @@ import argparse
 import os
 import sys
 
+from gearplay.textio import atomic_write_text, fmt_num, json_dumps
+
 __all__ = ["main", "build_parser", "CLIError", "check_out_dir", "write_outputs"]
 
 RUN_FILES = ("trajectory.csv", "events.csv", "metrics.json", "scenario.toml", "summary.png")
@@ -146,26 +148,6 @@ def write_outputs(out, writer) -> list[str]:
             shutil.rmtree(tmp, ignore_errors=True)
 
 
-def _json_clean(x):
-    import math
-
-    if isinstance(x, dict):
-        return {str(k): _json_clean(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_json_clean(v) for v in x]
-    if hasattr(x, "tolist") and not isinstance(x, (str, bytes)):
-        return _json_clean(x.tolist())
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
-
-
-def _fmt(v) -> str:
-    if isinstance(v, float):
-        return f"{v:.6g}"
-    return "n/a" if v is None else str(v)
-
-
 # ----------------------------------------------------------------------------
 # commands
 # ----------------------------------------------------------------------------
@@ -199,8 +181,6 @@ def _metrics_fn():
 
 
 def cmd_run(args) -> int:
-    import json
-
     overrides = _overrides(args.set)
     out = check_out_dir(args.out)
     from gearplay.scenario.load import load_scenario, scenario_to_toml
@@ -211,13 +191,13 @@ def cmd_run(args) -> int:
     res = simulate(sc)
     m = metrics(res)
     toml_text = scenario_to_toml(sc)
-    json_text = json.dumps(_json_clean(m), indent=2, allow_nan=False) + "\n"
+    json_text = json_dumps(m)
 
     def writer(tmp):
         res.to_csv(tmp / "trajectory.csv")
         res.events_to_csv(tmp / "events.csv")
-        (tmp / "metrics.json").write_text(json_text)
-        (tmp / "scenario.toml").write_text(toml_text)
+        atomic_write_text(tmp / "metrics.json", json_text)
+        atomic_write_text(tmp / "scenario.toml", toml_text)
         if not args.no_plot:
             res.plot(tmp / "summary.png", title=sc.name)
 
@@ -235,7 +215,7 @@ def cmd_run(args) -> int:
     ]
     for label, v in rows:
         if v is not None or label.startswith("load tracking"):
-            print(f"  {label:<32} {_fmt(v)}")
+            print(f"  {label:<32} {fmt_num(v)}")
     print(f"  wrote {', '.join(names)} to {out}")
     return 0
 

@@ -23,23 +23,22 @@ import math
 import numpy as np
 
 from gearplay._jit import njit
+from gearplay.textio import finite_or_none
 
-__all__ = ["metrics", "backlash_intervals", "step_metrics", "TRANSIENT"]
+__all__ = ["metrics", "flatten_metrics", "backlash_intervals", "step_metrics", "TRANSIENT", "STEP_KEYS"]
 
 TRANSIENT = 5.0  # [s] start of the "after 5 s" statistics
 
 STEP_KINDS = ("steps", "point-to-point")
 
+#: Per-step fields that :func:`flatten_metrics` keeps, as ``steps.<i>.<field>``.
+STEP_KEYS = ("time", "target", "settling_time_2pct", "overshoot_pct", "steady_state_error")
+
 
 # ----------------------------------------------------------------------------
 # helpers
 # ----------------------------------------------------------------------------
-def _num(x):
-    """A finite Python float, or None."""
-    if x is None:
-        return None
-    x = float(x)
-    return x if math.isfinite(x) else None
+_num = finite_or_none  # a finite Python float, or None
 
 
 @njit
@@ -57,7 +56,7 @@ def _series_stats(data, t_late):
     Returns (sum e^2, max|e|, sum e^2 and max|e| and count for t >= t_late, max|T|,
     sum T^2, sum |dT|, sum s^2 and max|s| for t >= t_late, controller-mode switches),
     e = theta_l - x3d. A NaN anywhere in a series makes its maximum NaN (as numpy's).
-    Numpy over the strided columns took 10-20 ms per 100 s run at 1 kHz; this ~0.5 ms.
+    One compiled pass instead of numpy over the strided columns (docs/performance.md, Batches).
     """
     n = data.shape[0]
     se = 0.0
@@ -270,14 +269,58 @@ def step_metrics(result, *, settle_band: float = 0.02) -> list[dict]:
 # all metrics
 # ----------------------------------------------------------------------------
 def metrics(result, *, settle_band: float = 0.02) -> dict:
-    """All metrics of one run as a JSON-serialisable dict (see docs/metrics.md).
+    """All metrics of one run as a JSON-serialisable dict.
 
     Parameters
     ----------
     result : Result
-        From :func:`gearplay.sim.run.simulate`.
-    settle_band : float
-        Settling band of the step metrics, as a fraction of the step size.
+        From :func:`gearplay.simulate`.
+    settle_band : float, optional
+        Settling band of the step metrics, as a fraction of the step size
+        (default 0.02: the 2 % band of ``settling_time_2pct``).
+
+    Returns
+    -------
+    dict
+        Plain ``float`` / ``int`` / ``bool`` / ``list`` / ``dict`` / ``None``
+        values, never NaN or infinity (a value that does not exist is
+        ``None``): ``json.dumps(m, allow_nan=False)`` always works. Every key,
+        its unit and its definition: docs/metrics.md (the key names are an
+        interface). In short, with the load position error
+        e_k = theta_l(t_k) - x3d(t_k) [rad] over the n output samples and the
+        n_5 samples with t_k >= 5 s:
+
+        * ``duration`` [s] t_end - t_0, ``n_samples`` n;
+        * ``load_tracking``: ``rms`` = sqrt(sum e_k^2 / n), ``max_abs`` =
+          max |e_k| [rad], and both over t >= 5 s (``rms_after_5s``,
+          ``max_abs_after_5s``; None without such samples);
+        * ``motor_torque``: ``peak_abs`` = max |T_m|, ``rms``,
+          ``total_variation`` = sum |T_m(k+1) - T_m(k)| [N m] (the
+          chattering index) and ``total_variation_per_s`` [N m/s];
+        * ``backlash_intervals`` (list of ``{start, end, duration}`` [s], see
+          :func:`backlash_intervals`), ``time_in_backlash`` [s] (their sum),
+          ``backlash_fraction`` = time_in_backlash / duration;
+        * ``impacts`` (list of ``{time, relative_velocity, side,
+          energy_lost, bounced}``), ``n_impacts``, ``max_impact_velocity`` =
+          max |v| [rad/s, motor side, v = omega_m - N omega_l before the
+          impact] (0.0 without impacts), ``impact_energy_lost`` = sum of
+          1/2 mu (1 - e^2) v^2 [J] (mu the reduced inertia, e the restitution);
+        * ``sliding``: ``rms_after_5s``, ``max_abs_after_5s`` of the active
+          sliding variable s [rad/s], the result's ``sliding`` column (for
+          paper-smc s_cm = de_cm/dt + lambda_cm e_cm, paper eq. 18, in contact
+          mode and s_bm = de_bm/dt + lambda_bm e_bm, eq. 30, in backlash mode);
+        * ``controller_mode_switches``: sample-to-sample changes of the
+          controller mode;
+        * ``steps`` (only for a ``steps`` or ``point-to-point`` reference):
+          :func:`step_metrics`.
+
+    Notes
+    -----
+    Sample statistics are over the uniformly spaced output samples
+    (``simulation.output_rate``), so the sample RMS is the time RMS up to
+    the sampling error; the series statistics are one compiled pass over
+    ``result.data``. Backlash intervals and impacts come from the event
+    list, whose times are exact (~1e-13 s), not from the sampled modes.
     """
     t = result.t
     n = int(t.size)
@@ -319,3 +362,91 @@ def metrics(result, *, settle_band: float = 0.02) -> dict:
     if result.scenario.reference.kind in STEP_KINDS:
         m["steps"] = step_metrics(result, settle_band=settle_band)
     return m
+
+
+# ----------------------------------------------------------------------------
+# flat rows (comparison.csv, draws.csv, study summaries)
+# ----------------------------------------------------------------------------
+def _scalar(v):
+    """A flat-row value: bools as 0/1, ints as they are, floats finite or None; None for anything else."""
+    if isinstance(v, bool):
+        return int(v)
+    if isinstance(v, int):
+        return v
+    if isinstance(v, float):
+        return finite_or_none(v)
+    return None
+
+
+def _leaves(m: dict, prefix: str, out: dict) -> None:
+    for k, v in m.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            _leaves(v, key + ".", out)
+        elif v is None or isinstance(v, (bool, int, float)):
+            out[key] = _scalar(v)
+
+
+def _worst_step(steps: list, key: str):
+    """Largest ``key`` over the steps; an unsettled level makes the worst settling time +inf."""
+    vals = [s.get(key) for s in steps]
+    if not vals:
+        return None
+    if any(v is None for v in vals):
+        return math.inf if key == "settling_time_2pct" else None
+    return max(vals)
+
+
+def flatten_metrics(m) -> dict:
+    """One flat row of a metrics dict: scalar values under dotted names.
+
+    Parameters
+    ----------
+    m : dict
+        From :func:`metrics` (or any dict of numbers, e.g. a study's
+        ``metrics_fn``); anything else gives ``{}``.
+
+    Returns
+    -------
+    dict
+        In this order:
+
+        * every scalar leaf (number, bool or None) of ``m``, nested keys
+          joined with dots (``load_tracking.rms_after_5s``); bools as 0/1,
+          ints as ints, floats finite or None; strings and lists are left
+          out;
+        * if ``m`` has ``backlash_intervals``: ``n_backlash_intervals`` and
+          ``max_backlash_interval_after_first`` [s] (the longest interval
+          but the first, which holds the start-up closing of the gap; None
+          if there is at most one);
+        * if ``m`` has ``steps``: ``steps.max_settling_time_2pct`` [s]
+          (+inf if a level did not settle), ``steps.max_overshoot_pct`` [%],
+          ``steps.max_steady_state_error`` [rad] (None if a level lacks the
+          value), then ``steps.<i>.<field>`` for each step i and each field
+          of :data:`STEP_KEYS`.
+
+    Notes
+    -----
+    The one flattener of gearplay: the columns of ``comparison.csv``
+    (:mod:`gearplay.studies.comparison`) and of ``draws.csv`` and the
+    statistics of ``summary.json`` (:mod:`gearplay.studies.study`) are these
+    keys. The impacts list needs no summary: ``n_impacts`` and
+    ``max_impact_velocity`` are leaves already.
+    """
+    out: dict = {}
+    if not isinstance(m, dict):
+        return out
+    _leaves(m, "", out)
+    bl = m.get("backlash_intervals")
+    if isinstance(bl, list):
+        out["n_backlash_intervals"] = len(bl)
+        out["max_backlash_interval_after_first"] = _scalar(max((float(iv["duration"]) for iv in bl[1:]), default=None))
+    steps = m.get("steps")
+    if isinstance(steps, list):
+        for key in ("settling_time_2pct", "overshoot_pct", "steady_state_error"):
+            v = _worst_step(steps, key)
+            out[f"steps.max_{key}"] = v if v == math.inf else _scalar(v)
+        for i, st in enumerate(steps):
+            for key in STEP_KEYS:
+                out[f"steps.{i}.{key}"] = _scalar(st.get(key))
+    return out

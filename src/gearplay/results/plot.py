@@ -2,9 +2,10 @@
 
 All functions build a :class:`matplotlib.figure.Figure` and return it; when
 ``path`` is given the figure is saved as PNG (``dpi`` 110 by default)
-*atomically*: written to a temporary file next to ``path`` and moved into
-place with :func:`os.replace`, so a failed or interrupted save leaves
-neither a partial file nor the temporary behind.
+*atomically*: rendered into memory, written to a temporary file next to
+``path`` and moved into place with :func:`os.replace`
+(:func:`gearplay.textio.atomic_write_bytes`), so a failed or interrupted save
+leaves neither a partial file nor the temporary behind.
 
 Headless by construction: the figures are ``matplotlib.figure.Figure``
 objects rendered by the Agg canvas, created without pyplot, so no GUI
@@ -23,10 +24,11 @@ save_figure(fig, path)      the atomic PNG save used by all of them
 
 from __future__ import annotations
 
-import os
-import uuid
+import io
 
 import numpy as np
+
+from gearplay.textio import atomic_write_bytes
 
 __all__ = [
     "summary_figure",
@@ -61,23 +63,17 @@ def _figure(nrows: int, height_per_row: float = 2.0, width: float = 9.0, sharex:
 
 
 def save_figure(fig, path, dpi: int = DPI) -> None:
-    """Save ``fig`` as PNG at ``path`` atomically (tmp file + os.replace).
+    """Save ``fig`` as PNG at ``path`` atomically.
 
-    On any failure the temporary file is removed and the exception is
-    re-raised; an existing file at ``path`` is left untouched.
+    The PNG is rendered into memory first, then written with
+    :func:`gearplay.textio.atomic_write_bytes` (temporary sibling +
+    :func:`os.replace`). A failing render writes nothing; a failing write
+    removes its temporary; either way an existing file at ``path`` is left
+    untouched and the exception is re-raised.
     """
-    path = os.fspath(path)
-    tmp = os.path.join(os.path.dirname(path) or ".", f".{os.path.basename(path)}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
-    try:
-        with open(tmp, "wb") as fh:
-            fig.savefig(fh, format="png", dpi=dpi)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.remove(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    atomic_write_bytes(path, buf.getvalue())
 
 
 def _finish(fig, path, title, dpi=DPI):

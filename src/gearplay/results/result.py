@@ -1,14 +1,16 @@
-"""Simulation results: time series at the output rate plus the event list."""
+"""Simulation results: time series at the output rate plus the event list (:class:`Result`, :class:`SimulationError`)."""
 
 from __future__ import annotations
 
-import os
+import io
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from gearplay.model.config import Scenario
+from gearplay.textio import atomic_savetxt, atomic_write_bytes, atomic_write_text, csv_text
 
+#: Names of the columns of :attr:`Result.data` and of ``trajectory.csv``, in order (units in :data:`UNITS`).
 COLUMNS = (
     "t",
     "theta_m",
@@ -23,6 +25,7 @@ COLUMNS = (
     "x3d",
     "T_L",
 )
+#: Unit (or meaning, for the mode columns) of each name of :data:`COLUMNS`.
 UNITS = {
     "t": "s",
     "theta_m": "rad",
@@ -37,14 +40,42 @@ UNITS = {
     "x3d": "rad",
     "T_L": "N m",
 }
+#: Columns of ``events.csv`` (:meth:`Result.events_to_csv`), the keys of :attr:`Result.events`.
 EVENT_COLUMNS = ("time", "type", "side", "relative_velocity", "energy_lost", "bounced")
 
 
 class SimulationError(RuntimeError):
-    """A run that could not finish (event budget, non-finite state)."""
+    """A simulation that could not finish.
+
+    Raised by :func:`gearplay.simulate` (and reported per run by
+    :func:`gearplay.simulate_batch` as a ``RunError`` of kind
+    ``"SimulationError"``). The message names the time and the state at which
+    the run stopped and why: the event budget ``simulation.max_events`` was
+    exceeded (e.g. a controller chattering between the flanks), the step
+    size of the continuous engine collapsed, or the state became non-finite
+    (NaN or infinity). A scenario that is invalid before the run starts is a
+    ``ValueError`` (``ScenarioError``), not this.
+    """
 
     @classmethod
     def from_status(cls, status: int, fail, max_events: int) -> "SimulationError":
+        """The error for an engine's status code.
+
+        Parameters
+        ----------
+        status : int
+            1 event budget exceeded, 3 step budget exceeded, anything else
+            (2) non-finite state.
+        fail : sequence of 5 floats
+            (t [s], theta_m [rad], omega_m [rad/s], theta_l [rad],
+            omega_l [rad/s]) where the run stopped.
+        max_events : int
+            The event budget, named in the message.
+
+        Returns
+        -------
+        SimulationError
+        """
         t = fail[0]
         x = ", ".join(f"{v:.6g}" for v in fail[1:5])
         if status == 1:
@@ -58,12 +89,43 @@ class SimulationError(RuntimeError):
 
 @dataclass(frozen=True)
 class Result:
-    """Output of :func:`gearplay.simulate`.
+    """Output of :func:`gearplay.simulate`: the time series at the output rate and the event list.
 
-    Attributes are arrays of equal length sampled at the output rate (see
-    ``COLUMNS`` and ``UNITS``); ``events`` is a structured array with fields
-    ``time, type, side, relative_velocity, energy_lost, bounced``, one row
-    per impact or mode change (type names in :data:`gearplay.model.plant.EVENT_NAMES`).
+    Every name of :data:`COLUMNS` is an attribute: a 1-D array over the
+    output samples (``t`` uniformly spaced at ``simulation.output_rate``),
+    in the units of :data:`UNITS`::
+
+        t [s], theta_m [rad], omega_m [rad/s], theta_l [rad], omega_l [rad/s],
+        torque = T_m [N m] (applied, after saturation), plant_mode
+        (0 backlash, +1/-1 contact on the +beta/-beta flank), controller_mode
+        (0 contact-mode law, 1 backlash-mode law), sliding [rad/s] (the active
+        sliding variable), x1d [rad] (motor reference), x3d [rad] (load
+        reference), T_L [N m] (load torque).
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The scenario that was simulated.
+    data : numpy.ndarray, shape (n, 12)
+        The samples, one column per name of :data:`COLUMNS` in that order.
+    events_raw : numpy.ndarray, shape (m, 6)
+        One row per event: time [s], type code (names in
+        :data:`gearplay.model.plant.EVENT_NAMES`), side (+1/-1 flank, 0),
+        relative velocity v = omega_m - N omega_l [rad/s, motor side] just
+        before it, kinetic energy lost [J], bounced (0/1).
+    x : numpy.ndarray, shape (n, 4)
+        The states theta_m, omega_m, theta_l, omega_l.
+    gap : numpy.ndarray, shape (n,)
+        delta = theta_m - N theta_l [rad, motor side]; |delta| < beta in the
+        play, delta = +/-beta on a flank (contact: omega_l = omega_m / N,
+        paper eq. 3).
+    events : list of dict
+        ``events_raw`` with names (see :attr:`events`).
+
+    Notes
+    -----
+    Frozen: the arrays are the engine's output, not copies; do not modify
+    them in place if the result is shared.
     """
 
     scenario: Scenario
@@ -72,6 +134,7 @@ class Result:
 
     @classmethod
     def from_arrays(cls, scenario: Scenario, out: np.ndarray, ev: np.ndarray) -> "Result":
+        """A Result of an engine's output rows ``out`` (n, 12) and events ``ev`` (m, 6) (made C-contiguous)."""
         return cls(scenario, np.ascontiguousarray(out), np.ascontiguousarray(ev))
 
     def __getattr__(self, name):
@@ -81,16 +144,30 @@ class Result:
 
     @property
     def x(self) -> np.ndarray:
-        """States (n, 4): theta_m, omega_m, theta_l, omega_l."""
+        """States (n, 4): theta_m [rad], omega_m [rad/s], theta_l [rad], omega_l [rad/s]."""
         return self.data[:, 1:5]
 
     @property
     def gap(self) -> np.ndarray:
-        """delta = theta_m - N theta_l [rad]."""
+        """delta = theta_m - N theta_l [rad, motor side]; the play is |delta| < beta."""
         return self.theta_m - self.scenario.plant.gear_ratio * self.theta_l
 
     @property
     def events(self) -> list[dict]:
+        """The event list with names, in time order.
+
+        Returns
+        -------
+        list of dict
+            One dict per event with ``time`` [s] (located by the engine to
+            ~1e-13 s), ``type`` (``"impact"``, ``"contact"``, ``"separation"``,
+            ``"flank-change"``, ...: :data:`gearplay.model.plant.EVENT_NAMES`),
+            ``side`` (+1/-1 the flank, 0 none), ``relative_velocity``
+            v = omega_m - N omega_l [rad/s, motor side] just before the event,
+            ``energy_lost`` [J] (1/2 mu (1 - e^2) v^2 for an impact, mu the
+            reduced inertia, e the restitution; 0 otherwise) and ``bounced``
+            (bool: the impact left the teeth apart).
+        """
         from gearplay.model.plant import EVENT_NAMES
 
         return [
@@ -106,6 +183,7 @@ class Result:
         ]
 
     def event_times(self, kind: str) -> np.ndarray:
+        """Times [s] of the events of type ``kind`` (a name of :data:`gearplay.model.plant.EVENT_NAMES`)."""
         from gearplay.model.plant import EVENT_NAMES
 
         code = [k for k, v in EVENT_NAMES.items() if v == kind][0]
@@ -113,26 +191,59 @@ class Result:
 
     # -- export ---------------------------------------------------------------
     def to_csv(self, path) -> None:
-        _atomic_savetxt(path, self.data, ",".join(COLUMNS))
+        """Write the time series as CSV, atomically.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file; replaced as a whole (temporary sibling +
+            :func:`os.replace`), never left half-written.
+
+        Notes
+        -----
+        First line the column names (:data:`COLUMNS`), then one line per
+        output sample, ``%.10g`` per value (10 significant digits).
+        """
+        atomic_savetxt(path, self.data, ",".join(COLUMNS))
 
     def events_to_csv(self, path) -> None:
-        import csv
-        import io
-
-        buf = io.StringIO()
-        w = csv.writer(buf, lineterminator="\n")
-        w.writerow(EVENT_COLUMNS)
-        for e in self.events:
-            w.writerow([repr(e["time"]), e["type"], e["side"], repr(e["relative_velocity"]), repr(e["energy_lost"]), int(e["bounced"])])
-        _atomic_write_text(path, buf.getvalue())
+        """Write :attr:`events` as CSV (columns :data:`EVENT_COLUMNS`, floats in full precision), atomically."""
+        rows = ([e["time"], e["type"], e["side"], e["relative_velocity"], e["energy_lost"], e["bounced"]]
+                for e in self.events)
+        atomic_write_text(path, csv_text(EVENT_COLUMNS, rows))
 
     def to_npz(self, path) -> None:
-        tmp = str(path) + ".tmp.npz"
-        np.savez_compressed(tmp, data=self.data, events=self.events_raw, columns=np.array(COLUMNS))
-        os.replace(tmp, path)
+        """Write the result as a compressed numpy archive, atomically.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file (``.npz`` by convention; the name is used as given).
+
+        Notes
+        -----
+        Arrays ``data`` (n, 12), ``events`` (m, 6) and ``columns`` (the
+        names of the data columns); read back with :func:`numpy.load`. The
+        archive is built in memory and written with
+        :func:`gearplay.textio.atomic_write_bytes`.
+        """
+        buf = io.BytesIO()
+        np.savez_compressed(buf, data=self.data, events=self.events_raw, columns=np.array(COLUMNS))
+        atomic_write_bytes(path, buf.getvalue())
 
     def to_dataframe(self):
-        """A pandas DataFrame of the time series (pandas is optional)."""
+        """The time series as a pandas DataFrame (pandas is optional).
+
+        Returns
+        -------
+        pandas.DataFrame
+            One column per name of :data:`COLUMNS`, one row per output sample.
+
+        Raises
+        ------
+        ImportError
+            If pandas is not installed.
+        """
         try:
             import pandas as pd
         except ImportError as exc:  # pragma: no cover - depends on the environment
@@ -140,20 +251,21 @@ class Result:
         return pd.DataFrame(self.data, columns=list(COLUMNS))
 
     def plot(self, path=None, title: str | None = None):
-        """Summary figure (load tracking, gap, torque, modes); saved if ``path``."""
+        """The summary figure: load tracking, gap, motor torque, modes.
+
+        Parameters
+        ----------
+        path : str or os.PathLike, optional
+            Save as PNG there (atomically); nothing is written without it.
+        title : str, optional
+            Figure title; default the scenario's name.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            Rendered by the Agg canvas (no display needed); see
+            :func:`gearplay.results.plot.summary_figure`.
+        """
         from gearplay.results.plot import summary_figure
 
         return summary_figure(self, path=path, title=title)
-
-
-def _atomic_write_text(path, text: str) -> None:
-    tmp = f"{path}.tmp{os.getpid()}"
-    with open(tmp, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
-
-
-def _atomic_savetxt(path, data, header) -> None:
-    tmp = f"{path}.tmp{os.getpid()}"
-    np.savetxt(tmp, data, delimiter=",", header=header, comments="", fmt="%.10g")
-    os.replace(tmp, path)

@@ -9,10 +9,10 @@ Only ``controller.kind`` changes between the runs (the design keys of
 receives, atomically (a temporary sibling folder, then moved into place):
 
 * ``comparison.md``  the metrics table and the design numbers of each controller;
-* ``comparison.csv`` one row per controller, the metrics of
-  :func:`gearplay.results.measures.metrics` flattened (``load_tracking.rms``, ...;
-  per step ``steps.<i>.settling_time_2pct`` ...; lists summarised as counts
-  and maxima);
+* ``comparison.csv`` one row per controller: the columns :data:`CSV_COLUMNS`,
+  then per step ``steps.<i>.<field>``, values from
+  :func:`gearplay.results.measures.flatten_metrics` (the one flattener, shared
+  with ``gearplay study``);
 * ``overlay.png``    load position error, motor torque, gap with the flanks,
   impact speeds (:func:`gearplay.results.plot.overlay_figure`).
 
@@ -23,12 +23,13 @@ row saying so; an invalid scenario or kind is an error (exit status 2).
 
 from __future__ import annotations
 
-import csv
 import dataclasses
-import io
-import math
+import re
 
-__all__ = ["compare", "run_controllers", "flatten_metrics", "main", "CSV_COLUMNS"]
+from gearplay.results.measures import flatten_metrics
+from gearplay.textio import atomic_write_text, csv_text, fmt_num
+
+__all__ = ["compare", "run_controllers", "with_kind", "main", "CSV_COLUMNS"]
 
 #: Fixed leading columns of comparison.csv (per-step columns follow).
 CSV_COLUMNS = (
@@ -52,7 +53,6 @@ CSV_COLUMNS = (
     "steps.max_overshoot_pct",
     "steps.max_steady_state_error",
 )
-STEP_KEYS = ("time", "target", "settling_time_2pct", "overshoot_pct", "steady_state_error")
 
 
 def _kinds(kinds) -> list[str]:
@@ -116,57 +116,9 @@ def compare(scenario, kinds) -> dict:
 
 
 # ----------------------------------------------------------------------------
-# flattening
+# table
 # ----------------------------------------------------------------------------
-def _f(x):
-    if x is None:
-        return None
-    if isinstance(x, bool):
-        return int(x)
-    if isinstance(x, (int, float)):
-        return x if math.isfinite(x) else None
-    return x
-
-
-def flatten_metrics(m: dict) -> dict:
-    """One flat row of a :func:`gearplay.results.measures.metrics` dict (see CSV_COLUMNS)."""
-    lt = m.get("load_tracking") or {}
-    mt = m.get("motor_torque") or {}
-    bl = m.get("backlash_intervals") or []
-    row = {
-        "load_tracking.rms": lt.get("rms"),
-        "load_tracking.max_abs": lt.get("max_abs"),
-        "load_tracking.rms_after_5s": lt.get("rms_after_5s"),
-        "load_tracking.max_abs_after_5s": lt.get("max_abs_after_5s"),
-        "motor_torque.peak_abs": mt.get("peak_abs"),
-        "motor_torque.rms": mt.get("rms"),
-        "motor_torque.total_variation": mt.get("total_variation"),
-        "n_impacts": m.get("n_impacts"),
-        "max_impact_velocity": m.get("max_impact_velocity"),
-        "impact_energy_lost": m.get("impact_energy_lost"),
-        "n_backlash_intervals": len(bl),
-        "max_backlash_interval_after_first": max((iv["duration"] for iv in bl[1:]), default=None),
-        "time_in_backlash": m.get("time_in_backlash"),
-        "controller_mode_switches": m.get("controller_mode_switches"),
-    }
-    steps = m.get("steps")
-    if steps is not None:
-
-        def worst(key):
-            vals = [s.get(key) for s in steps]
-            if not vals:
-                return None
-            if any(v is None for v in vals):
-                return None if key != "settling_time_2pct" else math.inf
-            return max(vals)
-
-        row["steps.max_settling_time_2pct"] = worst("settling_time_2pct")
-        row["steps.max_overshoot_pct"] = worst("overshoot_pct")
-        row["steps.max_steady_state_error"] = worst("steady_state_error")
-        for i, s in enumerate(steps):
-            for key in STEP_KEYS:
-                row[f"steps.{i}.{key}"] = s.get(key)
-    return {k: _f(v) for k, v in row.items()}
+_PER_STEP = re.compile(r"steps\.\d+\.")
 
 
 def _rows(results: dict, metrics_of: dict) -> tuple[list[str], list[dict]]:
@@ -179,38 +131,19 @@ def _rows(results: dict, metrics_of: dict) -> tuple[list[str], list[dict]]:
         row = {"controller": k, "status": "ok"}
         row.update(flatten_metrics(metrics_of[k]))
         for key in row:
-            if key not in CSV_COLUMNS and key not in extra:
+            if _PER_STEP.match(key) and key not in extra:
                 extra.append(key)
         rows.append(row)
     return list(CSV_COLUMNS) + extra, rows
 
 
 def _csv_text(columns, rows) -> str:
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(columns)
-    for row in rows:
-        out = []
-        for c in columns:
-            v = row.get(c)
-            if v is None:
-                out.append("")
-            elif isinstance(v, float):
-                out.append("inf" if math.isinf(v) else repr(v))
-            else:
-                out.append(str(v))
-        w.writerow(out)
-    return buf.getvalue()
+    return csv_text(columns, ([row.get(c) for c in columns] for row in rows))
 
 
-def _g(v, digits=4) -> str:
-    if v is None:
-        return "n/a"
-    if isinstance(v, float):
-        if math.isinf(v):
-            return "not settled"
-        return f"{v:.{digits}g}"
-    return str(v)
+def _g(v) -> str:
+    """A table cell: 4 significant digits, ``n/a`` for None, ``not settled`` for an infinite settling time."""
+    return fmt_num(v, 4, inf="not settled")
 
 
 def _design_lines(scenario, kind) -> list[str]:
@@ -313,11 +246,11 @@ def main(args) -> int:
     ok = {k: r for k, r in results.items() if not isinstance(r, Exception)}
     files = ["comparison.md", "comparison.csv"] + (["overlay.png"] if ok else [])
     md = _markdown(sc, results, metrics_of, columns, rows, files)
-    csv_text = _csv_text(columns, rows)
+    table = _csv_text(columns, rows)
 
     def writer(tmp):
-        (tmp / "comparison.csv").write_text(csv_text)
-        (tmp / "comparison.md").write_text(md)
+        atomic_write_text(tmp / "comparison.csv", table)
+        atomic_write_text(tmp / "comparison.md", md)
         if ok:
             from gearplay.results.plot import overlay_figure, use_agg
 

@@ -33,10 +33,7 @@ Summary (``StudyResult.summary``)
 
 from __future__ import annotations
 
-import csv
-import io
 import itertools
-import json
 import math
 import os
 from dataclasses import dataclass, field, replace
@@ -44,7 +41,9 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from gearplay.results.measures import flatten_metrics
 from gearplay.studies.batch import RunError, simulate_batch
+from gearplay.textio import atomic_write_text, csv_text, json_dumps
 
 __all__ = ["StudyResult", "monte_carlo", "corners", "sweep", "draw_scenarios", "corner_scenarios", "main", "WORST_KEY"]
 
@@ -92,7 +91,7 @@ class StudyResult:
     def rows(self) -> tuple[list, list]:
         """(header, rows) of the per-run table written to ``draws.csv``."""
         pkeys = list(self.params[0]) if self.params else []
-        flat = [flatten(o) if not isinstance(o, RunError) else {} for o in self.outcomes]
+        flat = [flatten_metrics(o) if not isinstance(o, RunError) else {} for o in self.outcomes]
         mkeys: list = []
         for f in flat:
             for k in f:
@@ -107,17 +106,15 @@ class StudyResult:
         return header, rows
 
     def write(self, out_dir) -> None:
-        """Write ``summary.json`` and ``draws.csv`` into ``out_dir`` (created; each file atomically)."""
+        """Write ``summary.json`` (:attr:`summary`) and ``draws.csv`` (:meth:`rows`) into ``out_dir``.
+
+        ``out_dir`` is created if needed; each file is written atomically
+        (:mod:`gearplay.textio`), NaN and infinity as JSON ``null``.
+        """
         os.makedirs(out_dir, exist_ok=True)
-        text = json.dumps(_jsonable(self.summary), indent=2, allow_nan=False) + "\n"
-        _atomic_write(os.path.join(out_dir, "summary.json"), text)
+        atomic_write_text(os.path.join(out_dir, "summary.json"), json_dumps(self.summary))
         header, rows = self.rows()
-        buf = io.StringIO()
-        w = csv.writer(buf, lineterminator="\n")
-        w.writerow(header)
-        for r in rows:
-            w.writerow(["" if v is None else (repr(v) if isinstance(v, float) else v) for v in r])
-        _atomic_write(os.path.join(out_dir, "draws.csv"), buf.getvalue())
+        atomic_write_text(os.path.join(out_dir, "draws.csv"), csv_text(header, rows))
 
 
 # ----------------------------------------------------------------------------
@@ -223,18 +220,47 @@ def _run(scs: list, workers, metrics_fn=None) -> list:
 # ----------------------------------------------------------------------------
 def monte_carlo(scenario, draws: Optional[int] = None, seed: Optional[int] = None, workers: Optional[int] = None,
                 *, metrics_fn=None) -> StudyResult:
-    """Monte Carlo over the true plant (module docstring).
+    """Monte Carlo over the true plant, the controller's model held at the nominal plant.
 
     Parameters
     ----------
     scenario : Scenario
-        Its ``uncertainty.rel`` lists (plant field, relative half-width).
+        The base scenario; its ``uncertainty.rel`` lists (plant field,
+        relative half-width rel in [0, 1)).
     draws : int, optional
-        Default ``scenario.uncertainty.draws``.
+        Number of draws; default ``scenario.uncertainty.draws``.
     seed : int, optional
-        Default ``scenario.simulation.seed``.
+        Non-negative seed; default ``scenario.simulation.seed``.
     workers : int, optional
-        Passed to :func:`gearplay.studies.batch.simulate_batch`.
+        Passed to :func:`gearplay.studies.batch.simulate_batch` (default:
+        the usable cores). The result does not depend on it.
+    metrics_fn : callable, optional
+        ``metrics_fn(result)`` per run, default :func:`gearplay.metrics`.
+
+    Returns
+    -------
+    StudyResult
+        ``kind = "monte-carlo"``; ``params[i]`` the drawn plant fields of
+        draw i, ``outcomes[i]`` its metrics or a RunError, ``nominal`` the
+        metrics of the un-perturbed scenario, ``settings`` the seed, draws,
+        box and sampling rule.
+
+    Raises
+    ------
+    ValueError
+        The scenario lists no uncertain field, a field or rel is invalid,
+        ``draws`` is not a positive integer or ``seed`` not a non-negative
+        one. A perturbed plant the engine refuses is a ``refused`` run, and
+        a run that stops a ``diverged`` one, not an exception.
+
+    Notes
+    -----
+    For each field p with half-width r, draw i takes
+    p_i = p (1 + r u), u ~ U(-1, 1) from ``numpy.random.default_rng([seed, i])``
+    (fields in name order), so a draw does not depend on the number of
+    draws, the workers or the order of execution. ``controller.nominal`` is
+    pinned to the scenario's nominal model, so the gains and model-based
+    terms are not retuned to the perturbed plant.
     """
     if not scenario.uncertainty.rel:
         raise ValueError("uncertainty.rel: the scenario lists no uncertain plant field")
@@ -251,10 +277,32 @@ def monte_carlo(scenario, draws: Optional[int] = None, seed: Optional[int] = Non
 
 
 def corners(scenario, fields=None, workers: Optional[int] = None, *, metrics_fn=None) -> StudyResult:
-    """Run the 2^k corners of the uncertainty box.
+    """Run the 2^k corners of the uncertainty box, the controller's model held at the nominal plant.
 
-    ``fields``: names from ``scenario.uncertainty.rel`` (default: all of
-    them), or explicit ``(field, rel)`` pairs.
+    Parameters
+    ----------
+    scenario : Scenario
+        The base scenario.
+    fields : sequence, optional
+        Names from ``scenario.uncertainty.rel`` (default: all of them), or
+        explicit ``(field, rel)`` pairs.
+    workers : int, optional
+        Passed to :func:`gearplay.studies.batch.simulate_batch`.
+    metrics_fn : callable, optional
+        ``metrics_fn(result)`` per run, default :func:`gearplay.metrics`.
+
+    Returns
+    -------
+    StudyResult
+        ``kind = "corners"``; run j is the corner p (1 + s_p r_p) with the
+        signs s in ``itertools.product((-1, 1), repeat=k)`` order (fields in
+        the order given); ``nominal`` the un-perturbed run.
+
+    Raises
+    ------
+    ValueError
+        No field given, a name not in the box or not a numeric plant field,
+        or rel outside [0, 1).
     """
     pairs = _box(scenario, fields)
     if not pairs:
@@ -268,11 +316,36 @@ def corners(scenario, fields=None, workers: Optional[int] = None, *, metrics_fn=
 def sweep(scenario, key: str, values: Sequence, workers: Optional[int] = None, *, metrics_fn=None) -> StudyResult:
     """Run ``scenario`` with the dotted ``key`` set to each of ``values``.
 
-    The value is applied like ``gearplay run --set key=value``: to the
-    scenario's resolved data, then validated (an invalid value is a
-    ``refused`` run, not an exception). The controller's model follows the
-    scenario's rules (a plant override also changes a model that is not
-    given separately); pin it with ``controller.nominal`` if needed.
+    Parameters
+    ----------
+    scenario : Scenario
+        The base scenario.
+    key : str
+        A dotted scenario key, e.g. ``"plant.backlash"`` or ``"controller.gamma"``.
+    values : sequence
+        The values, applied like ``gearplay run --set key=value``: to the
+        scenario's resolved data, then validated.
+    workers : int, optional
+        Passed to :func:`gearplay.studies.batch.simulate_batch`.
+    metrics_fn : callable, optional
+        ``metrics_fn(result)`` per run, default :func:`gearplay.metrics`.
+
+    Returns
+    -------
+    StudyResult
+        ``kind = "sweep"``, ``params[i] = {key: values[i]}``, no nominal run.
+
+    Raises
+    ------
+    ValueError
+        ``values`` is empty. An invalid value is a ``refused`` run, not an
+        exception.
+
+    Notes
+    -----
+    The controller's model follows the scenario's rules (a plant override
+    also changes a model that is not given separately); pin it with
+    ``controller.nominal`` if needed.
     """
     from gearplay.scenario.load import scenario_from_dict, scenario_to_dict
 
@@ -288,26 +361,38 @@ def sweep(scenario, key: str, values: Sequence, workers: Optional[int] = None, *
 # ----------------------------------------------------------------------------
 # summary
 # ----------------------------------------------------------------------------
-def flatten(m, prefix: str = "") -> dict:
-    """Scalar numeric leaves of a metrics dict, nested keys joined with dots (lists skipped)."""
-    out = {}
-    if not isinstance(m, dict):
-        return out
-    for k, v in m.items():
-        key = f"{prefix}{k}"
-        if isinstance(v, dict):
-            out.update(flatten(v, key + "."))
-        elif isinstance(v, bool):
-            out[key] = int(v)
-        elif isinstance(v, (int, float)) and not isinstance(v, bool):
-            out[key] = v
-        elif v is None:
-            out[key] = None
-    return out
-
-
 def summarize(study: StudyResult) -> dict:
-    ok = [(i, flatten(o)) for i, o in enumerate(study.outcomes) if not isinstance(o, RunError)]
+    """The summary of a study (``StudyResult.summary``, ``summary.json``).
+
+    Parameters
+    ----------
+    study : StudyResult
+
+    Returns
+    -------
+    dict
+        ``kind``, ``scenario`` (name), ``settings``; ``runs``, ``ok``,
+        ``failed`` = ``diverged`` (the simulation stopped) + ``refused``
+        (invalid perturbed scenario) and ``failures`` (their RunError
+        dicts); ``metrics``: for every key of
+        :func:`gearplay.results.measures.flatten_metrics` over the ok runs,
+        ``count`` of finite values, ``min``, ``mean``, ``max``, ``p5``,
+        ``p50``, ``p95`` and ``argmin`` / ``argmax`` (the run index), or
+        only ``count: 0``; ``worst_key`` and ``worst`` (the run with the
+        largest ``worst_key``: index, params, value, its flat metrics);
+        ``nominal`` (flat metrics of the un-perturbed run, its RunError
+        dict, or None).
+
+    Notes
+    -----
+    ``worst_key`` is :data:`WORST_KEY` (``load_tracking.rms_after_5s``), or
+    ``load_tracking.rms`` if no run has a value for it (runs shorter than
+    5 s); None if neither has one. Percentiles are numpy's linear
+    interpolation between order statistics. Non-finite values (a worst
+    settling time of +inf: a level that did not settle) are left out of the
+    statistics; their runs are counted in ``runs`` but not in ``count``.
+    """
+    ok = [(i, flatten_metrics(o)) for i, o in enumerate(study.outcomes) if not isinstance(o, RunError)]
     keys: list = []
     for _, f in ok:
         for k in f:
@@ -337,7 +422,7 @@ def summarize(study: StudyResult) -> dict:
     worst_key = next((k for k in WORST_KEYS if stats.get(k, {}).get("count", 0)), None)
     if worst_key is not None:
         w = stats[worst_key]["argmax"]
-        worst = {"run": w, "params": study.params[w], worst_key: stats[worst_key]["max"], "metrics": flatten(study.outcomes[w])}
+        worst = {"run": w, "params": study.params[w], worst_key: stats[worst_key]["max"], "metrics": flatten_metrics(study.outcomes[w])}
     nominal = study.nominal
     return {
         "kind": study.kind,
@@ -351,28 +436,9 @@ def summarize(study: StudyResult) -> dict:
         "failures": [f.to_dict() for f in fails],
         "worst_key": worst_key,
         "worst": worst,
-        "nominal": (nominal.to_dict() if isinstance(nominal, RunError) else flatten(nominal)) if nominal is not None else None,
+        "nominal": (nominal.to_dict() if isinstance(nominal, RunError) else flatten_metrics(nominal)) if nominal is not None else None,
         "metrics": stats,
     }
-
-
-def _jsonable(x):
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, (np.floating, np.integer)):
-        x = x.item()
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
-
-
-def _atomic_write(path: str, text: str) -> None:
-    tmp = f"{path}.tmp{os.getpid()}"
-    with open(tmp, "w", encoding="utf-8") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
 
 
 # ----------------------------------------------------------------------------
