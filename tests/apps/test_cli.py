@@ -398,3 +398,71 @@ def test_compile_warms_the_cache_and_skips_impossible_pairs(capsys):
     from gearplay.apps.precompile import plan  # "all" expands in the documented order
 
     assert plan("all", "none") == [("sampled", "none"), ("continuous", "none")]
+
+
+# ----------------------------------------------------------------------------
+# Ctrl-C: one line, exit status 130, --out untouched
+# ----------------------------------------------------------------------------
+# the CLI as the console script runs it, with a line on stdout when the first simulation starts
+_MARKED_CLI = (
+    "import sys\n"
+    "import gearplay.sim.run as run\n"
+    "real = run.simulate\n"
+    "def simulate(*a, **k):\n"
+    "    print('computing', flush=True)\n"
+    "    return real(*a, **k)\n"
+    "run.simulate = simulate\n"
+    "from gearplay.apps.cli import main\n"
+    "sys.exit(main(sys.argv[1:]))\n"
+)
+LONG = ["--set", "simulation.duration=1000", "--set", "simulation.output_rate=10"]  # seconds of compiled loop
+
+
+def _interrupt(argv, delay=0.5):
+    """Start the CLI, send SIGINT ``delay`` s after its first simulation started; (status, stderr, s to exit)."""
+    import signal
+
+    p = subprocess.Popen([sys.executable, "-c", _MARKED_CLI, *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True)
+    try:
+        assert p.stdout.readline() == "computing\n", p.stderr.read()
+        time.sleep(delay)
+        assert p.poll() is None, "finished before the interrupt: make the run longer"
+        p.send_signal(signal.SIGINT)
+        t0 = time.perf_counter()
+        _, err = p.communicate(timeout=120)
+        return p.returncode, err, time.perf_counter() - t0
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.communicate()
+
+
+@pytest.mark.parametrize("command", [
+    ["run", "physical-test1", *LONG],
+    ["compare", "physical-test1", "--controllers", "hybrid-smc,paper-smc", *LONG],
+])
+def test_ctrl_c_is_one_line_and_status_130(tmp_path, command):
+    out = tmp_path / "new" / "dir"
+    rc, err, _ = _interrupt([*command, "--out", str(out)])
+    assert rc == cli.EXIT_INTERRUPTED == 130
+    assert err == "gearplay: interrupted\n"
+    assert not (tmp_path / "new").exists()  # nothing created, not even the parent or a temporary
+
+
+def test_ctrl_c_leaves_an_existing_out_unchanged(existing_out):
+    before = _snapshot(existing_out)
+    rc, err, _ = _interrupt(["run", "physical-test1", *LONG, "--out", str(existing_out)])
+    assert (rc, err) == (130, "gearplay: interrupted\n")
+    assert _snapshot(existing_out) == before
+
+
+def test_ctrl_c_stops_a_study_after_the_runs_in_progress(tmp_path):
+    # 200 draws of 300 s at 10 kHz: over a minute of work for 2 workers; each worker ends its current run and stops
+    out = tmp_path / "mc"
+    rc, err, wall = _interrupt(["study", "physical-test1", "--draws", "200", "--workers", "2", "--set",
+                                "simulation.duration=300", "--set", "simulation.output_rate=10", "--out", str(out)],
+                               delay=1.0)
+    assert (rc, err) == (130, "gearplay: interrupted\n")
+    assert not out.exists()
+    assert wall < 30.0

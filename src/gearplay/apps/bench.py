@@ -269,9 +269,64 @@ def machine() -> dict:
 # ----------------------------------------------------------------------------
 # the benchmark
 # ----------------------------------------------------------------------------
+def _bench_batches(rep: dict, quick: bool, n_batch: int, log) -> None:
+    """The batch rows: ``n_batch`` runs of Test 1 (J_m spread over +/-10 %) per mode and backend."""
+    from gearplay.studies.batch import default_workers, failures, simulate_batch
+
+    workers = default_workers()
+    bdur = 5.0 if quick else 100.0
+    for rate, orate in ((10000.0, 1000.0), (0.0, 1000.0), (0.0, 100.0)):
+        base = test1(bdur, rate)
+        base = replace(base, simulation=replace(base.simulation, output_rate=orate))
+        scs = [replace(base, plant=replace(base.plant, motor_inertia=base.plant.motor_inertia * (0.9 + 0.2 * i / max(1, n_batch - 1))))
+               for i in range(n_batch)]
+        backends = ("thread",) if quick or rate == 0.0 else ("thread", "process")
+        mode = "sampled 10 kHz" if rate else "continuous"
+        for backend in backends:
+            log(f"[bench] batch of {n_batch} x {bdur:g} s ({mode}, output {orate:g} Hz, {backend}) ...")
+            entry = {"mode": mode, "runs": n_batch, "duration": bdur, "output_rate": orate, "workers": workers,
+                     "backend": backend}
+            try:
+                t0 = time.perf_counter()
+                out = simulate_batch(scs, workers=workers, backend=backend)
+                entry.update(wall=time.perf_counter() - t0, failed=len(failures(out)))
+            except Exception as exc:
+                entry.update(wall=None, error=f"{type(exc).__name__}: {' '.join(str(exc).split())[:160]}")
+            rep["batch"].append(entry)
+
+
+def _bench_startup(rep: dict, quick: bool, dur: float, log) -> None:
+    """Start-up (cold / warm first call, ``gearplay --help``) and memory, each in a fresh subprocess."""
+    st = rep["startup"]
+    log("[bench] start-up (subprocesses) ...")
+    for rate, label in ((10000.0, "sampled"), (0.0, "continuous")):
+        try:
+            if not quick:
+                with tempfile.TemporaryDirectory(prefix="gearplay-numba-") as d:
+                    st[f"cold_{label}"] = _subprocess_json(_FIRST_CALL.format(rate=rate), {"NUMBA_CACHE_DIR": d})
+                    st[f"warm_{label}"] = _subprocess_json(_FIRST_CALL.format(rate=rate), {"NUMBA_CACHE_DIR": d})
+            else:
+                st[f"warm_{label}"] = _subprocess_json(_FIRST_CALL.format(rate=rate))
+        except Exception as exc:
+            st[f"error_{label}"] = f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
+    try:
+        best = math.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            p = subprocess.run([sys.executable, "-c", _HELP], capture_output=True, text=True, timeout=60)
+            best = min(best, time.perf_counter() - t0)
+        st["help"] = best if p.returncode == 0 else None
+    except Exception as exc:  # pragma: no cover
+        st["help_error"] = str(exc)
+    try:
+        st["memory"] = _subprocess_json(_MEMORY.format(duration=dur))
+        st["memory"]["duration"] = dur
+    except Exception as exc:
+        st["memory_error"] = f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
+
+
 def run_bench(quick: bool = False, log=print) -> dict:
     """Run every measurement; returns a dict for :func:`to_markdown`."""
-    from gearplay.studies.batch import default_workers, failures, simulate_batch
     from gearplay.sim.run import simulate
 
     dur = 5.0 if quick else 100.0
@@ -333,27 +388,7 @@ def run_bench(quick: bool = False, log=print) -> dict:
 
     rows.append(_try_row("gearplay continuous (DOPRI5), output at 10 Hz", "continuous", ours_cont_sparse))
 
-    # -- batch ----------------------------------------------------------------------------------------
-    workers = default_workers()
-    bdur = 5.0 if quick else 100.0
-    for rate, orate in ((10000.0, 1000.0), (0.0, 1000.0), (0.0, 100.0)):
-        base = test1(bdur, rate)
-        base = replace(base, simulation=replace(base.simulation, output_rate=orate))
-        scs = [replace(base, plant=replace(base.plant, motor_inertia=base.plant.motor_inertia * (0.9 + 0.2 * i / max(1, n_batch - 1))))
-               for i in range(n_batch)]
-        backends = ("thread",) if quick or rate == 0.0 else ("thread", "process")
-        mode = "sampled 10 kHz" if rate else "continuous"
-        for backend in backends:
-            log(f"[bench] batch of {n_batch} x {bdur:g} s ({mode}, output {orate:g} Hz, {backend}) ...")
-            entry = {"mode": mode, "runs": n_batch, "duration": bdur, "output_rate": orate, "workers": workers,
-                     "backend": backend}
-            try:
-                t0 = time.perf_counter()
-                out = simulate_batch(scs, workers=workers, backend=backend)
-                entry.update(wall=time.perf_counter() - t0, failed=len(failures(out)))
-            except Exception as exc:
-                entry.update(wall=None, error=f"{type(exc).__name__}: {' '.join(str(exc).split())[:160]}")
-            rep["batch"].append(entry)
+    _bench_batches(rep, quick, n_batch, log)
 
     # the slow references after all of our timings (their minutes of Python leave the process slower)
     log("[bench] sampled reference (scipy DOP853, one solve_ivp per sample) ...")
@@ -406,33 +441,7 @@ def run_bench(quick: bool = False, log=print) -> dict:
     rows.append(_try_row("python-control input_output_response", "continuous", pc_row,
                          scenario=f"Test 1, rigid contact, {pc_dur:g} s"))
 
-    # -- start-up and memory -----------------------------------------------------------------------
-    st = rep["startup"]
-    log("[bench] start-up (subprocesses) ...")
-    for rate, label in ((10000.0, "sampled"), (0.0, "continuous")):
-        try:
-            if not quick:
-                with tempfile.TemporaryDirectory(prefix="gearplay-numba-") as d:
-                    st[f"cold_{label}"] = _subprocess_json(_FIRST_CALL.format(rate=rate), {"NUMBA_CACHE_DIR": d})
-                    st[f"warm_{label}"] = _subprocess_json(_FIRST_CALL.format(rate=rate), {"NUMBA_CACHE_DIR": d})
-            else:
-                st[f"warm_{label}"] = _subprocess_json(_FIRST_CALL.format(rate=rate))
-        except Exception as exc:
-            st[f"error_{label}"] = f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
-    try:
-        best = math.inf
-        for _ in range(3):
-            t0 = time.perf_counter()
-            p = subprocess.run([sys.executable, "-c", _HELP], capture_output=True, text=True, timeout=60)
-            best = min(best, time.perf_counter() - t0)
-        st["help"] = best if p.returncode == 0 else None
-    except Exception as exc:  # pragma: no cover
-        st["help_error"] = str(exc)
-    try:
-        st["memory"] = _subprocess_json(_MEMORY.format(duration=dur))
-        st["memory"]["duration"] = dur
-    except Exception as exc:
-        st["memory_error"] = f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
+    _bench_startup(rep, quick, dur, log)
     rows.sort(key=lambda r: r["mode"] != "sampled 10 kHz")  # stable: sampled rows first
     rep["elapsed"] = time.perf_counter() - t_start
     return rep

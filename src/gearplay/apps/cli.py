@@ -13,7 +13,8 @@ Subcommands::
 
 Bad input (an invalid scenario or ``--set``, a failed simulation, an unusable
 ``--out``) is reported as one line ``gearplay: <message>`` on stderr with exit
-status 2. Heavy modules (numpy, numba, matplotlib, the engine) are imported
+status 2; Ctrl-C as the one line ``gearplay: interrupted`` with exit status 130,
+``--out`` left as it was. Heavy modules (numpy, numba, matplotlib, the engine) are imported
 inside the command functions only, so ``gearplay --help`` stays fast.
 """
 
@@ -100,6 +101,8 @@ def write_outputs(out, writer) -> list[str]:
         os.umask(umask)
         os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it 0700; it may become DIR
         writer(tmp)
+        if _interrupt.hit:  # Ctrl-C that did not surface as KeyboardInterrupt: move nothing into place
+            raise KeyboardInterrupt
         names = sorted(os.listdir(tmp))
         if not out.exists():
             os.rename(tmp, out)
@@ -339,21 +342,115 @@ def _user_error(exc: BaseException) -> str | None:
     return " ".join(msg.split()) or type(exc).__name__
 
 
+#: Exit status after Ctrl-C (SIGINT): 128 + 2, as a shell reports a process ended by SIGINT.
+EXIT_INTERRUPTED = 130
+
+
+class _Interrupt:
+    """Ctrl-C during :func:`main`, remembered.
+
+    Python raises KeyboardInterrupt wherever the main thread is when SIGINT
+    arrives. Inside numba's compiler that can come out as something else (a
+    ``RuntimeError: no compiled object yet``, or an "Exception ignored"
+    report of a finaliser, the interrupt lost). While :func:`main` runs, the
+    SIGINT handler also sets :attr:`hit`, so any of these still ends as the
+    one line and status 130, and :func:`write_outputs` moves nothing into
+    place after an interrupt. A SIGINT that is ignored (a background job)
+    stays ignored; the handler is only installed from the main thread.
+    """
+
+    def __init__(self):
+        self.hit = False
+        self._signal = None
+        self._hook = None
+
+    def _handler(self, signum, frame):
+        self.hit = True
+        raise KeyboardInterrupt
+
+    def _unraisable(self, unraisable):
+        if not self.hit:  # after an interrupt: a consequence of it, not news
+            self._hook(unraisable)
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        self.hit = False
+        if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            self._signal = signal.signal(signal.SIGINT, self._handler)
+        self._hook, sys.unraisablehook = sys.unraisablehook, self._unraisable
+        return self
+
+    def __exit__(self, *exc):
+        import signal
+
+        if self._signal is not None:
+            signal.signal(signal.SIGINT, self._signal)
+            self._signal = None
+        if not self.hit:  # after an interrupt the process ends: half-built compiled code may complain at exit
+            sys.unraisablehook = self._hook
+        return False
+
+
+_interrupt = _Interrupt()
+
+
 def main(argv=None) -> int:
-    """Entry point of the ``gearplay`` console script; returns the exit status."""
-    parser = build_parser()
-    try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:  # --help, --version, usage errors
-        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
-    try:
-        return int(args.func(args) or 0)
-    except Exception as exc:
-        msg = _user_error(exc)
-        if msg is None:
-            raise
-        print(f"gearplay: {msg}", file=sys.stderr)
-        return 2
+    """Entry point of the ``gearplay`` console script.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after the program name; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit status: 0 success; 2 a user error (bad scenario, ``--set``
+        or ``--out``, a failed simulation, a usage error), reported as one
+        line ``gearplay: <message>`` on stderr; :data:`EXIT_INTERRUPTED`
+        (130) after Ctrl-C, reported as the one line ``gearplay:
+        interrupted``; a subcommand's own status otherwise (``compile``: 1
+        if a compile failed).
+
+    Raises
+    ------
+    Exception
+        Only a programming error (anything that is not a user error) keeps
+        its traceback.
+
+    Notes
+    -----
+    Ctrl-C: the compiled loops do not look at signals, so a run in progress
+    stops when its loop returns (a batch: each worker after its current
+    run). Output folders are written all at once at the end
+    (:func:`write_outputs`), so an interrupted command leaves ``--out`` as
+    it was.
+    """
+    with _interrupt:
+        try:
+            parser = build_parser()
+            try:
+                args = parser.parse_args(argv)
+            except SystemExit as exc:  # --help, --version, usage errors
+                return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+            try:
+                rc = int(args.func(args) or 0)
+            except Exception as exc:
+                if _interrupt.hit:
+                    raise KeyboardInterrupt from exc
+                msg = _user_error(exc)
+                if msg is None:
+                    raise
+                print(f"gearplay: {msg}", file=sys.stderr)
+                return 2
+            if _interrupt.hit:  # the interrupt was swallowed on the way (see _Interrupt)
+                raise KeyboardInterrupt
+            return rc
+        except KeyboardInterrupt:
+            print("gearplay: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":  # pragma: no cover

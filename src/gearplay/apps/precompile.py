@@ -1,7 +1,7 @@
 """``gearplay compile``: fill numba's cache for the loops a session will use, in parallel.
 
 A loop is compiled on its first call, per engine (sampled, continuous) and
-controller kind (docs/performance.md: 16-18 s each on a 2-core VM), and
+controller kind (tens of seconds each; docs/performance.md), and
 cached on disk (numba's ``__pycache__`` next to the sources, or
 ``NUMBA_CACHE_DIR``). On a fresh machine, a container image or a cluster
 node, this command does those first calls ahead of time: one subprocess per
@@ -76,6 +76,7 @@ def plan(engines_text: str, kinds_text: str) -> list[tuple[str, str]]:
 
 
 def main(args) -> int:
+    """``gearplay compile``: warm the numba cache for the ``--engines`` x ``--controllers`` pairs; 1 if one failed."""
     jobs = plan(args.engines, args.controllers)
     workers = args.workers
     if workers is None:
@@ -89,6 +90,19 @@ def main(args) -> int:
     t0 = time.perf_counter()
     pending = list(jobs)
     running: list = []
+    try:
+        failed = _drain(pending, running, workers)
+    except BaseException:  # Ctrl-C: end the compiles still running (their cache entries are written atomically)
+        for _, _, p in running:
+            p.kill()
+            p.wait()
+        raise
+    print(f"done in {time.perf_counter() - t0:.1f} s")
+    return 1 if failed else 0
+
+
+def _drain(pending: list, running: list, workers: int) -> int:
+    """Run the (engine, kind) jobs of ``pending``, ``workers`` subprocesses at a time; the number that failed."""
     failed = 0
     while pending or running:
         while pending and len(running) < workers:
@@ -96,8 +110,9 @@ def main(args) -> int:
             p = subprocess.Popen([sys.executable, "-c", _CHILD, e, k], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                  text=True)
             running.append((e, k, p))
-        e, k, p = running.pop(0)
+        e, k, p = running[0]
         out, err = p.communicate()
+        running.pop(0)
         if p.returncode == 0:
             rep = json.loads(out.strip().splitlines()[-1])
             if rep["skip"]:
@@ -108,5 +123,4 @@ def main(args) -> int:
             failed += 1
             last = (err.strip().splitlines() or ["no output"])[-1]
             print(f"  {e:<10} {k:<11} FAILED: {last}", file=sys.stderr)
-    print(f"done in {time.perf_counter() - t0:.1f} s")
-    return 1 if failed else 0
+    return failed

@@ -11,13 +11,13 @@ Backends (docs/performance.md explains the choice):
     A thread pool in this process. The compiled engines release the GIL
     (``nogil``), so the runs proceed in parallel; only the Python around them
     (packing, :class:`~gearplay.results.result.Result`, the metrics) takes turns on
-    the GIL, ~10 % of a sampled 100 s run. No start-up cost, no pickling,
-    any ``metrics_fn`` (lambdas, closures) works.
+    the GIL, a small part of a run. No start-up cost, no pickling, any
+    ``metrics_fn`` (lambdas, closures) works.
 ``process``
     A :class:`concurrent.futures.ProcessPoolExecutor` ("spawn" start method,
     contiguous chunks of ``ceil(n / (4 workers))`` runs). For runs that hold
     the GIL: ``simulation.engine = "reference"`` (scipy), or an expensive
-    pure-Python ``metrics_fn``. Costs ~1-2 s of start-up per worker (import,
+    pure-Python ``metrics_fn``. Costs a start-up per worker (import,
     loading the compiled engine from numba's cache); ``metrics_fn`` must be
     picklable (a module-level function), and a script calling it needs the
     usual ``if __name__ == "__main__":`` guard.
@@ -90,8 +90,21 @@ def _run_one(index: int, scenario, keep_trajectories: bool, metrics_fn):
     return (metrics_fn or _default_metrics)(res)
 
 
-def _run_chunk(start: int, scenarios: list, keep_trajectories: bool, metrics_fn) -> list:
-    return [_run_one(start + i, sc, keep_trajectories, metrics_fn) for i, sc in enumerate(scenarios)]
+def _run_chunk(start: int, scenarios: list, keep_trajectories: bool, metrics_fn, stop=None) -> list:
+    """The runs of one chunk in order; stops before the next run once ``stop`` (a threading.Event) is set."""
+    out = []
+    for i, sc in enumerate(scenarios):
+        if stop is not None and stop.is_set():
+            break
+        out.append(_run_one(start + i, sc, keep_trajectories, metrics_fn))
+    return out
+
+
+def _ignore_sigint() -> None:
+    """Worker-process initializer: Ctrl-C is the parent's to handle (it ends the workers)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _chunks(n: int, workers: int) -> list[tuple[int, int]]:
@@ -129,8 +142,26 @@ def simulate_batch(
     Returns
     -------
     list
-        Per scenario: the metrics (or the Result), or a :class:`RunError` if
-        that run failed (a failed run never aborts the batch).
+        Per scenario, in input order: the metrics (or the Result), or a
+        :class:`RunError` if that run failed (a failed run never aborts the
+        batch).
+
+    Raises
+    ------
+    ValueError
+        ``backend`` unknown or ``workers`` not a positive integer.
+    KeyboardInterrupt
+        Ctrl-C: the runs not started are dropped; a thread worker stops after
+        its current run (a compiled loop cannot be stopped midway), process
+        workers are terminated.
+
+    Notes
+    -----
+    Every run is :func:`gearplay.simulate` itself, so a batch result is
+    bit-identical to the single run whatever the workers, the backend or
+    the chunking (contiguous blocks of ceil(n / (4 workers)) runs). Any
+    other exception of ``metrics_fn`` propagates and ends the batch the same
+    way.
     """
     scenarios = list(scenarios)
     if backend not in BACKENDS:
@@ -146,19 +177,50 @@ def simulate_batch(
     if workers == 1:
         return _run_chunk(0, scenarios, keep_trajectories, metrics_fn)
     if backend == "thread":
-        from concurrent.futures import ThreadPoolExecutor
+        return _run_threads(scenarios, workers, keep_trajectories, metrics_fn)
+    return _run_processes(scenarios, workers, keep_trajectories, metrics_fn)
 
-        with ThreadPoolExecutor(max_workers=workers) as pool:
-            futs = [pool.submit(_run_chunk, a, scenarios[a:b], keep_trajectories, metrics_fn) for a, b in _chunks(n, workers)]
-            return [r for f in futs for r in f.result()]
+
+def _run_threads(scenarios: list, workers: int, keep_trajectories: bool, metrics_fn) -> list:
+    """The thread backend. On an exception or Ctrl-C here, the queued chunks are cancelled and each
+    worker stops after its current run (a compiled loop cannot be stopped midway)."""
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    stop = threading.Event()
+    pool = ThreadPoolExecutor(max_workers=workers)
+    try:
+        futs = [pool.submit(_run_chunk, a, scenarios[a:b], keep_trajectories, metrics_fn, stop)
+                for a, b in _chunks(len(scenarios), workers)]
+        return [r for f in futs for r in f.result()]
+    except BaseException:
+        stop.set()
+        raise
+    finally:
+        pool.shutdown(wait=not stop.is_set(), cancel_futures=True)
+
+
+def _run_processes(scenarios: list, workers: int, keep_trajectories: bool, metrics_fn) -> list:
+    """The process backend ("spawn"). The workers ignore SIGINT; on an exception or Ctrl-C here the
+    queued chunks are cancelled and the workers terminated."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
+    n = len(scenarios)
     out: list = [None] * n
     ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    before = set(multiprocessing.active_children())
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_ignore_sigint)
+    ok = False
+    try:
         futs = {pool.submit(_run_chunk, a, scenarios[a:b], keep_trajectories, metrics_fn): a for a, b in _chunks(n, workers)}
         for f, a in futs.items():
             for i, r in enumerate(f.result()):
                 out[a + i] = r
-    return out
+        ok = True
+        return out
+    finally:
+        if not ok:
+            for p in set(multiprocessing.active_children()) - before:
+                p.terminate()
+        pool.shutdown(wait=ok, cancel_futures=not ok)

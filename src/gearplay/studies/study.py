@@ -22,8 +22,10 @@ Sweep (:func:`sweep`)
     by :mod:`gearplay.scenario`).
 
 Summary (``StudyResult.summary``)
-    For every scalar metric (nested keys flattened with dots, e.g.
-    ``load_tracking.rms_after_5s``): count, min, mean, max, the 5/50/95 %
+    For every key of :func:`gearplay.results.measures.flatten_metrics` (the
+    scalar metrics under dotted names, e.g. ``load_tracking.rms_after_5s``,
+    and the summaries of the backlash intervals and of the steps; the
+    columns of ``draws.csv``): count, min, mean, max, the 5/50/95 %
     percentiles and the runs where the min and the max occur; the worst run
     (largest ``WORST_KEY``, or ``load_tracking.rms`` for runs shorter than
     5 s); the number of runs that failed, split into
@@ -82,14 +84,23 @@ class StudyResult:
 
     @property
     def failures(self) -> list:
+        """The :class:`~gearplay.studies.batch.RunError` entries of :attr:`outcomes`."""
         return [o for o in self.outcomes if isinstance(o, RunError)]
 
     @property
     def summary(self) -> dict:
+        """:func:`summarize` of this study (computed on each access)."""
         return summarize(self)
 
     def rows(self) -> tuple[list, list]:
-        """(header, rows) of the per-run table written to ``draws.csv``."""
+        """(header, rows) of the per-run table written to ``draws.csv``.
+
+        Columns: ``run`` (index), the keys of ``params[0]``, ``status``
+        (``ok`` / ``diverged`` / ``refused``), ``error`` (``kind: message``
+        of a failed run), then the union of the :func:`flatten_metrics` keys
+        of the ok runs in order of first appearance (empty cells where a run
+        has no value).
+        """
         pkeys = list(self.params[0]) if self.params else []
         flat = [flatten_metrics(o) if not isinstance(o, RunError) else {} for o in self.outcomes]
         mkeys: list = []
@@ -445,13 +456,19 @@ def summarize(study: StudyResult) -> dict:
 # CLI: gearplay study SCENARIO [--draws N] [--workers W] [--seed S] --out DIR
 # ----------------------------------------------------------------------------
 def main(args) -> int:
-    """``gearplay study``: Monte Carlo over the scenario's ``[uncertainty]``; writes summary.json, draws.csv."""
-    import sys
+    """``gearplay study``: Monte Carlo over the scenario's ``[uncertainty]``; writes summary.json, draws.csv.
+
+    ``--out`` is checked before anything runs, and the two files are moved
+    into it together at the end (:func:`gearplay.apps.cli.write_outputs`):
+    a failed or interrupted study leaves it as it was.
+    """
     import time
 
+    from gearplay.apps.cli import check_out_dir, write_outputs
     from gearplay.scenario.load import load_scenario, parse_overrides
 
     overrides = getattr(args, "overrides", None) or parse_overrides(getattr(args, "set", None) or [])
+    out = check_out_dir(args.out)
     sc = load_scenario(args.scenario, overrides or None)
     if not sc.uncertainty.rel:
         raise ValueError(
@@ -461,7 +478,7 @@ def main(args) -> int:
     t0 = time.perf_counter()
     res = monte_carlo(sc, draws=args.draws, seed=args.seed, workers=args.workers)
     wall = time.perf_counter() - t0
-    res.write(args.out)
+    write_outputs(out, res.write)
     s = res.summary
     line = f"{s['runs']} draws in {wall:.1f} s: {s['ok']} ok, {s['diverged']} diverged, {s['refused']} refused"
     wk = s["worst_key"]
@@ -469,5 +486,5 @@ def main(args) -> int:
         st = s["metrics"][wk]
         line += f"; {wk}: mean {st['mean']:.4g}, max {st['max']:.4g} (draw {st['argmax']})"
     print(line)
-    print(f"wrote {os.path.join(args.out, 'summary.json')} and {os.path.join(args.out, 'draws.csv')}", file=sys.stdout)
+    print(f"wrote {os.path.join(args.out, 'summary.json')} and {os.path.join(args.out, 'draws.csv')}")
     return 0
