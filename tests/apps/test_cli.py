@@ -422,8 +422,9 @@ def _interrupt(argv, delay=0.5):
     """Start the CLI, send SIGINT ``delay`` s after its first simulation started; (status, stderr, s to exit)."""
     import signal
 
+    # SIGINT back to its default in the child: a test run started in the background has it ignored
     p = subprocess.Popen([sys.executable, "-c", _MARKED_CLI, *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True)
+                         text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         assert p.stdout.readline() == "computing\n", p.stderr.read()
         time.sleep(delay)

@@ -79,3 +79,30 @@ def test_arguments():
         simulate_batch([_t1()], workers=0)
     with pytest.raises(ValueError, match="backend"):
         simulate_batch([_t1()], backend="gpu")
+
+
+@pytest.mark.parametrize("exc", [KeyboardInterrupt, RuntimeError])
+def test_an_interrupt_drops_the_runs_not_started(exc):
+    """Ctrl-C (or any error outside the runs) ends the batch: queued chunks are cancelled, workers stop."""
+    import threading
+
+    calls = []
+    lock = threading.Lock()
+
+    def metrics_fn(res):
+        with lock:
+            calls.append(1)
+            if len(calls) == 3:
+                raise exc("stop")
+        return 0.0
+
+    scs = [_t1(duration=0.05)] * 40
+    with pytest.raises(exc):
+        simulate_batch(scs, workers=2, metrics_fn=metrics_fn)
+    import time
+
+    time.sleep(1.0)  # the other worker may finish the run it has in progress
+    n = len(calls)
+    assert 3 <= n <= 4  # of 40: the failing run and at most the one the other worker had in progress
+    time.sleep(0.5)
+    assert len(calls) == n  # and nothing after it

@@ -170,3 +170,16 @@ def test_main_needs_an_uncertainty_section(tmp_path):
     args = argparse.Namespace(scenario=str(path), draws=2, workers=1, seed=0, out=str(tmp_path / "o"))
     with pytest.raises(ValueError, match="uncertainty"):
         main(args)
+
+
+def test_main_checks_out_before_running_and_leaves_it_alone_on_failure(tmp_path, monkeypatch):
+    from gearplay.apps.cli import CLIError
+
+    path = _toml_file(tmp_path, _sc())
+    target = tmp_path / "file"
+    target.write_text("x")
+    ran = []
+    monkeypatch.setattr("gearplay.studies.study.monte_carlo", lambda *a, **k: ran.append(1))
+    with pytest.raises(CLIError, match="not a directory"):
+        main(argparse.Namespace(scenario=str(path), draws=2, workers=1, seed=0, out=str(target)))
+    assert not ran and target.read_text() == "x"

@@ -96,7 +96,12 @@ def _run_chunk(start: int, scenarios: list, keep_trajectories: bool, metrics_fn,
     for i, sc in enumerate(scenarios):
         if stop is not None and stop.is_set():
             break
-        out.append(_run_one(start + i, sc, keep_trajectories, metrics_fn))
+        try:
+            out.append(_run_one(start + i, sc, keep_trajectories, metrics_fn))
+        except BaseException:
+            if stop is not None:
+                stop.set()  # the other workers stop after their current run
+            raise
     return out
 
 
@@ -185,13 +190,14 @@ def _run_threads(scenarios: list, workers: int, keep_trajectories: bool, metrics
     """The thread backend. On an exception or Ctrl-C here, the queued chunks are cancelled and each
     worker stops after its current run (a compiled loop cannot be stopped midway)."""
     import threading
-    from concurrent.futures import ThreadPoolExecutor
+    from concurrent.futures import FIRST_EXCEPTION, ThreadPoolExecutor, wait
 
     stop = threading.Event()
     pool = ThreadPoolExecutor(max_workers=workers)
     try:
         futs = [pool.submit(_run_chunk, a, scenarios[a:b], keep_trajectories, metrics_fn, stop)
                 for a, b in _chunks(len(scenarios), workers)]
+        wait(futs, return_when=FIRST_EXCEPTION)
         return [r for f in futs for r in f.result()]
     except BaseException:
         stop.set()
