@@ -177,7 +177,7 @@ def _metrics_fn():
     try:
         from gearplay.results.measures import metrics
     except ModuleNotFoundError as exc:
-        if exc.name == "gearplay.metrics":
+        if exc.name == "gearplay.results.measures":
             raise CLIError("'metrics' is not available in this build") from None
         raise
     return metrics

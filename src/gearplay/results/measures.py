@@ -38,9 +38,6 @@ STEP_KEYS = ("time", "target", "settling_time_2pct", "overshoot_pct", "steady_st
 # ----------------------------------------------------------------------------
 # helpers
 # ----------------------------------------------------------------------------
-_num = finite_or_none  # a finite Python float, or None
-
-
 @njit
 def _running_max(m, nan, a):
     """(max(m, a), whether a NaN has been seen): numpy's max propagates NaN, comparisons do not."""
@@ -101,7 +98,7 @@ def _series_stats(data, t_late):
 
 
 def _rms_of(sum_sq, n):
-    return _num(math.sqrt(sum_sq / n)) if n > 0 else None
+    return finite_or_none(math.sqrt(sum_sq / n)) if n > 0 else None
 
 
 def _duration(result) -> float:
@@ -257,9 +254,9 @@ def step_metrics(result, *, settle_band: float = 0.02) -> list[dict]:
                 "initial": prev,
                 "target": target,
                 "step_size": d,
-                "settling_time_2pct": _num(_settling(tw, ew, band, ts)),
-                "overshoot_pct": _num(max(over, 0.0) * 100.0 / abs(d)),
-                "steady_state_error": _num(abs(ew[-1])),
+                "settling_time_2pct": finite_or_none(_settling(tw, ew, band, ts)),
+                "overshoot_pct": finite_or_none(max(over, 0.0) * 100.0 / abs(d)),
+                "steady_state_error": finite_or_none(abs(ew[-1])),
             }
         )
     return out
@@ -336,26 +333,26 @@ def metrics(result, *, settle_band: float = 0.02) -> dict:
         "n_samples": int(t.size),
         "load_tracking": {
             "rms": _rms_of(se, n),
-            "max_abs": _num(me) if n else None,
+            "max_abs": finite_or_none(me) if n else None,
             "rms_after_5s": _rms_of(sel, nl),
-            "max_abs_after_5s": _num(mel) if nl else None,
+            "max_abs_after_5s": finite_or_none(mel) if nl else None,
         },
         "motor_torque": {
-            "peak_abs": _num(mT) if n else None,
+            "peak_abs": finite_or_none(mT) if n else None,
             "rms": _rms_of(sT, n),
-            "total_variation": _num(tv),
-            "total_variation_per_s": _num(tv / dur) if dur > 0 else None,
+            "total_variation": finite_or_none(tv),
+            "total_variation_per_s": finite_or_none(tv / dur) if dur > 0 else None,
         },
         "backlash_intervals": intervals,
         "time_in_backlash": t_bl,
-        "backlash_fraction": _num(t_bl / dur) if dur > 0 else None,
+        "backlash_fraction": finite_or_none(t_bl / dur) if dur > 0 else None,
         "impacts": impacts,
         "n_impacts": len(impacts),
         "max_impact_velocity": max((abs(i["relative_velocity"]) for i in impacts), default=0.0),
         "impact_energy_lost": float(sum(i["energy_lost"] for i in impacts)),
         "sliding": {
             "rms_after_5s": _rms_of(ssl, nl),
-            "max_abs_after_5s": _num(msl) if nl else None,
+            "max_abs_after_5s": finite_or_none(msl) if nl else None,
         },
         "controller_mode_switches": switches,
     }

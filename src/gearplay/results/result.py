@@ -124,8 +124,9 @@ class Result:
 
     Notes
     -----
-    Frozen: the arrays are the engine's output, not copies; do not modify
-    them in place if the result is shared.
+    Frozen (the fields cannot be rebound), but the arrays themselves are
+    ordinary writable numpy arrays: do not modify them in place if the
+    result is shared.
     """
 
     scenario: Scenario
