@@ -426,7 +426,7 @@ def _interrupt(argv, delay=0.5):
     p = subprocess.Popen([sys.executable, "-c", _MARKED_CLI, *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                          text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
-        assert p.stdout.readline() == "computing\n", p.stderr.read()
+        assert p.stdout.readline().startswith("computing"), p.stderr.read()  # (threads of a batch may print at once)
         time.sleep(delay)
         assert p.poll() is None, "finished before the interrupt: make the run longer"
         p.send_signal(signal.SIGINT)
