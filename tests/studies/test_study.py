@@ -15,7 +15,7 @@ from gearplay.control.packing import pack_controller
 from gearplay.results.measures import metrics
 from gearplay.model.params import paper_table2, paper_table4_bounds
 from gearplay.sim.run import simulate
-from gearplay.studies.study import corner_scenarios, corners, draw_scenarios, flatten, main, monte_carlo, sweep
+from gearplay.studies.study import corner_scenarios, corners, draw_scenarios, main, monte_carlo, sweep
 
 BOX = (("backlash", 0.3), ("load_inertia", 0.2), ("motor_inertia", 0.2))
 
@@ -140,11 +140,6 @@ def test_sweep_applies_the_dotted_key_like_an_override():
     assert res.summary["refused"] == 1
 
 
-def test_flatten_keeps_scalar_leaves():
-    m = {"a": 1.0, "b": {"c": 2, "d": None, "e": [1, 2]}, "f": True, "g": [{"x": 1}]}
-    assert flatten(m) == {"a": 1.0, "b.c": 2, "b.d": None, "f": 1}
-
-
 def _toml_file(tmp_path, sc):
     from gearplay.scenario import scenario_to_toml
 
@@ -175,3 +170,16 @@ def test_main_needs_an_uncertainty_section(tmp_path):
     args = argparse.Namespace(scenario=str(path), draws=2, workers=1, seed=0, out=str(tmp_path / "o"))
     with pytest.raises(ValueError, match="uncertainty"):
         main(args)
+
+
+def test_main_checks_out_before_running_and_leaves_it_alone_on_failure(tmp_path, monkeypatch):
+    from gearplay.apps.cli import CLIError
+
+    path = _toml_file(tmp_path, _sc())
+    target = tmp_path / "file"
+    target.write_text("x")
+    ran = []
+    monkeypatch.setattr("gearplay.studies.study.monte_carlo", lambda *a, **k: ran.append(1))
+    with pytest.raises(CLIError, match="not a directory"):
+        main(argparse.Namespace(scenario=str(path), draws=2, workers=1, seed=0, out=str(target)))
+    assert not ran and target.read_text() == "x"
