@@ -9,11 +9,11 @@ import re
 import numpy as np
 import pytest
 
-from gearplay.apps.paper import study as paper
-from gearplay.results.measures import metrics
-from gearplay.apps.paper.study import NOT_MEASURABLE, NOT_REPRODUCED, REPRODUCED, VERDICTS
-from gearplay.model.plant import EV_CONTACT, EV_IMPACT, EV_SEPARATION
+from gearplay.apps.paper import build, claims, cli, criteria, diagnosis, measure, runs, scenarios
+from gearplay.apps.paper.criteria import NOT_MEASURABLE, NOT_REPRODUCED, REPRODUCED, VERDICTS
 from gearplay.apps.paper.report import Document, md_escape_cell
+from gearplay.model.plant import EV_CONTACT, EV_IMPACT, EV_SEPARATION
+from gearplay.results.measures import metrics
 from gearplay.results.result import COLUMNS, Result
 
 FS = 1000.0
@@ -22,7 +22,7 @@ BETA = 0.1
 
 def crafted(test="test1", variant="rigid-corrected", duration=20.0, events=(), **cols):
     """A Result of the paper scenario from hand-made columns (functions of t or arrays)."""
-    sc = paper.scenario(test, variant, duration)
+    sc = scenarios.scenario(test, variant, duration)
     t = np.arange(int(round(duration * FS)) + 1) / FS
     out = np.zeros((t.size, len(COLUMNS)))
     out[:, 0] = t
@@ -66,15 +66,15 @@ def reversal_run(t_arrive=12.75, v_impact=-0.8, held=True, contact_before=True, 
 # ----------------------------------------------------------------------------
 def test_motion_reversals_sine_and_steps():
     r = crafted(duration=40.0)
-    assert paper.motion_reversals(r) == pytest.approx([12.5, 37.5])
+    assert measure.motion_reversals(r) == pytest.approx([12.5, 37.5])
     r2 = crafted("test2", duration=100.0)
-    assert paper.motion_reversals(r2) == pytest.approx([15.0, 35.0, 55.0, 75.0])  # every step of Test 2 reverses
-    assert paper.motion_reversals(crafted("test2", duration=30.0)) == pytest.approx([15.0])
+    assert measure.motion_reversals(r2) == pytest.approx([15.0, 35.0, 55.0, 75.0])  # every step of Test 2 reverses
+    assert measure.motion_reversals(crafted("test2", duration=30.0)) == pytest.approx([15.0])
 
 
 def test_traversal_measures_duration_speed_and_final_approach():
     r = reversal_run()
-    tr = paper.traversal(r, 12.5, 17.5)
+    tr = measure.traversal(r, 12.5, 17.5)
     assert tr["ok"] and tr["held"] and tr["old_side"] == 1
     assert tr["departure"] == pytest.approx(12.5)
     assert tr["duration"] == pytest.approx(0.25)
@@ -84,25 +84,25 @@ def test_traversal_measures_duration_speed_and_final_approach():
 
 
 def test_traversal_not_ok_when_unheld_or_already_in_backlash():
-    assert not paper.traversal(reversal_run(held=False), 12.5, 17.5)["ok"]
-    tr = paper.traversal(reversal_run(contact_before=False), 12.5, 17.5)
+    assert not measure.traversal(reversal_run(held=False), 12.5, 17.5)["ok"]
+    tr = measure.traversal(reversal_run(contact_before=False), 12.5, 17.5)
     assert not tr["ok"] and tr["departure"] == pytest.approx(5.0) and "already in backlash" in tr["status"]
-    tr = paper.traversal(reversal_run(t_arrive=18.0), 12.5, 17.5)  # arrives after the window
+    tr = measure.traversal(reversal_run(t_arrive=18.0), 12.5, 17.5)  # arrives after the window
     assert not tr["ok"] and tr["arrival"] is None
 
 
 def test_gap_duration_and_soft_landing_claims():
     r = reversal_run()
-    revs = paper.motion_reversals(r)
-    assert paper.claim_gap_duration(r, revs, 0.25).verdict == REPRODUCED
-    assert paper.claim_gap_duration(r, revs, 0.242).verdict == REPRODUCED  # within +/-10 %
-    assert paper.claim_gap_duration(r, revs, 0.2).verdict == NOT_REPRODUCED
-    assert paper.claim_gap_duration(reversal_run(held=False), revs, 0.25).verdict == NOT_REPRODUCED
-    assert paper.claim_soft_landing(r, revs).verdict == NOT_REPRODUCED
-    assert paper.claim_soft_landing(reversal_run(v_impact=-0.005), revs).verdict == REPRODUCED
-    assert paper.claim_traverses(r, revs).verdict == REPRODUCED
-    assert paper.claim_traverses(reversal_run(contact_before=False), revs).verdict == NOT_REPRODUCED
-    assert paper.claim_traverses(r, []).verdict == NOT_MEASURABLE
+    revs = measure.motion_reversals(r)
+    assert claims.claim_gap_duration(r, revs, 0.25).verdict == REPRODUCED
+    assert claims.claim_gap_duration(r, revs, 0.242).verdict == REPRODUCED  # within +/-10 %
+    assert claims.claim_gap_duration(r, revs, 0.2).verdict == NOT_REPRODUCED
+    assert claims.claim_gap_duration(reversal_run(held=False), revs, 0.25).verdict == NOT_REPRODUCED
+    assert claims.claim_soft_landing(r, revs).verdict == NOT_REPRODUCED
+    assert claims.claim_soft_landing(reversal_run(v_impact=-0.005), revs).verdict == REPRODUCED
+    assert claims.claim_traverses(r, revs).verdict == REPRODUCED
+    assert claims.claim_traverses(reversal_run(contact_before=False), revs).verdict == NOT_REPRODUCED
+    assert claims.claim_traverses(r, []).verdict == NOT_MEASURABLE
 
 
 def test_first_gap_claim():
@@ -111,13 +111,13 @@ def test_first_gap_claim():
         mode = (lambda t: np.where(t >= t_contact, 1.0, 0.0)) if t_contact is not None else 0.0
         return crafted("test2", duration=10.0, events=ev, plant_mode=mode, x1d=4 + BETA, x3d=1.0)
 
-    assert paper.claim_first_gap(run(0.04), 0.042).verdict == REPRODUCED
-    assert paper.claim_first_gap(run(0.05), 0.042).verdict == NOT_REPRODUCED
-    f = paper.claim_first_gap(run(None), 0.042)
+    assert claims.claim_first_gap(run(0.04), 0.042).verdict == REPRODUCED
+    assert claims.claim_first_gap(run(0.05), 0.042).verdict == NOT_REPRODUCED
+    f = claims.claim_first_gap(run(None), 0.042)
     assert f.verdict == NOT_REPRODUCED and "never closes" in f.measured
     in_contact = crafted("test2", duration=10.0, plant_mode=1.0, x1d=4 + BETA, x3d=1.0, theta_m=BETA)
-    assert paper.claim_first_gap(in_contact, 0.042).verdict == NOT_MEASURABLE
-    fc = paper.first_closure(run(0.04))
+    assert claims.claim_first_gap(in_contact, 0.042).verdict == NOT_MEASURABLE
+    fc = measure.first_closure(run(0.04))
     assert fc["gap"] == pytest.approx(BETA) and fc["arrival_speed"] == pytest.approx(0.3)
 
 
@@ -131,33 +131,33 @@ def _sine(t):
 def test_load_tracking_claim_threshold_is_5_percent_of_amplitude():
     for err, verdict in ((0.09, REPRODUCED), (0.11, NOT_REPRODUCED)):
         r = crafted(x3d=_sine, theta_l=lambda t, e=err: _sine(t) + e * np.cos(t))
-        f = paper.claim_load_tracks_sine(r, metrics(r))
+        f = claims.claim_load_tracks_sine(r, metrics(r))
         assert f.verdict == verdict and f.value == pytest.approx(err, rel=1e-3)
     short = crafted(duration=4.0, x3d=_sine, theta_l=_sine)
-    assert paper.claim_load_tracks_sine(short, metrics(short)).verdict == NOT_MEASURABLE
+    assert claims.claim_load_tracks_sine(short, metrics(short)).verdict == NOT_MEASURABLE
 
 
 def test_motor_tracking_leaves_out_the_second_after_each_reversal():
     big_after_reversal = lambda t: 4 * _sine(t) + np.where((t > 12.6) & (t < 13.4), 1.0, 0.0)  # noqa: E731
     r = crafted(x1d=lambda t: 4 * _sine(t), theta_m=big_after_reversal)
-    assert paper.claim_motor_tracks_sine(r, [12.5]).verdict == REPRODUCED
-    assert paper.claim_motor_tracks_sine(r, []).verdict == NOT_REPRODUCED
+    assert claims.claim_motor_tracks_sine(r, [12.5]).verdict == REPRODUCED
+    assert claims.claim_motor_tracks_sine(r, []).verdict == NOT_REPRODUCED
 
 
 def test_peak_torque_claim():
-    assert paper.claim_peak_torque({"motor_torque": {"peak_abs": 0.39}}).verdict == REPRODUCED
-    assert paper.claim_peak_torque({"motor_torque": {"peak_abs": 0.41}}).verdict == NOT_REPRODUCED
+    assert claims.claim_peak_torque({"motor_torque": {"peak_abs": 0.39}}).verdict == REPRODUCED
+    assert claims.claim_peak_torque({"motor_torque": {"peak_abs": 0.41}}).verdict == NOT_REPRODUCED
 
 
 def test_refollow_claim():
     r = reversal_run(t_arrive=12.8)
-    f = paper.claim_refollow(r, paper.motion_reversals(r))
+    f = claims.claim_refollow(r, measure.motion_reversals(r))
     assert f.verdict == REPRODUCED and f.value == pytest.approx(0.3)
     slow = reversal_run(t_arrive=13.2)
-    assert paper.claim_refollow(slow, paper.motion_reversals(slow)).verdict == NOT_REPRODUCED
+    assert claims.claim_refollow(slow, measure.motion_reversals(slow)).verdict == NOT_REPRODUCED
     drift = crafted(events=r.events_raw, theta_m=r.theta_m, plant_mode=r.plant_mode, x1d=r.x1d,
                     theta_l=lambda t: np.where(t > 14.0, 0.2, 0.0))  # leaves the band after re-contact
-    assert paper.claim_refollow(drift, [12.5]).verdict == NOT_REPRODUCED
+    assert claims.claim_refollow(drift, [12.5]).verdict == NOT_REPRODUCED
 
 
 def test_sliding_claim():
@@ -166,13 +166,13 @@ def test_sliding_claim():
         s = lambda t: np.where(cm(t) == 1, s_end_bm, 0.01 * np.exp(-t))  # noqa: E731
         return crafted(controller_mode=cm, sliding=s)
 
-    good = paper.claim_sliding_zero(run(0.01))
+    good = claims.claim_sliding_zero(run(0.01))
     assert good.verdict == REPRODUCED and good.value == pytest.approx(1.0)
-    assert paper.claim_sliding_zero(run(0.5)).verdict == NOT_REPRODUCED
+    assert claims.claim_sliding_zero(run(0.5)).verdict == NOT_REPRODUCED
     never_cm = crafted(controller_mode=1.0, sliding=0.0)
-    f = paper.claim_sliding_zero(never_cm)
+    f = claims.claim_sliding_zero(never_cm)
     assert f.verdict == NOT_REPRODUCED and "not active" in f.measured
-    c = paper.sliding_check(run(0.5))
+    c = measure.sliding_check(run(0.5))
     assert c["bm_episodes"] == 1 and c["bm_end"] == [pytest.approx(0.5)]
 
 
@@ -181,11 +181,11 @@ def test_modes_claim():
     law = np.where(r.plant_mode == 0, 1.0, 0.0)
     matched = crafted(events=r.events_raw, plant_mode=r.plant_mode, controller_mode=law, theta_m=r.theta_m, x1d=r.x1d)
     m = metrics(matched)
-    assert paper.claim_modes(matched, m, [12.5]).verdict == REPRODUCED
-    assert paper.claim_modes(matched, m, [12.5, 37.5]).verdict == NOT_REPRODUCED  # a reversal without a BM interval
+    assert claims.claim_modes(matched, m, [12.5]).verdict == REPRODUCED
+    assert claims.claim_modes(matched, m, [12.5, 37.5]).verdict == NOT_REPRODUCED  # a reversal without a BM interval
     wrong = crafted(events=r.events_raw, plant_mode=r.plant_mode, controller_mode=np.where(r.t > 10, 1.0, law),
                     theta_m=r.theta_m, x1d=r.x1d)
-    f = paper.claim_modes(wrong, metrics(wrong), [12.5])
+    f = claims.claim_modes(wrong, metrics(wrong), [12.5])
     assert f.verdict == NOT_REPRODUCED and f.value > 0.3
 
 
@@ -193,39 +193,39 @@ def test_chattering_claim():
     inside = crafted(sliding=lambda t: 0.01 * np.sin(t))
     outside = crafted(sliding=2.5)
     tv = lambda x: {"motor_torque": {"total_variation": x}}  # noqa: E731
-    assert paper.claim_chattering(tv(1.0), tv(10.0), inside).verdict == REPRODUCED
-    assert paper.claim_chattering(tv(8.0), tv(10.0), inside).verdict == NOT_REPRODUCED
-    f = paper.claim_chattering(tv(1.0), tv(1.0), outside)
+    assert claims.claim_chattering(tv(1.0), tv(10.0), inside).verdict == REPRODUCED
+    assert claims.claim_chattering(tv(8.0), tv(10.0), inside).verdict == NOT_REPRODUCED
+    f = claims.claim_chattering(tv(1.0), tv(1.0), outside)
     assert f.verdict == NOT_MEASURABLE and f.detail["min_abs_s"] == pytest.approx(2.5)
     barely = crafted(sliding=lambda t: np.where(t < 0.1, 0.0, 2.5))  # 0.5 % of the samples in the layer
-    assert paper.claim_chattering(tv(1.0), tv(10.0), barely).verdict == NOT_MEASURABLE
+    assert claims.claim_chattering(tv(1.0), tv(10.0), barely).verdict == NOT_MEASURABLE
 
 
 def test_steps_claims():
     ok = {"level": 0, "time": 0.0, "end": 15.0, "target": 1.0, "step_size": 1.0, "settling_time_2pct": 2.0, "steady_state_error": 0.001}
     bad = dict(ok, settling_time_2pct=None, steady_state_error=0.5)
-    assert paper.claim_steps_settle({"steps": [ok, ok]}).verdict == REPRODUCED
-    assert paper.claim_steps_settle({"steps": [ok, bad]}).verdict == NOT_REPRODUCED
-    assert paper.claim_steps_settle({"steps": []}).verdict == NOT_MEASURABLE
+    assert claims.claim_steps_settle({"steps": [ok, ok]}).verdict == REPRODUCED
+    assert claims.claim_steps_settle({"steps": [ok, bad]}).verdict == NOT_REPRODUCED
+    assert claims.claim_steps_settle({"steps": []}).verdict == NOT_MEASURABLE
     r = crafted("test2", duration=15.0, x1d=4.1, theta_m=lambda t: np.where(t > 14, 4.1 - 0.05, 0.0))
-    assert paper.claim_motor_steps(r, {"steps": [ok]}).verdict == REPRODUCED  # 0.05 <= 2 % of N x 1
+    assert claims.claim_motor_steps(r, {"steps": [ok]}).verdict == REPRODUCED  # 0.05 <= 2 % of N x 1
     r = crafted("test2", duration=15.0, x1d=4.1, theta_m=4.0)
-    assert paper.claim_motor_steps(r, {"steps": [ok]}).verdict == NOT_REPRODUCED
+    assert claims.claim_motor_steps(r, {"steps": [ok]}).verdict == NOT_REPRODUCED
 
 
 def test_robust_claim():
     c = lambda ok, v: {"label": "x", "track_ok": ok, "track_value": v, "track_text": "t"}  # noqa: E731
-    assert paper.claim_robust([c(True, 0.01)] * 16, True).verdict == REPRODUCED
-    assert paper.claim_robust([c(True, 0.01)] * 15 + [c(False, 0.2)], True).verdict == NOT_REPRODUCED
-    assert paper.claim_robust([c(True, 0.01)] * 16, False).verdict == NOT_REPRODUCED
-    assert paper.claim_robust([], True).verdict == NOT_MEASURABLE
-    w = paper.worst_corners([{"label": "a", "peak_torque": 0.1}, {"label": "b", "peak_torque": 0.3}])
+    assert claims.claim_robust([c(True, 0.01)] * 16, True).verdict == REPRODUCED
+    assert claims.claim_robust([c(True, 0.01)] * 15 + [c(False, 0.2)], True).verdict == NOT_REPRODUCED
+    assert claims.claim_robust([c(True, 0.01)] * 16, False).verdict == NOT_REPRODUCED
+    assert claims.claim_robust([], True).verdict == NOT_MEASURABLE
+    w = runs.worst_corners([{"label": "a", "peak_torque": 0.1}, {"label": "b", "peak_torque": 0.3}])
     assert w["peak_torque"] == {"label": "b", "value": 0.3}
 
 
 def test_corner_box_lies_inside_table4():
-    rows = {r["coefficient"]: r for r in paper.corner_coefficients()}
-    assert len(list(paper.corner_plants("rigid"))) == 16
+    rows = {r["coefficient"]: r for r in scenarios.corner_coefficients()}
+    assert len(list(scenarios.corner_plants("rigid"))) == 16
     for r in rows.values():
         assert r["ratio"] <= 1.0 + 2e-4, r  # Table 4 prints 0.5 x 0.0424242 = 0.0212121 as 0.02121
     assert rows["a_1"]["ratio"] == pytest.approx(1.0)  # a = B/J reaches 1.5 a_n at the corners
@@ -235,13 +235,13 @@ def test_corner_box_lies_inside_table4():
 def test_explanations_use_the_measured_numbers():
     d = {"bm_reach": {"s0": -2.5, "k": 0.0125, "t_est": 200.0}, "reading": "corrected", "first": {"first_contact": None},
          "backlash_fraction": 1.0, "gap_left": 0.1, "t_end": 100.0}
-    txt = paper._why_bm_stuck(d)
+    txt = diagnosis._why_bm_stuck(d)
     assert "200 s" in txt and "E7" in txt and "0.1 rad" in txt
-    assert paper._why_bm_stuck(dict(d, reading="literal")) is None
-    f = paper.Finding(NOT_REPRODUCED, "x")
-    assert paper.explain("T1-2", f, dict(d, contact="corrected", early_separations=[], unheld_impacts=0)).startswith("BM reaching phase")
+    assert diagnosis._why_bm_stuck(dict(d, reading="literal")) is None
+    f = criteria.Finding(NOT_REPRODUCED, "x")
+    assert diagnosis.explain("T1-2", f, dict(d, contact="corrected", early_separations=[], unheld_impacts=0)).startswith("BM reaching phase")
     with pytest.raises(ValueError):
-        paper.Finding("maybe", "x")
+        criteria.Finding("maybe", "x")
 
 
 # ----------------------------------------------------------------------------
@@ -269,13 +269,13 @@ def test_install_replaces_outputs_and_keeps_other_files(tmp_path):
     (out / "test1" / "old").mkdir(parents=True)
     (out / "mine.txt").write_text("keep")
     (out / "report.md").write_text("old")
-    for name in paper.OUTPUT_NAMES:
+    for name in build.OUTPUT_NAMES:
         if "." in name:
             (tmp / name).parent.mkdir(parents=True, exist_ok=True)
             (tmp / name).write_text("new")
         else:
             (tmp / name / "v").mkdir(parents=True)
-    paper._install(str(tmp), str(out))
+    build.install(str(tmp), str(out))
     assert (out / "mine.txt").read_text() == "keep"
     assert (out / "report.md").read_text() == "new"
     assert (out / "test1" / "v").is_dir() and not (out / "test1" / "old").exists()
@@ -307,7 +307,7 @@ def test_paper_writes_every_output(paper_out):
     for name in ("report.md", "report.html", "metrics.json"):
         assert (out / name).stat().st_size > 0
     for test, figs in FIGS.items():
-        for v in paper.VARIANTS:
+        for v in scenarios.VARIANTS:
             d = out / test / v
             for f in ["trajectory.csv", "events.csv", "metrics.json"] + [f"{x}.png" for x in figs]:
                 assert (d / f).stat().st_size > 0, d / f
@@ -320,7 +320,7 @@ def test_paper_html_is_self_contained(paper_out):
     html = (paper_out / "report.html").read_text()
     assert 'src="http' not in html and "file:" not in html
     assert not re.search(r'(src|href)="(?!data:)', html)
-    n_figs = sum(len(f) for f in FIGS.values()) * len(paper.VARIANTS)
+    n_figs = sum(len(f) for f in FIGS.values()) * len(scenarios.VARIANTS)
     assert html.count('src="data:image/png;base64,') == n_figs
 
 
@@ -328,7 +328,7 @@ def test_paper_metrics_json_and_claims(paper_out):
     m = json.loads((paper_out / "metrics.json").read_text())
     assert m["settings"]["duration"] == 15.0 and m["settings"]["quick"] is True
     for test in ("test1", "test2"):
-        assert set(m["runs"][test]) == set(paper.VARIANTS)
+        assert set(m["runs"][test]) == set(scenarios.VARIANTS)
         for v, run in m["runs"][test].items():
             assert set(run["load_tracking"]) >= {"rms", "max_abs", "rms_after_5s", "max_abs_after_5s"}
             assert set(run["motor_torque"]) >= {"peak_abs", "rms", "total_variation"}
@@ -337,8 +337,8 @@ def test_paper_metrics_json_and_claims(paper_out):
             assert ("steps" in run) == (test == "test2")
     rows = m["claims"]
     md = (paper_out / "report.md").read_text()
-    for c in paper.CLAIMS:
-        for v in paper.VARIANTS:
+    for c in claims.CLAIMS:
+        for v in scenarios.VARIANTS:
             got = [r for r in rows if r["id"] == c.id and r["variant"] == v and r["controller"] == "paper-smc"]
             assert len(got) == 1, (c.id, v)
             assert got[0]["verdict"] in VERDICTS and got[0]["measured"]
@@ -354,7 +354,7 @@ def test_paper_metrics_json_and_claims(paper_out):
 def test_paper_rejects_a_bad_duration(tmp_path, capsys):
     from types import SimpleNamespace
 
-    assert paper.main(SimpleNamespace(out=str(tmp_path / "x"), duration=-1.0, quick=True)) == 2
+    assert cli.main(SimpleNamespace(out=str(tmp_path / "x"), duration=-1.0, quick=True)) == 2
     assert "duration" in capsys.readouterr().err
 
 
@@ -374,15 +374,15 @@ def test_comparison_rows_come_from_gearplay_compare_or_say_why_not(monkeypatch):
 
     fake.compare = compare
     monkeypatch.setitem(sys.modules, "gearplay.studies.comparison", fake)
-    runs, note = paper.run_comparison(1.0)
-    assert set(runs) == {"test1", "test2"} and set(runs["test1"]) == {"hybrid-smc", "pid"}
-    r, m = runs["test1"]["hybrid-smc"]
-    found = paper.evaluate_claims("test1", r, m, smc=False)
+    done, note = runs.run_comparison(1.0)
+    assert set(done) == {"test1", "test2"} and set(done["test1"]) == {"hybrid-smc", "pid"}
+    r, m = done["test1"]["hybrid-smc"]
+    found = claims.evaluate_claims("test1", r, m, smc=False)
     assert found["T1-9"].verdict == NOT_MEASURABLE and found["T1-8"].verdict in VERDICTS
 
     def broken(sc, kinds):
         raise RuntimeError("no such controller")
 
     fake.compare = broken
-    runs, note = paper.run_comparison(1.0)
-    assert runs is None and note.startswith("not available in this build") and "no such controller" in note
+    done, note = runs.run_comparison(1.0)
+    assert done is None and note.startswith("not available in this build") and "no such controller" in note
