@@ -121,6 +121,41 @@ def test_first_gap_claim():
     assert fc["gap"] == pytest.approx(BETA) and fc["arrival_speed"] == pytest.approx(0.3)
 
 
+def test_start_claim_describes_the_real_initial_gap():
+    # a controller whose x1d has no flank offset (x1d = N x3d, like pid): the reference names no flank,
+    # the plant starts at delta = 0 (beta to either flank) and closes +beta first
+    ev = [_ev(0.116, EV_IMPACT, 1, 1.25), _ev(0.116, EV_CONTACT, 1)]
+    pid_like = crafted(events=ev, plant_mode=lambda t: np.where(t >= 0.116, 1.0, 0.0),
+                       theta_m=lambda t: np.where(t >= 0.116, BETA, 0.0))
+    f = claims.claim_start_in_backlash(pid_like)
+    assert f.verdict == REPRODUCED, f.measured
+    assert f.detail["gap"] == pytest.approx(BETA) and f.detail["side"] == 1
+    assert "0.1 rad to the +β flank, 0.1 rad to the −β flank" in f.measured and "on the +β flank" in f.measured
+    assert "0 rad from the flank" not in f.measured
+    # a start off-centre: delta(0) = 0.03 rad, the plant closes -beta first, 0.13 rad away: not the paper's beta
+    ev = [_ev(0.2, EV_IMPACT, -1, -0.5), _ev(0.2, EV_CONTACT, -1)]
+    off = crafted(events=ev, plant_mode=lambda t: np.where(t >= 0.2, -1.0, 0.0),
+                  theta_m=lambda t: np.where(t >= 0.2, -BETA, 0.03))
+    f = claims.claim_start_in_backlash(off)
+    assert f.verdict == NOT_REPRODUCED and f.detail["gap"] == pytest.approx(0.13)
+    assert "δ(0) = 0.03 rad: 0.07 rad to the +β flank, 0.13 rad to the −β flank" in f.measured
+
+
+def test_start_claim_on_a_real_pid_run():
+    from gearplay.model.config import ControllerConfig
+    from gearplay.model.params import paper_table4_bounds
+    from gearplay.sim.run import simulate
+
+    sc = scenarios.scenario("test1", "rigid-corrected", 1.0)
+    sc = sc.replace(controller=ControllerConfig(kind="pid", sample_rate=scenarios.SAMPLED_RATE, torque_limit=0.4,
+                                                bounds=paper_table4_bounds()))
+    r = simulate(sc)
+    assert r.x1d[0] == pytest.approx(0.0) and r.gap[0] == pytest.approx(0.0)  # no flank offset in pid's x1d
+    f = claims.claim_start_in_backlash(r)
+    assert f.verdict == REPRODUCED, f.measured
+    assert f.detail["gap"] == pytest.approx(BETA) and "0.1 rad to the +β flank, 0.1 rad to the −β flank" in f.measured
+
+
 # ----------------------------------------------------------------------------
 # tracking, torque, sliding, modes, chattering, robustness
 # ----------------------------------------------------------------------------

@@ -84,12 +84,25 @@ def claim_motor_tracks_sine(result, revs) -> Finding:
                    f"max |θ_m − x1d| (t ≥ 5 s, {MOTOR_SKIP:g} s after reversals left out) = {fmt_num(v, 3)} rad (limit {fmt_num(lim, 3)})", v)
 
 
+def _flank_name(side: int) -> str:
+    return "+β" if side > 0 else ("−β" if side < 0 else "nearer")
+
+
 def claim_start_in_backlash(result) -> Finding:
+    """T1-2: the plant starts in BM, beta from the flank it closes first, and reaches contact.
+
+    The start is described by delta(0) and its distance to both flanks
+    (:func:`~gearplay.apps.paper.measure.first_closure`).
+    """
     fc = first_closure(result)
     beta = result.scenario.plant.backlash
     ok_start = fc["starts_in_backlash"] and abs(fc["gap"] - beta) <= 1e-9 * max(1.0, beta)
-    txt = (f"starts in {'BM' if fc['starts_in_backlash'] else 'CM'}, {fmt_num(fc['gap'], 3)} rad from the flank; "
-           + (f"first contact at t = {fc['first_contact']:.4g} s" if fc["first_contact"] is not None else "no contact in the run"))
+    start = (f"starts in {'BM' if fc['starts_in_backlash'] else 'CM'}, δ(0) = {fmt_num(fc['delta0'], 3)} rad: "
+             f"{fmt_num(fc['to_plus'], 3)} rad to the +β flank, {fmt_num(fc['to_minus'], 3)} rad to the −β flank; ")
+    if fc["first_contact"] is not None:
+        txt = start + f"first contact at t = {fc['first_contact']:.4g} s on the {_flank_name(fc['side'])} flank"
+    else:
+        txt = start + "no contact in the run"
     if fc["arrival"] is not None and (fc["first_contact"] is None or fc["first_contact"] - fc["arrival"] > 1e-6):
         txt += f" (first arrival at t = {fc['arrival']:.4g} s, {fmt_num(fc['arrival_speed'], 3)} rad/s, not held)"
     return Finding(REPRODUCED if ok_start and fc["first_contact"] is not None else NOT_REPRODUCED, txt,
@@ -333,7 +346,7 @@ CLAIMS = (
           f"max |θ_l − x3d| for t ≥ 5 s ≤ {A_TXT} (0.1 rad)",
           lambda ev: claim_load_tracks_sine(ev.result, ev.metrics)),
     Claim("T1-2", "test1", "Figs. 2–3", "the system starts in BM with gap β = 0.1 rad; the control brings it to CM",
-          "plant in BM at t = 0 with β to the reference flank, and a contact event in the run",
+          "plant in BM at t = 0 with β to the flank it closes first (from rest δ(0) = 0: β to either flank), and a contact event in the run",
           lambda ev: claim_start_in_backlash(ev.result)),
     Claim("T1-3", "test1", "Fig. 3", "the motor angle θ_m follows x1d",
           f"max |θ_m − x1d| for t ≥ 5 s ≤ {A_TXT} × N (0.4 rad), leaving out {MOTOR_SKIP:g} s after each reversal",

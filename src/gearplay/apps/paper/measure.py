@@ -151,24 +151,38 @@ def traversal(result, t_r: float, t_stop: float) -> dict:
 def first_closure(result) -> dict:
     """The first closing of the gap from a start in backlash.
 
-    ``arrival``: first impact/contact event; ``first_contact``: first
-    *contact* event (the plant in contact mode); ``duration`` = first_contact
-    - t0; ``gap``: distance from delta(0) to the flank the reference asks
-    for at t0; ``approach_time`` before the first contact.
+    ``delta0`` = delta(0); ``to_plus`` / ``to_minus``: its distance to the
+    +beta and -beta flanks (beta -/+ delta0); ``side``: the flank the plant
+    closes first (the side of its first contact, else of its first impact,
+    else the reference flank sgn(x1d - N x3d) at t0; 0 if none of them
+    exists); ``gap``: distance from delta(0) to that flank (the nearer flank
+    when ``side`` = 0). ``arrival``: first impact/contact event;
+    ``first_contact``: first *contact* event (the plant in contact mode);
+    ``duration`` = first_contact - t0; ``approach_time`` before the first
+    contact.
+
+    Notes
+    -----
+    The flank is taken from the plant's own events so that a controller
+    whose x1d carries no flank offset (x1d = N x3d, e.g. ``pid``) is
+    measured against the gap it really closes: from rest, delta(0) = 0 and
+    the gap is beta to either flank.
     """
     t = result.t
     beta = result.scenario.plant.backlash
     N = result.scenario.plant.gear_ratio
     ev = result.events
-    side0 = sgn(result.x1d[0] - N * result.x3d[0])
-    out = {"starts_in_backlash": int(result.plant_mode[0]) == 0, "gap": float(abs(side0 * beta - result.gap[0])),
-           "side": side0, "arrival": None, "arrival_speed": None, "first_contact": None, "duration": None,
-           "approach_time": None}
+    delta0 = float(result.gap[0])
     arr = next((e for e in ev if e["type"] in ("impact", "contact")), None)
+    con = next((e for e in ev if e["type"] == "contact"), None)
+    side = int(con["side"]) if con is not None else (int(arr["side"]) if arr is not None else sgn(result.x1d[0] - N * result.x3d[0]))
+    gap = float(abs(side * beta - delta0)) if side != 0 else float(beta - abs(delta0))
+    out = {"starts_in_backlash": int(result.plant_mode[0]) == 0, "delta0": delta0, "to_plus": float(beta - delta0),
+           "to_minus": float(beta + delta0), "gap": gap, "side": side, "arrival": None, "arrival_speed": None,
+           "first_contact": None, "duration": None, "approach_time": None}
     if arr is not None:
         out["arrival"] = float(arr["time"])
         out["arrival_speed"] = max((abs(e["relative_velocity"]) for e in ev if e["type"] == "impact" and abs(e["time"] - arr["time"]) <= 1e-9), default=0.0)
-    con = next((e for e in ev if e["type"] == "contact"), None)
     if con is not None:
         tc = float(con["time"])
         out["first_contact"] = tc
