@@ -62,7 +62,7 @@ def reversal_run(t_arrive=12.75, v_impact=-0.8, held=True, contact_before=True, 
 
 
 # ----------------------------------------------------------------------------
-# reversals, traversals, first closure
+# reversals, flank changes, first closure
 # ----------------------------------------------------------------------------
 def test_motion_reversals_sine_and_steps():
     r = crafted(duration=40.0)
@@ -72,23 +72,95 @@ def test_motion_reversals_sine_and_steps():
     assert measure.motion_reversals(crafted("test2", duration=30.0)) == pytest.approx([15.0])
 
 
-def test_traversal_measures_duration_speed_and_final_approach():
-    r = reversal_run()
-    tr = measure.traversal(r, 12.5, 17.5)
-    assert tr["ok"] and tr["held"] and tr["old_side"] == 1
-    assert tr["departure"] == pytest.approx(12.5)
-    assert tr["duration"] == pytest.approx(0.25)
-    assert tr["impact_speed"] == pytest.approx(0.8)
+def test_flank_changes_measure_duration_speed_and_final_approach():
+    fc = measure.flank_changes(reversal_run())
+    assert len(fc["changes"]) == 1 and fc["open"] is None and fc["lift_offs"] == 0
+    c = fc["changes"][0]
+    assert (c["old_side"], c["new_side"]) == (1, -1)
+    assert c["departure"] == pytest.approx(12.5) and c["arrival"] == pytest.approx(12.75)
+    assert c["duration"] == pytest.approx(0.25) and c["impact_speed"] == pytest.approx(0.8) and c["unheld_impacts"] == 0
     # the gap moves at 0.2/0.25 = 0.8 rad/s: the last 1 % of 2 beta (0.002 rad) takes 0.0025 s
-    assert tr["approach_time"] == pytest.approx(0.0025, abs=1e-6)
+    assert c["approach_time"] == pytest.approx(0.0025, abs=1e-6)
 
 
-def test_traversal_not_ok_when_unheld_or_already_in_backlash():
-    assert not measure.traversal(reversal_run(held=False), 12.5, 17.5)["ok"]
-    tr = measure.traversal(reversal_run(contact_before=False), 12.5, 17.5)
-    assert not tr["ok"] and tr["departure"] == pytest.approx(5.0) and "already in backlash" in tr["status"]
-    tr = measure.traversal(reversal_run(t_arrive=18.0), 12.5, 17.5)  # arrives after the window
-    assert not tr["ok"] and tr["arrival"] is None
+def test_flank_changes_unheld_early_late_lift_off_and_zero_backlash():
+    fc = measure.flank_changes(reversal_run(held=False))  # the impact on -beta is not held: still in BM at the end
+    assert fc["changes"] == [] and fc["open"] == {"old_side": 1, "departure": pytest.approx(12.5)}
+    c = measure.flank_changes(reversal_run(contact_before=False))["changes"][0]  # left +beta at 5 s
+    assert c["departure"] == pytest.approx(5.0) and c["duration"] == pytest.approx(7.75)
+    # separation from +beta, an unheld impact on -beta, back onto +beta: a lift-off, not a flank change
+    ev = [_ev(0.3, EV_IMPACT, 1, 0.01), _ev(0.3, EV_CONTACT, 1), _ev(4.0, EV_SEPARATION, 1), _ev(4.2, EV_IMPACT, -1, -0.3),
+          _ev(4.5, EV_IMPACT, 1, 0.2), _ev(4.5, EV_CONTACT, 1)]
+    fc = measure.flank_changes(crafted(events=ev))
+    assert fc["changes"] == [] and fc["lift_offs"] == 1 and fc["open"] is None
+    # separation, unheld impact on -beta, later held there: one flank change with the worst impact of the episode
+    ev = [_ev(0.3, EV_CONTACT, 1), _ev(4.0, EV_SEPARATION, 1), _ev(4.2, EV_IMPACT, -1, -0.3),
+          _ev(4.9, EV_IMPACT, -1, -0.001), _ev(4.9, EV_CONTACT, -1)]
+    c = measure.flank_changes(crafted(events=ev))["changes"][0]
+    assert c["duration"] == pytest.approx(0.9) and c["impact_speed"] == pytest.approx(0.3) and c["unheld_impacts"] == 1
+    # beta = 0: the contact jumps flank (one flank-change event, zero duration)
+    from gearplay.model.plant import EV_FLIP
+
+    c = measure.flank_changes(crafted(events=[_ev(0.3, EV_CONTACT, 1), _ev(6.0, EV_FLIP, -1)]))["changes"][0]
+    assert (c["old_side"], c["new_side"], c["departure"], c["duration"]) == (1, -1, 6.0, 0.0)
+
+
+def planned_run(test="test1", t_dep=7.0, bm=0.27, v_impact=-2e-4, duration=20.0, theta_l=0.0):
+    """A controller that changes flank where its gear torque changes sign, before the reversal (like hybrid-smc).
+
+    Contact on +beta from 0.3 s, leaves at ``t_dep``, held on -beta ``bm`` s later; the load error is
+    ``theta_l`` - x3d (x3d = 0 in the crafted columns)."""
+    t_arr = t_dep + bm
+
+    def gap(t):
+        g = np.where(t < 0.3, BETA * t / 0.3, BETA)
+        g = np.where((t >= t_dep) & (t < t_arr), BETA - 2 * BETA * (t - t_dep) / bm, g)
+        return np.where(t >= t_arr, -BETA, g)
+
+    mode = lambda t: np.where(t < 0.3, 0.0, np.where(t < t_dep, 1.0, np.where(t < t_arr, 0.0, -1.0)))  # noqa: E731
+    ev = [_ev(0.3, EV_IMPACT, 1, 0.001), _ev(0.3, EV_CONTACT, 1), _ev(t_dep, EV_SEPARATION, 1),
+          _ev(t_arr, EV_IMPACT, -1, v_impact), _ev(t_arr, EV_CONTACT, -1)]
+    return crafted(test, duration=duration, events=ev, theta_m=gap, plant_mode=mode, theta_l=theta_l,
+                   x1d=lambda t: np.where(t < t_dep, BETA, -BETA))
+
+
+def test_claims_measure_flank_changes_made_before_the_reversal():
+    # the old, reversal-anchored criteria found no arrival after the reversal at 12.5 s ("n/a", "gaps never closed")
+    r = planned_run()
+    revs = measure.motion_reversals(r)
+    assert revs == pytest.approx([12.5])
+    f = claims.claim_refollow(r, revs)
+    assert f.verdict == REPRODUCED and f.value == pytest.approx(0.27) and "n/a" not in f.measured
+    assert f.detail == {"never_lost_tracking": 1, "flank_changes": 1}
+    assert "never lost tracking" in diagnosis.explain("T1-4", f, None)
+    assert claims.claim_traverses(r, revs).verdict == REPRODUCED
+    f = claims.claim_gap_duration(r, revs, 0.242)
+    assert f.value == pytest.approx(0.27) and f.verdict == NOT_REPRODUCED and "0.27 s" in f.measured  # 0.27 > 0.266
+    assert claims.claim_gap_duration(r, revs, 0.25).verdict == REPRODUCED
+    f = claims.claim_soft_landing(r, revs)
+    assert f.verdict == REPRODUCED and f.value == pytest.approx(2e-4) and "never closed" not in f.measured
+    # the load leaves the band while the plant changes flank and is back 0.4 s after the departure
+    lost = planned_run(theta_l=lambda t: np.where((t > 7.0) & (t < 7.4), 0.3, 0.0))
+    f = claims.claim_refollow(lost, revs)
+    assert f.verdict == REPRODUCED and f.value == pytest.approx(0.4, abs=2e-3) and f.detail["never_lost_tracking"] == 0
+    assert diagnosis.explain("T1-4", f, None) == ""
+    # Test 2: a flank change planned before the reversing step at 15 s is measured, not "already in backlash"
+    r2 = planned_run("test2", t_dep=14.0, bm=0.086, duration=30.0)
+    f = claims.claim_gap_duration(r2, measure.motion_reversals(r2), 0.086)
+    assert f.verdict == REPRODUCED and f.value == pytest.approx(0.086) and "already in backlash" not in f.measured
+
+
+def test_flank_change_claims_need_one_change_per_reversal():
+    r = planned_run(duration=40.0)  # two reversals (12.5, 37.5 s), one flank change
+    revs = measure.motion_reversals(r)
+    for fn in (claims.claim_refollow, claims.claim_traverses, claims.claim_soft_landing):
+        f = fn(r, revs)
+        assert f.verdict == NOT_REPRODUCED and "1 flank change(s) for 2 reversal(s)" in f.measured, f.measured
+    f = claims.claim_gap_duration(r, revs, 0.27)
+    assert f.verdict == NOT_REPRODUCED and "none within 5 s of t = 12.5 s" in f.measured and "37.5 s" in f.measured
+    never = crafted(duration=20.0)  # no contact at all
+    f = claims.claim_traverses(never, [12.5])
+    assert f.verdict == NOT_REPRODUCED and "no flank change(s) for 1 reversal(s) of x3d (no contact in the run)" in f.measured
 
 
 def test_gap_duration_and_soft_landing_claims():
@@ -102,7 +174,8 @@ def test_gap_duration_and_soft_landing_claims():
     assert claims.claim_soft_landing(reversal_run(v_impact=-0.005), revs).verdict == REPRODUCED
     assert claims.claim_traverses(r, revs).verdict == REPRODUCED
     assert claims.claim_traverses(reversal_run(contact_before=False), revs).verdict == NOT_REPRODUCED
-    assert claims.claim_traverses(r, []).verdict == NOT_MEASURABLE
+    assert claims.claim_traverses(crafted(duration=10.0), []).verdict == NOT_MEASURABLE  # no reversal, no flank change
+    assert claims.claim_traverses(reversal_run(t_arrive=18.0), revs).verdict == NOT_REPRODUCED  # 5.5 s in BM > 5 s
 
 
 def test_first_gap_claim():

@@ -26,7 +26,6 @@ from gearplay.apps.paper.criteria import (
     MOTOR_SKIP,
     NOT_MEASURABLE,
     NOT_REPRODUCED,
-    PRE,
     REFOLLOW_LIMIT,
     REPRODUCED,
     S_FRACTION,
@@ -44,7 +43,7 @@ from gearplay.apps.paper.criteria import (
     WINDOW,
     Finding,
 )
-from gearplay.apps.paper.measure import first_closure, motion_reversals, reversal_windows, sliding_check, traversal
+from gearplay.apps.paper.measure import first_closure, flank_changes, motion_reversals, reversals_without_change, sliding_check
 from gearplay.textio import fmt_num
 
 __all__ = ["Claim", "Evidence", "CLAIMS", "CLAIM_BY_ID", "SMC_ONLY", "evaluate_claims", "fmt_list"]
@@ -114,77 +113,159 @@ def claim_peak_torque(m) -> Finding:
     return Finding(REPRODUCED if pk <= TORQUE_LIMIT else NOT_REPRODUCED, f"max |T_m| = {fmt_num(pk, 3)} N m (limit {TORQUE_LIMIT:g})", pk)
 
 
-def _travs(result, revs):
-    return [traversal(result, r, w) for r, w in zip(revs, reversal_windows(result, revs))]
+def _plant_changes(result, revs) -> dict:
+    """:func:`~gearplay.apps.paper.measure.flank_changes` plus ``revs``, ``short`` (fewer flank changes than
+    reversals of x3d) and ``stuck`` (left a flank more than WINDOW before the end and no contact since)."""
+    pc = flank_changes(result)
+    op = pc["open"]
+    pc["revs"] = list(revs)
+    pc["short"] = len(pc["changes"]) < len(revs)
+    pc["stuck"] = op is not None and float(result.t[-1]) - op["departure"] > WINDOW
+    return pc
+
+
+def _shortfall(result, pc, stuck: bool = True) -> str:
+    """Why the flank changes fall short: fewer than the reversals (and which reversals), or stuck in BM."""
+    parts = []
+    if pc["short"]:
+        n = len(pc["changes"])
+        txt = f"{n if n else 'no'} flank change(s) for {len(pc['revs'])} reversal(s) of x3d"
+        miss = reversals_without_change(result, pc["revs"], pc["changes"])
+        fc = first_closure(result)
+        if fc["first_contact"] is None:
+            txt += " (no contact in the run" + (", impacts only)" if fc["arrival"] is not None else ")")
+        elif miss:
+            txt += (f"; none within {WINDOW:g} s of t = " + ", ".join(f"{t_r:g} s{note}" for t_r, note in miss[:3])
+                    + (", …" if len(miss) > 3 else ""))
+        parts.append(txt)
+    if stuck and pc["stuck"]:
+        o = pc["open"]
+        parts.append(f"left the {_flank_name(o['old_side'])} flank at t = {o['departure']:.3f} s, no contact since")
+    return "; ".join(parts)
+
+
+def _nothing(pc) -> bool:
+    """No reversal, no flank change and no unfinished one: nothing to measure."""
+    return not pc["changes"] and not pc["revs"] and not pc["stuck"]
 
 
 def claim_traverses(result, revs) -> Finding:
-    if not revs:
-        return Finding(NOT_MEASURABLE, "no reversal in the run")
-    tr = _travs(result, revs)
-    n_ok = sum(x["ok"] for x in tr)
-    bad = [f"t = {x['t_r']:g} s: {x['status']}" for x in tr if not x["ok"]]
-    txt = f"{n_ok}/{len(tr)} reversals CM → 2β in BM → CM" + ("; " + "; ".join(bad[:3]) if bad else "")
-    return Finding(REPRODUCED if n_ok == len(tr) else NOT_REPRODUCED, txt, float(n_ok), {"traversals": tr})
+    """T1-5: the plant goes CM -> 2 beta in BM -> held CM on the other flank.
+
+    Measured on the plant's flank changes (:func:`~gearplay.apps.paper.measure.flank_changes`):
+    every one ends in a held contact on the other flank within WINDOW of
+    leaving the old one, none is left unfinished, and there are at least as
+    many as reversals of x3d (each reversal needs the gear torque, hence
+    the flank, to change).
+    """
+    pc = _plant_changes(result, revs)
+    ch = pc["changes"]
+    if _nothing(pc):
+        return Finding(NOT_MEASURABLE, "no reversal and no flank change in the run")
+    slow = [c for c in ch if c["duration"] > WINDOW]
+    n_ok = len(ch) - len(slow)
+    txt = (f"{n_ok}/{len(ch)} flank changes CM → 2β in BM → CM within {WINDOW:g} s ({len(revs)} reversal(s) of x3d)" if ch
+           else "no traversal")
+    if pc["lift_offs"]:
+        txt += f"; {pc['lift_offs']} lift-off(s) back onto the same flank"
+    bad = [f"t = {c['departure']:.3f} → {c['arrival']:.3f} s ({c['duration']:.3g} s in BM)" for c in slow]
+    sf = _shortfall(result, pc)
+    txt += ("; " + "; ".join(bad[:3]) if bad else "") + ("; " + sf if sf else "")
+    ok = not slow and not pc["short"] and not pc["stuck"]
+    return Finding(REPRODUCED if ok else NOT_REPRODUCED, txt, float(n_ok), {"flank_changes": ch})
 
 
 def claim_gap_duration(result, revs, target: float) -> Finding:
-    if not revs:
-        return Finding(NOT_MEASURABLE, "no reversal in the run")
-    tr = _travs(result, revs)
-    d = [x["duration"] for x in tr if x["ok"]]
+    """T1-6 / T2-4: every backlash interval of a flank change (departure -> contact on the other flank)
+    within +/-VALUE_TOL of the paper's ``target`` [s]; at least as many flank changes as reversals."""
+    pc = _plant_changes(result, revs)
+    if _nothing(pc):
+        return Finding(NOT_MEASURABLE, "no reversal and no flank change in the run")
+    d = [c["duration"] for c in pc["changes"]]
     lo, hi = target * (1 - VALUE_TOL), target * (1 + VALUE_TOL)
-    ok = len(d) == len(tr) and all(lo <= x <= hi for x in d)
-    txt = (f"BM durations {fmt_list(d, 4)} s" if d else "no CM → BM → CM traversal") + f" (paper {target:g} s, accepted {lo:.3g}–{hi:.3g})"
-    if len(d) < len(tr):
-        bad = [f"t = {x['t_r']:g} s: {x['status']}" for x in tr if not x["ok"]]
-        txt += f"; {len(tr) - len(d)} of {len(tr)} reversals without CM → BM → CM (" + "; ".join(bad[:2]) + (", …" if len(bad) > 2 else "") + ")"
-    return Finding(REPRODUCED if ok else NOT_REPRODUCED, txt, max(d) if d else None, {"traversals": tr})
+    ok = bool(d) and all(lo <= x <= hi for x in d) and not pc["short"] and not pc["stuck"]
+    txt = (f"BM durations {fmt_list(d, 4)} s" if d else "no backlash interval to measure") + f" (paper {target:g} s, accepted {lo:.3g}–{hi:.3g})"
+    sf = _shortfall(result, pc)
+    txt += "; " + sf if sf else ""
+    return Finding(REPRODUCED if ok else NOT_REPRODUCED, txt, max(d) if d else None, {"flank_changes": pc["changes"]})
+
+
+def _impacts_after_first_closure(result) -> list[float]:
+    """|v_rel| [rad/s] of every impact after the instant of the first arrival, in time order."""
+    fc = first_closure(result)
+    t0 = fc["arrival"]
+    if t0 is None:
+        return []
+    return [abs(e["relative_velocity"]) for e in result.events if e["type"] == "impact" and e["time"] > t0 + 1e-9]
 
 
 def claim_soft_landing(result, revs, include_first: bool = False) -> Finding:
-    tr = _travs(result, revs) if revs else []
-    speeds = [x["impact_speed"] for x in tr if x["arrival"] is not None]
-    appr = [x["approach_time"] for x in tr if x["arrival"] is not None]
-    missing = sum(x["arrival"] is None for x in tr)
+    """T1-7 / T2-5: every impact after the first closure (with ``include_first`` the first closure too) at
+    relative speed <= SOFT_SPEED [rad/s]; at least as many flank changes as reversals."""
+    pc = _plant_changes(result, revs)
+    ch = pc["changes"]
+    speeds = _impacts_after_first_closure(result)
+    appr = [c["approach_time"] for c in ch if c["approach_time"] is not None]
+    missing = 0
     if include_first:
         fc = first_closure(result)
         if fc["arrival"] is not None:
             speeds.insert(0, fc["arrival_speed"])
         elif fc["starts_in_backlash"]:
             missing += 1
-    if not speeds and not missing:
+    if not speeds and not missing and not pc["short"] and not pc["stuck"]:
         return Finding(NOT_MEASURABLE, "no re-contact to look at in the run")
-    ok = not missing and all(v <= SOFT_SPEED for v in speeds)
-    txt = f"re-contact speeds {fmt_list(speeds)} rad/s (limit {SOFT_SPEED:g})" if speeds else "no re-contact"
+    ok = not missing and not pc["short"] and not pc["stuck"] and all(v <= SOFT_SPEED for v in speeds)
+    txt = f"impact speeds {fmt_list(speeds)} rad/s (limit {SOFT_SPEED:g})" if speeds else "no re-contact"
     if appr:
         txt += f"; final approach {fmt_list(appr, 2)} s (paper {T1_APPROACH:g} s)"
     if missing:
-        txt += f"; {missing} gap(s) never closed"
+        txt += "; the first gap never closed"
+    sf = _shortfall(result, pc)
+    txt += "; " + sf if sf else ""
     return Finding(REPRODUCED if ok else NOT_REPRODUCED, txt, max(speeds) if speeds else None)
 
 
 def claim_refollow(result, revs) -> Finding:
-    if not revs:
-        return Finding(NOT_MEASURABLE, "no reversal in the run")
+    """T1-4: after each flank change the load re-follows x3d in less than REFOLLOW_LIMIT.
+
+    Re-follow time of a flank change: from the departure until the plant is
+    in contact on the new flank and |theta_l - x3d| <= TRACK_FRACTION x
+    amplitude holds to the end of its window (WINDOW after the departure,
+    or the next departure). When the error never leaves the band the time
+    is the re-contact time; ``detail`` counts those flank changes
+    (``never_lost_tracking``) so that the report can say when the claim is
+    met because the load never lost tracking.
+    """
+    pc = _plant_changes(result, revs)
+    ch = pc["changes"]
+    if _nothing(pc):
+        return Finding(NOT_MEASURABLE, "no reversal and no flank change in the run")
     band = TRACK_FRACTION * abs(result.scenario.reference.amplitude)
     t, err = result.t, np.abs(result.theta_l - result.x3d)
-    times = []
-    for x, t_stop in zip(_travs(result, revs), reversal_windows(result, revs)):
-        if not x["held"]:
-            times.append(None)
-            continue
-        w = (t >= x["t_r"]) & (t <= t_stop)
+    t_end = float(t[-1])
+    deps = [c["departure"] for c in ch] + ([pc["open"]["departure"]] if pc["open"] is not None else [])
+    times, never = [], 0
+    for i, c in enumerate(ch):
+        t_stop = min(c["departure"] + WINDOW, deps[i + 1] if i + 1 < len(deps) else t_end, t_end)
+        w = (t >= c["departure"]) & (t <= t_stop)
         tw, ew = t[w], err[w]
-        if ew.size == 0 or ew[-1] > band:
+        if c["arrival"] > t_stop or ew.size == 0 or ew[-1] > band:
             times.append(None)
             continue
         out = np.flatnonzero(ew > band)
-        t_in = float(tw[out[-1] + 1]) if out.size else x["t_r"]
-        times.append(max(x["arrival"], t_in) - x["t_r"])
-    ok = all(v is not None and v < REFOLLOW_LIMIT for v in times)
-    txt = f"re-follow times {fmt_list(times, 3)} s (limit {REFOLLOW_LIMIT:g} s; band {band:.3g} rad)"
-    return Finding(REPRODUCED if ok else NOT_REPRODUCED, txt, max((v for v in times if v is not None), default=None))
+        never += out.size == 0
+        t_in = float(tw[out[-1] + 1]) if out.size else c["departure"]
+        times.append(max(c["arrival"], t_in) - c["departure"])
+    ok = bool(times) and all(v is not None and v < REFOLLOW_LIMIT for v in times) and not pc["short"] and not pc["stuck"]
+    txt = (f"re-follow times {fmt_list(times, 3)} s after leaving the flank" if times else "nothing to re-follow") + \
+        f" (limit {REFOLLOW_LIMIT:g} s; band {band:.3g} rad)"
+    if never:
+        txt += f"; |θ_l − x3d| stayed within the band through {never} of {len(ch)} flank change(s)"
+    sf = _shortfall(result, pc)
+    txt += "; " + sf if sf else ""
+    return Finding(REPRODUCED if ok else NOT_REPRODUCED, txt, max((v for v in times if v is not None), default=None),
+                   {"never_lost_tracking": never, "flank_changes": len(ch)})
 
 
 def claim_sliding_zero(result) -> Finding:
@@ -352,16 +433,16 @@ CLAIMS = (
           f"max |θ_m − x1d| for t ≥ 5 s ≤ {A_TXT} × N (0.4 rad), leaving out {MOTOR_SKIP:g} s after each reversal",
           lambda ev: claim_motor_tracks_sine(ev.result, ev.reversals)),
     Claim("T1-4", "test1", "Fig. 4", "after each reversal the load re-follows x3d in less than 0.6 s",
-          f"time from the reversal of x1d until the plant is back in contact and |θ_l − x3d| ≤ {A_TXT} holds to {WINDOW:g} s after (or the next reversal): < {REFOLLOW_LIMIT:g} s at every reversal",
+          f"at every flank change of the plant: time from leaving one flank until it is in contact on the other and |θ_l − x3d| ≤ {A_TXT} holds to {WINDOW:g} s after leaving (or the next departure) < {REFOLLOW_LIMIT:g} s; at least one flank change per reversal of x3d",
           lambda ev: claim_refollow(ev.result, ev.reversals)),
     Claim("T1-5", "test1", "Figs. 4, 7", "at each reversal the system traverses 2β (0.2 rad) in BM to return to CM",
-          f"at every reversal: in contact {PRE:g} s before it, then a held contact on the opposite flank within {WINDOW:g} s",
+          f"every flank change of the plant (leaving one flank → held contact on the other) completes within {WINDOW:g} s, none is left unfinished, and there is at least one per reversal of x3d",
           lambda ev: claim_traverses(ev.result, ev.reversals)),
     Claim("T1-6", "test1", "Fig. 4 (zoom)", "re-contact takes 0.242 s (E17)",
-          f"every backlash interval of a reversal (departure from one flank → contact on the other) within ±{100 * VALUE_TOL:g} % of 0.242 s",
+          f"the backlash interval of every flank change (leaving one flank → contact on the other) within ±{100 * VALUE_TOL:g} % of 0.242 s; at least one flank change per reversal of x3d",
           lambda ev: claim_gap_duration(ev.result, ev.reversals, T1_RECONTACT)),
     Claim("T1-7", "test1", "Fig. 4 (zoom), section 4", "plus 0.002 s of asymptotic approach: soft landing, no impact on the load",
-          f"relative speed ≤ {SOFT_SPEED:g} rad/s (motor side) at every re-contact; the final approach (gap within {100 * APPROACH_FRACTION:g} % of 2β of the flank) is reported",
+          f"relative speed ≤ {SOFT_SPEED:g} rad/s (motor side) at every impact after the first closure; at least one flank change per reversal of x3d; the final approach (gap within {100 * APPROACH_FRACTION:g} % of 2β of the flank) is reported",
           lambda ev: claim_soft_landing(ev.result, ev.reversals)),
     Claim("T1-8", "test1", "Fig. 8", "the motor torque does not exceed 0.4 N m", "max |T_m| ≤ 0.4 N m",
           lambda ev: claim_peak_torque(ev.metrics)),
@@ -387,10 +468,10 @@ CLAIMS = (
           "first backlash interval (t = 0 → first contact) < 0.042 s",
           lambda ev: claim_first_gap(ev.result, T2_FIRST_GAP)),
     Claim("T2-4", "test2", "Fig. 10", "each 2β gap is closed in 0.086 s",
-          f"backlash interval of every step that reverses the motion within ±{100 * VALUE_TOL:g} % of 0.086 s",
+          f"the backlash interval of every flank change within ±{100 * VALUE_TOL:g} % of 0.086 s; at least one flank change per step that reverses the motion",
           lambda ev: claim_gap_duration(ev.result, ev.reversals, T2_GAP)),
     Claim("T2-5", "test2", "section 4 (design aim)", "re-contact is asymptotic (soft landing, no impact)",
-          f"relative speed ≤ {SOFT_SPEED:g} rad/s at the first closure and every re-contact",
+          f"relative speed ≤ {SOFT_SPEED:g} rad/s at the first closure and at every impact after it; at least one flank change per reversing step",
           lambda ev: claim_soft_landing(ev.result, ev.reversals, include_first=True)),
     Claim("T2-6", "test2", "Fig. 12", "the sliding variables s_bm and s_cm are regulated to zero", "as T1-9",
           lambda ev: claim_sliding_zero(ev.result), smc_only=True),

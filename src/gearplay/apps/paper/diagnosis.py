@@ -215,11 +215,21 @@ _WHY = {
 }
 
 
+def never_lost_tracking(cid: str, f: Finding) -> str | None:
+    """T1-4 met only because the load stayed within the tracking band through every flank change (else None)."""
+    n = f.detail.get("flank_changes")
+    if cid != "T1-4" or f.verdict != REPRODUCED or not n or f.detail.get("never_lost_tracking") != n:
+        return None
+    return ("met because the load never lost tracking: |θ_l − x3d| stayed within the band through every flank change, "
+            "so the re-follow times are the times to re-contact")
+
+
 def explain(cid: str, f: Finding, d: dict | None, J_m: float = 0.02, beta: float = 0.1) -> str:
     """A short explanation grounded in the run's diagnosis ``d`` (None: only the finding)."""
+    never = never_lost_tracking(cid, f)
     if d is None:
-        return ""
-    parts = []
+        return never or ""
+    parts = [never] if never else []
     if f.verdict == NOT_REPRODUCED:
         for fn in _WHY.get(cid, ()):
             txt = fn(d)

@@ -1,9 +1,9 @@
 """Measurements on a :class:`~gearplay.results.result.Result` for the claims table.
 
 Pure functions of a Result (and its events): the reference's motion
-reversals, the plant's traversal of the gap after a reversal, the first
-closing of the gap from a start in backlash, and how well the sliding
-variable is held at zero. They can be tested on crafted results.
+reversals, the plant's own flank changes (departure from one flank, contact
+on the other), the first closing of the gap from a start in backlash, and
+how well the sliding variable is held at zero. They can be tested on crafted results.
 
 Notes
 -----
@@ -18,8 +18,8 @@ import numpy as np
 
 from gearplay.apps.paper.criteria import APPROACH_FRACTION, PRE, S_TOL, TRANSIENT, WINDOW
 
-__all__ = ["sgn", "true_runs", "motion_reversals", "reversal_windows", "approach_time", "traversal", "first_closure",
-           "sliding_check"]
+__all__ = ["sgn", "true_runs", "motion_reversals", "reversal_windows", "approach_time", "flank_changes",
+           "reversals_without_change", "first_closure", "sliding_check"]
 
 
 def sgn(v: float) -> int:
@@ -87,64 +87,93 @@ def approach_time(result, t0: float, ta: float, flank: float, gap_size: float):
     return float(ta - (tw[k] + frac * (t1 - tw[k])))
 
 
-def traversal(result, t_r: float, t_stop: float) -> dict:
-    """The plant's move to the opposite flank after a reversal at ``t_r``.
+def flank_changes(result) -> dict:
+    """The plant's own flank changes: departure from flank s, then contact on flank -s.
 
-    ``old_side`` is the flank last touched (impact or contact) before
-    t_r - PRE; the *arrival* is the first impact or contact on the other
-    flank in (t_r - PRE, t_stop]; it is ``held`` if a contact event on that
-    flank happens at the same instant; the *departure* is the last event on
-    the old flank before the arrival. ``duration`` = arrival - departure
-    (the backlash interval), ``impact_speed`` = |v_rel| of the impact at the
-    arrival (0 for a grazing contact), ``approach_time`` = time within
-    APPROACH_FRACTION x 2 beta of the new flank before the arrival.
-    ``ok`` (CM -> BM -> CM on the opposite flank) needs the plant in contact
-    at t_r - PRE and a held arrival.
+    Read from the run's events (``result.events``): a *separation* from
+    flank s starts a backlash episode; the next *contact* ends it, a flank
+    change if it is on -s, a *lift-off* if it is on s again. Impacts in
+    between (held or not) belong to the episode. A ``flank-change`` event
+    (beta = 0: the contact jumps from one flank to the other) is a flank
+    change of zero duration. The start of the run in backlash (no flank
+    left) is the first closure (:func:`first_closure`), not a flank change.
+
+    Returns
+    -------
+    dict
+        ``changes``: list of dicts, one per flank change, in time order:
+        ``old_side`` (s), ``new_side`` (-s), ``departure`` and ``arrival``
+        [s], ``duration`` = arrival - departure (the backlash interval),
+        ``impact_speed`` = max |v_rel| [rad/s, motor side] over the impacts
+        of the episode (0 for a grazing contact), ``unheld_impacts`` (impacts
+        not followed by contact at the same instant), ``approach_time`` =
+        time within APPROACH_FRACTION x 2 beta of the new flank before the
+        arrival (:func:`approach_time`);
+        ``lift_offs``: number of episodes that end on the flank they left;
+        ``open``: the episode still running at the end of the run (dict with
+        ``old_side``, ``departure``), or None.
+
+    Notes
+    -----
+    These are defined on the plant alone, so they measure every controller
+    the same way, whether it changes flank at a reversal of x3d (the
+    paper's x1d = N x3d + beta sgn(.), eq 6) or wherever its gear torque
+    changes sign.
     """
-    t = result.t
     beta = result.scenario.plant.backlash
     ev = result.events
-    k = max(int(np.searchsorted(t, t_r - PRE, side="right")) - 1, 0)
-    out = {"t_r": float(t_r), "in_contact_before": int(result.plant_mode[k]) != 0, "old_side": 0,
-           "departure": None, "arrival": None, "held": False, "duration": None, "impact_speed": None,
-           "approach_time": None, "ok": False, "status": ""}
-    old = 0
+    contact_times = {(round(e["time"], 9), e["side"]) for e in ev if e["type"] == "contact"}
+    changes, lift_offs = [], 0
+    dep, old, imps = None, 0, []
     for e in ev:
-        if e["time"] > t_r - PRE:
-            break
-        if e["type"] in ("impact", "contact"):
-            old = e["side"]
-    out["old_side"] = old
+        typ, side, te = e["type"], int(e["side"]), float(e["time"])
+        if typ == "separation":
+            dep, old, imps = te, side, []
+        elif typ == "impact":
+            if dep is not None:
+                imps.append(e)
+        elif typ == "flank-change":
+            changes.append({"old_side": -side, "new_side": side, "departure": te, "arrival": te, "duration": 0.0,
+                            "impact_speed": 0.0, "unheld_impacts": 0, "approach_time": 0.0})
+            dep, old, imps = None, 0, []
+        elif typ == "contact" and dep is not None:
+            if side == -old:
+                changes.append({
+                    "old_side": old, "new_side": side, "departure": dep, "arrival": te, "duration": te - dep,
+                    "impact_speed": max((abs(i["relative_velocity"]) for i in imps), default=0.0),
+                    "unheld_impacts": sum((round(i["time"], 9), int(i["side"])) not in contact_times for i in imps),
+                    "approach_time": approach_time(result, dep, te, side * beta, 2 * beta)})
+            else:
+                lift_offs += 1
+            dep, old, imps = None, 0, []
+    still = {"old_side": old, "departure": dep} if dep is not None else None
+    return {"changes": changes, "lift_offs": lift_offs, "open": still}
+
+
+def reversals_without_change(result, revs, changes) -> list[tuple[float, str]]:
+    """The reversals of x3d with no flank change departing in (t_r - PRE, t_r + WINDOW] (before the next reversal).
+
+    Returns
+    -------
+    list of (t_r, note)
+        ``note`` is " — x1d keeps the old flank" (with the literal reading's
+        cause, sign(x3d), E6) when sgn(x1d - N x3d) is the same just before
+        and just after t_r, else "".
+    """
+    t = result.t
     N = result.scenario.plant.gear_ratio
-    k2 = min(int(np.searchsorted(t, t_r, side="right")), t.size - 1)
-    out["reference_flank_changes"] = sgn(result.x1d[k] - N * result.x3d[k]) != sgn(result.x1d[k2] - N * result.x3d[k2])
-    if old == 0:
-        out["status"] = "not on a flank before the reversal"
-        return out
-    arr = next((e for e in ev if t_r - PRE < e["time"] <= t_stop and e["type"] in ("impact", "contact") and e["side"] == -old), None)
-    dep = [e for e in ev if e["side"] == old and e["time"] < (arr["time"] if arr else t_stop)]
-    out["departure"] = float(dep[-1]["time"]) if dep else float(t[0])
-    if arr is None:
-        out["status"] = f"no arrival on the opposite flank by t = {t_stop:.3f} s"
-        if not out["reference_flank_changes"]:
-            out["status"] += " — x1d keeps the old flank" + (" (sign(x3d), E6)" if result.scenario.controller.reading == "literal" else "")
-        return out
-    ta = float(arr["time"])
-    same = [e for e in ev if abs(e["time"] - ta) <= 1e-9 and e["side"] == -old]
-    out["arrival"] = ta
-    out["held"] = any(e["type"] == "contact" for e in same)
-    out["impact_speed"] = max((abs(e["relative_velocity"]) for e in same if e["type"] == "impact"), default=0.0)
-    out["duration"] = ta - out["departure"]
-    out["approach_time"] = approach_time(result, out["departure"], ta, -old * beta, 2 * beta)
-    out["ok"] = out["in_contact_before"] and out["held"]
-    if not out["in_contact_before"]:
-        out["status"] = f"already in backlash before the reversal (left the flank at t = {out['departure']:.3f} s)"
-    elif not out["held"]:
-        out["status"] = f"impact at t = {ta:.3f} s not held (the plant stays in backlash)"
-    else:
-        out["status"] = "ok"
-    if not out["ok"] and not out["reference_flank_changes"]:
-        out["status"] += " — x1d keeps the old flank (sign(x3d), E6)" if result.scenario.controller.reading == "literal" else " — x1d keeps the old flank"
+    deps = [c["departure"] for c in changes]
+    out = []
+    for t_r, t_stop in zip(revs, reversal_windows(result, revs)):
+        if any(t_r - PRE < d <= t_stop for d in deps):
+            continue
+        k = max(int(np.searchsorted(t, t_r - PRE, side="right")) - 1, 0)
+        k2 = min(int(np.searchsorted(t, t_r, side="right")), t.size - 1)
+        keeps = sgn(result.x1d[k] - N * result.x3d[k]) == sgn(result.x1d[k2] - N * result.x3d[k2])
+        note = ""
+        if keeps:
+            note = " — x1d keeps the old flank" + (" (sign(x3d), E6)" if result.scenario.controller.reading == "literal" else "")
+        out.append((float(t_r), note))
     return out
 
 

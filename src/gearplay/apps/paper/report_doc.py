@@ -77,7 +77,11 @@ def _criteria(doc: Document, st: Study) -> None:
     doc.heading("Criteria", 2)
     doc.paragraph("Every quantitative or checkable statement of section 5 (and the section 4 design aim of a soft landing), with the "
                   "numeric criterion used here. Values the paper quotes are compared at ±10 %, bounds as bounds. A reversal is a zero "
-                  "of ẋ3d (Test 1) or a step that reverses the direction of motion (Test 2, all four steps).")
+                  "of ẋ3d (Test 1) or a step that reverses the direction of motion (Test 2, all four steps). A *flank change* is the "
+                  "plant leaving one flank and coming into contact on the other, read from the run's events wherever it happens: "
+                  "the paper's x1d changes flank at each reversal (eq 6), another controller may change flank earlier, where its gear "
+                  "torque changes sign; T1-4…T1-7, T2-4 and T2-5 are measured on the flank changes, so they judge every controller alike. "
+                  "A *lift-off* leaves a flank and comes back to the same one.")
     doc.table(["ID", "source", "claim", "criterion"], [[c.id, c.source, c.text, c.criterion] for c in CLAIMS])
 
     for test, title in (("test1", "Claims table: Test 1 (sine)"), ("test2", "Claims table: Test 2 (steps)")):
@@ -94,7 +98,9 @@ def _controllers(doc: Document, st: Study) -> None:
         doc.paragraph(f"`hybrid-smc` / `pid` rows: {st.comparison_note}.")
     else:
         doc.paragraph(f"The `hybrid-smc` and `pid` rows of the claims tables come from `gearplay.studies.comparison` ({st.comparison_note}). "
-                      "Claims about the paper's SMC internals (sliding variables, law switching, smoothing, corners) are not evaluated for them.")
+                      "Claims about the paper's SMC internals (sliding variables, law switching, smoothing, corners) are not evaluated for them. "
+                      "The re-follow, traversal, re-contact and landing claims are measured on each controller's own flank changes; the "
+                      "explanation column says when a claim is met only because the load never lost tracking.")
 
 
 def _corners(doc: Document, st: Study) -> None:

@@ -143,7 +143,7 @@ def run_study(duration: float = PAPER_DURATION, quick: bool = False, log=print) 
                 st.claims.append(_row(cid, "paper-smc", v, f, explain(cid, f, d, plant.motor_inertia, plant.backlash)))
         for kind, (r, m) in (st.comparison or {}).get(test, {}).items():
             for cid, f in evaluate_claims(test, r, m, smc=False).items():
-                st.claims.append(_row(cid, kind, "rigid (10 kHz, |T_m| ≤ 0.4)", f, ""))
+                st.claims.append(_row(cid, kind, "rigid (10 kHz, |T_m| ≤ 0.4)", f, explain(cid, f, None)))
     order = {c.id: i for i, c in enumerate(CLAIMS)}
     st.claims.sort(key=lambda row: order[row["id"]])  # stable: variants stay in run order
     st.seconds = time.perf_counter() - t0
