@@ -429,7 +429,7 @@ def test_engines_write_every_output_cell(rate, orate, test):
     """
     from gearplay.sim.continuous import run_continuous
     from gearplay.sim.sampled import EV_COLS, OUT_COLS, run_sampled
-    from gearplay.apps.paper.study import scenario as paper_scenario
+    from gearplay.apps.paper.scenarios import scenario as paper_scenario
     from gearplay.sim.packing import breakpoints_of as _breakpoints, packed as _packed
 
     sc = paper_scenario(f"test{test}", "paper-literal", duration=14.0 if test == "1" else 16.0)  # a reversal / a level step
