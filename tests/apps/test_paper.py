@@ -160,7 +160,7 @@ def test_flank_change_claims_need_one_change_per_reversal():
     assert f.verdict == NOT_REPRODUCED and "none within 5 s of t = 12.5 s" in f.measured and "37.5 s" in f.measured
     never = crafted(duration=20.0)  # no contact at all
     f = claims.claim_traverses(never, [12.5])
-    assert f.verdict == NOT_REPRODUCED and "no flank change(s) for 1 reversal(s) of x3d (no contact in the run)" in f.measured
+    assert f.verdict == NOT_REPRODUCED and "no flank change for 1 reversal(s) of x3d (no contact in the run)" in f.measured
 
 
 def test_gap_duration_and_soft_landing_claims():

@@ -59,6 +59,7 @@ def fmt_list(xs, nd=3, n=6) -> str:
 
 
 def claim_load_tracks_sine(result, m) -> Finding:
+    """T1-1: max |theta_l - x3d| for t >= 5 s <= TRACK_FRACTION x amplitude [rad]."""
     A = abs(result.scenario.reference.amplitude)
     lim = TRACK_FRACTION * A
     v = m["load_tracking"]["max_abs_after_5s"]
@@ -70,6 +71,7 @@ def claim_load_tracks_sine(result, m) -> Finding:
 
 
 def claim_motor_tracks_sine(result, revs) -> Finding:
+    """T1-3: max |theta_m - x1d| for t >= 5 s <= TRACK_FRACTION x N x amplitude, MOTOR_SKIP s after each reversal left out."""
     sc = result.scenario
     lim = TRACK_FRACTION * sc.plant.gear_ratio * abs(sc.reference.amplitude)
     t = result.t
@@ -109,6 +111,7 @@ def claim_start_in_backlash(result) -> Finding:
 
 
 def claim_peak_torque(m) -> Finding:
+    """T1-8: max |T_m| <= TORQUE_LIMIT [N m]."""
     pk = m["motor_torque"]["peak_abs"]
     return Finding(REPRODUCED if pk <= TORQUE_LIMIT else NOT_REPRODUCED, f"max |T_m| = {fmt_num(pk, 3)} N m (limit {TORQUE_LIMIT:g})", pk)
 
@@ -124,12 +127,12 @@ def _plant_changes(result, revs) -> dict:
     return pc
 
 
-def _shortfall(result, pc, stuck: bool = True) -> str:
+def _shortfall(result, pc) -> str:
     """Why the flank changes fall short: fewer than the reversals (and which reversals), or stuck in BM."""
     parts = []
     if pc["short"]:
         n = len(pc["changes"])
-        txt = f"{n if n else 'no'} flank change(s) for {len(pc['revs'])} reversal(s) of x3d"
+        txt = (f"{n} flank change(s)" if n else "no flank change") + f" for {len(pc['revs'])} reversal(s) of x3d"
         miss = reversals_without_change(result, pc["revs"], pc["changes"])
         fc = first_closure(result)
         if fc["first_contact"] is None:
@@ -138,7 +141,7 @@ def _shortfall(result, pc, stuck: bool = True) -> str:
             txt += (f"; none within {WINDOW:g} s of t = " + ", ".join(f"{t_r:g} s{note}" for t_r, note in miss[:3])
                     + (", …" if len(miss) > 3 else ""))
         parts.append(txt)
-    if stuck and pc["stuck"]:
+    if pc["stuck"]:
         o = pc["open"]
         parts.append(f"left the {_flank_name(o['old_side'])} flank at t = {o['departure']:.3f} s, no contact since")
     return "; ".join(parts)
@@ -269,6 +272,7 @@ def claim_refollow(result, revs) -> Finding:
 
 
 def claim_sliding_zero(result) -> Finding:
+    """T1-9 / T2-6: |s_cm| <= S_TOL for >= S_FRACTION of the CM-law time after 5 s, |s_bm| <= S_TOL at the end of every BM-law episode."""
     c = sliding_check(result)
     fr, ends = c["cm_fraction"], c["bm_end"]
     ok_cm = fr is not None and fr >= S_FRACTION
@@ -279,6 +283,7 @@ def claim_sliding_zero(result) -> Finding:
 
 
 def claim_modes(result, m, revs) -> Finding:
+    """T1-10 / T2-7: controller law = plant mode for all but MODE_MISMATCH of the run, and 1 + reversals BM intervals."""
     pm, cm = result.plant_mode, result.controller_mode
     mis = float(np.mean((cm == 1) != (pm == 0)))
     n_bm = len(m["backlash_intervals"])
@@ -289,6 +294,7 @@ def claim_modes(result, m, revs) -> Finding:
 
 
 def claim_chattering(m_atan, m_sign, res_atan) -> Finding:
+    """T1-11 / T2-8: torque total variation with atan <= CHATTER_RATIO x with sign(.), both at 10 kHz (not measurable outside the layer)."""
     gamma = res_atan.scenario.controller.gamma
     tv_a, tv_s = m_atan["motor_torque"]["total_variation"], m_sign["motor_torque"]["total_variation"]
     inside = float(np.mean(np.abs(gamma * res_atan.sliding) < LAYER))
@@ -300,6 +306,7 @@ def claim_chattering(m_atan, m_sign, res_atan) -> Finding:
 
 
 def claim_steps_settle(m) -> Finding:
+    """T2-1: every level settles into its STEP_BAND band before the next step."""
     st = m.get("steps") or []
     if not st:
         return Finding(NOT_MEASURABLE, "no level in the run")
@@ -311,6 +318,7 @@ def claim_steps_settle(m) -> Finding:
 
 
 def claim_motor_steps(result, m) -> Finding:
+    """T2-2: |theta_m - x1d| at the end of each level <= STEP_BAND x N |step| [rad]."""
     st = m.get("steps") or []
     if not st:
         return Finding(NOT_MEASURABLE, "no level in the run")
@@ -327,6 +335,7 @@ def claim_motor_steps(result, m) -> Finding:
 
 
 def claim_first_gap(result, limit: float) -> Finding:
+    """T2-3: the first backlash interval (t = 0 -> first contact) < ``limit`` [s]."""
     fc = first_closure(result)
     if not fc["starts_in_backlash"]:
         return Finding(NOT_MEASURABLE, "the run starts in contact")
@@ -338,6 +347,7 @@ def claim_first_gap(result, limit: float) -> Finding:
 
 
 def claim_robust(corners, nominal_ok: bool) -> Finding:
+    """T1-12 / T2-9: the test's tracking criterion at every corner (and at the nominal plant)."""
     if not corners:
         return Finding(NOT_MEASURABLE, "corners not run")
     n_ok = sum(c["track_ok"] for c in corners)
