@@ -432,7 +432,7 @@ def test_engines_write_every_output_cell(rate, orate, test):
     from gearplay.sim.sampled import run_sampled
     from gearplay.control.registry import spec_of
     from gearplay.layout import EV_COLS, FAIL_SIZE, OUT_COLS
-    from gearplay.apps.paper.study import scenario as paper_scenario
+    from gearplay.apps.paper.scenarios import scenario as paper_scenario
     from gearplay.sim.packing import breakpoints_of as _breakpoints, packed as _packed
 
     sc = paper_scenario(f"test{test}", "paper-literal", duration=14.0 if test == "1" else 16.0)  # a reversal / a level step

@@ -225,7 +225,7 @@ def cmd_run(args) -> int:
 
 # subcommand -> the module whose ``main(args)`` runs it (imported on use: `--help` stays fast)
 _COMMANDS = {
-    "paper": "gearplay.apps.paper.study",
+    "paper": "gearplay.apps.paper.cli",
     "compare": "gearplay.studies.comparison",
     "bench": "gearplay.apps.bench",
     "study": "gearplay.studies.study",
