@@ -15,7 +15,7 @@ from gearplay.apps.bench import test1 as paper_test1
 from gearplay.model.config import ControllerConfig, DisturbanceConfig, ReferenceConfig, Scenario, SimulationConfig
 from gearplay.model.params import paper_table2, paper_table4_bounds
 from gearplay.model.plant import pack_disturbance, pack_plant
-from gearplay.layout import FREE
+from gearplay.layout import D_AMP, D_OFFSET, D_PHASE, D_W, EV_T, FREE, P_BETA, P_BL, P_BM, P_JL, P_JM, P_N
 
 STEPS = ReferenceConfig(kind="steps", times=(0, 15, 35, 55, 75), values=(1, -2, 0.5, -1.5, -0.75))
 
@@ -48,7 +48,7 @@ def test_fast_path_agrees_with_the_exact_path(name):
     assert fast.data.shape == exact.data.shape
     assert np.array_equal(fast.t, exact.t)
     assert np.array_equal(fast.events_raw[:, 1:3], exact.events_raw[:, 1:3])  # types and sides
-    assert np.max(np.abs(fast.events_raw[:, 0] - exact.events_raw[:, 0])) <= 1e-9
+    assert np.max(np.abs(fast.events_raw[:, EV_T] - exact.events_raw[:, EV_T])) <= 1e-9
     assert np.max(np.abs(fast.events_raw[:, 3:5] - exact.events_raw[:, 3:5])) <= 1e-6  # v_rel, energy lost
     assert np.max(np.abs(fast.x - exact.x)) <= tol
     assert np.max(np.abs(fast.torque - exact.torque)) <= 1e3 * tol
@@ -64,7 +64,7 @@ def test_fast_path_is_the_default_engine():
 
 
 def _bound_args(P, D, mode, exitk, x, u, t, tau):
-    TL = D[0] + D[1] * math.sin(D[2] * t + D[3])
+    TL = D[D_OFFSET] + D[D_AMP] * math.sin(D[D_W] * t + D[D_PHASE])
     return (mode, exitk, tau, x[0], x[1], x[2], x[3], u, TL, engine._bound_consts(P, D))
 
 
@@ -79,7 +79,7 @@ def test_no_event_bound_never_hides_an_event(contact):
     rng = np.random.default_rng(12345)
     P = pack_plant(paper_table2(contact=contact))
     D = pack_disturbance(DisturbanceConfig(amplitude=0.035, period=0.5))  # 100x the paper's T_L, 100x faster
-    N, beta = P[4], P[5]
+    N, beta = P[P_N], P[P_BETA]
     buf = np.empty(4)
     skipped = found = 0
     for i in range(3000):
@@ -103,9 +103,9 @@ def test_no_event_bound_never_hides_an_event(contact):
             kind = engine.G_EXIT_SPEED if rng.uniform() < 0.5 else engine.G_EXIT_TORQUE
             if kind == engine.G_EXIT_TORQUE:
                 # input near the one that makes the gear torque vanish, either side of it
-                Jm, Jl, Bm, Bl = P[0], P[1], P[2], P[3]
+                Jm, Jl, Bm, Bl = P[P_JM], P[P_JL], P[P_BM], P[P_BL]
                 J, B = Jm + Jl / N**2, Bm + Bl / N**2
-                TL = D[0] + D[1] * math.sin(D[2] * t + D[3])
+                TL = D[D_OFFSET] + D[D_AMP] * math.sin(D[D_W] * t + D[D_PHASE])
                 u0 = B * x[1] + TL / N - J * N / Jl * (Bl / N * x[1] + TL)
                 u = u0 + rng.choice([1.0, -1.0]) * 10.0 ** rng.uniform(-12, -1)
             kinds = [(kind, mode)]

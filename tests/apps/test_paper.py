@@ -11,7 +11,7 @@ import pytest
 
 from gearplay.apps.paper import build, claims, cli, criteria, diagnosis, measure, runs, scenarios
 from gearplay.apps.paper.criteria import NOT_MEASURABLE, NOT_REPRODUCED, REPRODUCED, VERDICTS
-from gearplay.layout import EVT_CONTACT, EVT_IMPACT, EVT_SEPARATION
+from gearplay.layout import EVT_CONTACT, EVT_IMPACT, EVT_SEPARATION, OUT_T
 from gearplay.apps.paper.report import Document, md_escape_cell
 from gearplay.results.measures import metrics
 from gearplay.results.result import COLUMNS, Result
@@ -25,7 +25,7 @@ def crafted(test="test1", variant="rigid-corrected", duration=20.0, events=(), *
     sc = scenarios.scenario(test, variant, duration)
     t = np.arange(int(round(duration * FS)) + 1) / FS
     out = np.zeros((t.size, len(COLUMNS)))
-    out[:, 0] = t
+    out[:, OUT_T] = t
     for name, v in cols.items():
         out[:, COLUMNS.index(name)] = v(t) if callable(v) else v
     return Result.from_arrays(sc, out, np.array(events, dtype=float).reshape(-1, 6))

@@ -11,7 +11,7 @@ import pytest
 from gearplay.model.config import ControllerConfig, ReferenceConfig, Scenario, SimulationConfig
 from gearplay.results.measures import backlash_intervals, metrics, step_metrics
 from gearplay.model.params import paper_table2, paper_table4_bounds
-from gearplay.layout import EVT_CONTACT, EVT_FLIP, EVT_IMPACT, EVT_SEPARATION
+from gearplay.layout import EVT_CONTACT, EVT_FLIP, EVT_IMPACT, EVT_SEPARATION, OUT_CMODE, OUT_S, OUT_T, OUT_THL, OUT_TORQUE, OUT_X3D
 from gearplay.results.result import COLUMNS, Result
 
 FS = 1000.0  # output rate of the crafted results [Hz]
@@ -31,7 +31,7 @@ def crafted(duration=10.0, *, reference=None, initial_state=(0.0, 0.0, 0.0, 0.0)
     )
     t = np.arange(int(round(duration * FS)) + 1) / FS
     out = np.zeros((t.size, len(COLUMNS)))
-    out[:, 0] = t
+    out[:, OUT_T] = t
     for name, v in cols.items():
         out[:, _col(name)] = v(t) if callable(v) else v
     ev = np.array(events, dtype=float).reshape(-1, 6)
@@ -301,15 +301,15 @@ def test_series_stats_match_numpy(with_nan):
     rng = np.random.default_rng(3)
     n = 5003
     data = rng.normal(size=(n, 12))
-    data[:, 0] = np.linspace(0.0, 10.0, n)
-    data[:, 7] = rng.integers(0, 2, n)
+    data[:, OUT_T] = np.linspace(0.0, 10.0, n)
+    data[:, OUT_CMODE] = rng.integers(0, 2, n)
     if with_nan:
-        data[4000, 3] = np.nan  # the load angle late in the run
-        data[10, 5] = np.nan  # the torque early
-    late = data[:, 0] >= 5.0
-    e = data[:, 3] - data[:, 10]
-    T = data[:, 5]
-    s = data[:, 8]
+        data[4000, OUT_THL] = np.nan  # the load angle late in the run
+        data[10, OUT_TORQUE] = np.nan  # the torque early
+    late = data[:, OUT_T] >= 5.0
+    e = data[:, OUT_THL] - data[:, OUT_X3D]
+    T = data[:, OUT_TORQUE]
+    s = data[:, OUT_S]
     se, me, sel, mel, nl, mT, sT, tv, ssl, msl, sw = _series_stats(data, 5.0)
     np.testing.assert_allclose([se, sel, sT, ssl], [np.sum(e * e), np.sum(e[late] ** 2), np.sum(T * T), np.sum(s[late] ** 2)],
                                rtol=1e-12)
@@ -321,7 +321,7 @@ def test_series_stats_match_numpy(with_nan):
         else:
             assert got == want
     np.testing.assert_allclose(tv, np.sum(np.abs(np.diff(T))), rtol=1e-12)
-    assert sw == int(np.count_nonzero(np.diff(data[:, 7])))
+    assert sw == int(np.count_nonzero(np.diff(data[:, OUT_CMODE])))
 
 
 # ----------------------------------------------------------------------------
@@ -341,8 +341,8 @@ def test_flatten_metrics_summarises_intervals_and_steps():
     ref = ReferenceConfig(kind="steps", times=(0.0, 4.0), values=(1.0, 0.5))
     # settles on the first level, never reaches the second
     r = crafted(8.0, reference=ref, theta_l=lambda t: np.where(t < 4.0, 1.0 - np.exp(-5.0 * t), 1.0),
-                events=[_ev(0.5, EV_CONTACT), _ev(1.0, EV_SEPARATION), _ev(1.25, EV_CONTACT),
-                        _ev(2.0, EV_SEPARATION), _ev(2.75, EV_CONTACT)])
+                events=[_ev(0.5, EVT_CONTACT), _ev(1.0, EVT_SEPARATION), _ev(1.25, EVT_CONTACT),
+                        _ev(2.0, EVT_SEPARATION), _ev(2.75, EVT_CONTACT)])
     m = metrics(r)
     row = flatten_metrics(m)
     leaves = [k for k in row if not k.startswith(("steps.", "n_backlash", "max_backlash"))]

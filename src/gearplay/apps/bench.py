@@ -180,6 +180,7 @@ def _pc_system(sc):
 def _pc_run(sc, t_eval):
     import control as ct
 
+    from gearplay.layout import EV_COLS, OUT_COLS, OUT_T, OUT_THM, X_SIZE
     from gearplay.results.result import Result
 
     sysm, x0 = _pc_system(sc)
@@ -188,10 +189,10 @@ def _pc_run(sc, t_eval):
         solve_ivp_kwargs={"max_step": PC_MAX_STEP, "rtol": PC_RTOL, "atol": PC_RTOL * 1e-2},
     )
     X = np.asarray(resp.states).T
-    data = np.zeros((len(t_eval), 12))
-    data[:, 0] = t_eval
-    data[:, 1:5] = X
-    return Result.from_arrays(sc, data, np.zeros((0, 6)))
+    data = np.zeros((len(t_eval), OUT_COLS))
+    data[:, OUT_T] = t_eval
+    data[:, OUT_THM:OUT_THM + X_SIZE] = X
+    return Result.from_arrays(sc, data, np.zeros((0, EV_COLS)))
 
 
 def _subprocess_json(code: str, env_extra: dict | None = None, timeout: float = 600.0) -> dict:

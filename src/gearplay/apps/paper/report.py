@@ -1,6 +1,6 @@
 """A small document model rendered to Markdown and to a self-contained HTML page.
 
-Used by ``gearplay paper`` (:mod:`gearplay.apps.paper.study`), but generic: build a
+Used by ``gearplay paper`` (:mod:`gearplay.apps.paper.cli`), but generic: build a
 :class:`Document` from blocks (headings, paragraphs, bullet lists, tables,
 figures, collapsible groups) and render it twice::
 
