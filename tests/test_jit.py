@@ -25,6 +25,11 @@ def test_tag_follows_the_sources(tmp_path, monkeypatch):
     assert t1 != t0
     (tmp_path / "notes.txt").write_text("not a source\n")
     assert _jit._source_tag() == t1
+    (tmp_path / "layout.py").write_text("P_N = 4\n")  # slot numbers compiled into the kernels
+    t2 = _jit._source_tag()
+    assert t2 != t1
+    (tmp_path / "layout.py").write_text("P_N = 5\n")
+    assert _jit._source_tag() != t2
 
 
 @pytest.mark.skipif(not _jit.JIT, reason="numba disabled")

@@ -34,8 +34,9 @@ def _source_tag() -> str:
 
     A kernel source is a ``.py`` file that imports this module (every numba
     function of the package is compiled through :func:`njit`, so only those
-    files can contribute compiled code); editing the CLI or the report does
-    not recompile the engines.
+    files can contribute compiled code), plus ``layout.py``, whose slot
+    numbers the kernels compile in as constants; editing the CLI or the
+    report does not recompile the engines.
     """
     h = hashlib.sha1()
     for dirpath, dirnames, filenames in os.walk(_PKG_DIR):
@@ -45,7 +46,8 @@ def _source_tag() -> str:
                 path = os.path.join(dirpath, name)
                 with open(path, "rb") as fh:
                     text = fh.read()
-                if b"_jit import" not in text:
+                # kernel sources, and the layout whose slot numbers they compile in as constants
+                if b"_jit import" not in text and os.path.relpath(path, _PKG_DIR) != "layout.py":
                     continue
                 h.update(os.path.relpath(path, _PKG_DIR).encode() + b"\0" + text)
     return h.hexdigest()[:12]

@@ -277,6 +277,12 @@ def load_scenario(name_or_path, overrides: dict | None = None) -> Scenario:
         Dotted keys -> values, applied before validation, e.g.
         ``{"plant.backlash": 0.05, "simulation.duration": 20}``.
 
+    Returns
+    -------
+    Scenario
+        Frozen and validated: every key known, every number inside its
+        physical range (docs/scenario.md), units SI.
+
     Raises
     ------
     ScenarioError
