@@ -28,3 +28,63 @@ def make_scenario(plant=None, *, controller=None, reference=None, disturbance=No
 def scenario_factory():
     """:func:`make_scenario` as a fixture."""
     return make_scenario
+
+
+def free_plant_scenario(
+    plant,
+    initial_state,
+    *,
+    duration=2.0,
+    sample_rate=1000.0,
+    output_rate=250.0,
+    disturbance=None,
+    kind="none",
+    name="free-plant",
+    **sim,
+) -> Scenario:
+    """A scenario of the plant left to itself: controller ``kind`` (default ``"none"``: T_m = 0).
+
+    Parameters
+    ----------
+    plant : PlantParams
+        The true plant (and the controller's nominal model).
+    initial_state : sequence of 4 floats
+        (theta_m [rad], omega_m [rad/s], theta_l [rad], omega_l [rad/s]); its gap
+        theta_m - N theta_l must lie in [-beta, beta].
+    duration : float
+        [s].
+    sample_rate : float
+        [Hz]; > 0: the sampled engine (the torque is held over each sample of
+        1/sample_rate s), 0: the continuous-time engine.
+    output_rate : float
+        [Hz] of the output rows (default 250 Hz: output rows are off the 1 kHz sample grid
+        only at multiples of 4 ms, so an event inside a sample is not next to a row by construction).
+    disturbance : DisturbanceConfig or None
+        Load torque T_L(t); None: T_L = 0.
+    kind : str
+        Controller kind; with ``"none"`` the motor torque is zero and every mode of the plant
+        is a linear system driven by T_L alone (the analytic statements of the property tests).
+    **sim
+        Further :class:`SimulationConfig` fields (``max_events``, ``rtol``, ...).
+
+    Returns
+    -------
+    Scenario
+        Sine reference (unused by ``"none"``), the plant's own parameters as the nominal model.
+    """
+    return make_scenario(
+        plant,
+        controller=ControllerConfig(kind=kind, sample_rate=sample_rate),
+        disturbance=disturbance or DisturbanceConfig(kind="none"),
+        name=name,
+        duration=duration,
+        output_rate=output_rate,
+        initial_state=tuple(float(v) for v in initial_state),
+        **sim,
+    )
+
+
+@pytest.fixture
+def free_plant_factory():
+    """:func:`free_plant_scenario` as a fixture."""
+    return free_plant_scenario
