@@ -2,7 +2,18 @@
 
 from __future__ import annotations
 
+import os
+
 import pytest
+from hypothesis import settings
+
+# Property tests (tests/model/test_impact_properties.py, tests/sim/test_event_properties.py) run
+# the same examples on every run by default (the project's determinism; nothing written to
+# .hypothesis/). GEARPLAY_HYPOTHESIS=explore searches afresh each run and keeps failures in the
+# example database, to hunt for new counterexamples locally.
+settings.register_profile("deterministic", derandomize=True, database=None)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile("explore" if os.environ.get("GEARPLAY_HYPOTHESIS") == "explore" else "deterministic")
 
 from gearplay.model.config import ControllerConfig, DisturbanceConfig, ReferenceConfig, Scenario, SimulationConfig
 from gearplay.model.params import paper_table2

@@ -41,8 +41,6 @@ from gearplay.model.config import ControllerConfig, DisturbanceConfig, Reference
 from gearplay.model.params import PlantParams, paper_table2
 from gearplay.model.plant import (
     FREE,
-    P_BETA,
-    P_N,
     angular_momentum,
     kinetic_energy,
     pack_disturbance,
@@ -378,7 +376,8 @@ def test_undamped_impact_sequence_energy_and_momentum(engine, data):
     assert abs((ke[0] - ke[-1]) - lost) <= 1e-12 * ke[0] + 1e-300
     # no external torque: the motor-side momentum J_m omega_m + (J_l/N) omega_l never changes
     L = angular_momentum(p, res.data[:, STATE])
-    assert np.max(np.abs(L - L[0])) <= 1e-12 * (p.motor_inertia * abs(x0[1]) + p.load_inertia / p.gear_ratio * abs(x0[3]))
+    L_scale = p.motor_inertia * abs(x0[1]) + p.load_inertia / p.gear_ratio * abs(x0[3])
+    assert np.max(np.abs(L - L[0])) <= 1e-12 * L_scale
     assert len(t) == len(got)
 
 
