@@ -600,6 +600,9 @@ def _entry(spec):
     calls = {fn: inline_clone(fn, memo, inline=False, subs=ks) for fn in (_torque, _bisect)}
     # _cut calls the bisection: the ordinary-call copy, bound like the controller's kernels
     core_subs = {**ks, "_bisect": calls[_bisect]}
+    # the once-per-step helpers are ordinary calls too: a smaller loop for LLVM (first compile), ~ns per step
+    for fn in (_probe, _cut, _rows_inside, _dense_coefficients, _error_norm, _step_limit):
+        calls[fn] = inline_clone(fn, memo, inline=False, subs=core_subs)
     core = spec_copy(_continuous_core, spec, kernel_clones(_continuous_core, memo, calls, subs=core_subs), _nrt=False)
     fill = spec_copy(_fill_rows, spec, kernel_clones(_fill_rows, memo, subs=ks), _nrt=False)
     return spec_copy(_run_continuous, spec, {"_core": core, "_fill": fill})

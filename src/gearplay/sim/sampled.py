@@ -361,8 +361,9 @@ if PLAIN or not JIT:
 else:
     (_k_saturate, _k_write_out, _k_no_event, _k_bound_consts, _k_finite, _k_set_sine_memo, _k_sincos, _k_rotate,
      _k_coefficients, _k_free_step, _k_contact_step, _k_row_due) = (
-        inline_clone(f, _memo) for f in (saturate, write_out, _no_event_s, _bound_consts, finite, set_sine_memo,
-                                         sincos, rotate, _coefficients, _free_step, _contact_step, _row_due))
+        inline_clone(f, _memo, inline=f is not _coefficients)  # _coefficients: once per run, an ordinary call
+        for f in (saturate, write_out, _no_event_s, _bound_consts, finite, set_sine_memo, sincos, rotate, _coefficients,
+                  _free_step, _contact_step, _row_due))
     _CORE_FLAGS = {"_nrt": False}
 # the controller's kernels: bound per spec by _entry (placeholders; the module-level loop is never compiled)
 _k_supervise = _k_law = _k_post_sample = None
