@@ -46,13 +46,36 @@ PAIRS = {
 }
 
 
-def run(src: str, pair: str, repeats: int) -> dict:
+def run(src: str, pair: str, repeats: int, cache: str | None = None) -> dict:
+    """One subprocess: import, first run (cold with a fresh cache), best of ``repeats`` warm runs."""
     name, kind, rate = PAIRS[pair]
-    with tempfile.TemporaryDirectory() as cache:
-        env = dict(os.environ, PYTHONPATH=src, NUMBA_CACHE_DIR=cache)
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, PYTHONPATH=src, NUMBA_CACHE_DIR=cache or tmp)
         out = subprocess.run([sys.executable, "-c", CHILD, name, kind, str(rate), str(repeats)], env=env,
                              capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def warm_rounds(a, rounds: int) -> int:
+    """Warm timings only: one persistent cache per tree, ``rounds`` alternating processes per tree; the
+    minimum and the median over the processes' best runs (the machine's noise hits both trees alike)."""
+    import statistics
+
+    print("| engine:kind | old min / median [ms] | new min / median [ms] | new/old (min) | new/old (median) |")
+    print("|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as c_old, tempfile.TemporaryDirectory() as c_new:
+        for pair in a.pairs.split(","):
+            run(a.old, pair, 1, c_old)  # fill the caches
+            run(a.new, pair, 1, c_new)
+            wo, wn = [], []
+            for _ in range(rounds):
+                wo.append(run(a.old, pair, a.repeats, c_old)["warm"])
+                wn.append(run(a.new, pair, a.repeats, c_new)["warm"])
+            mo, mn = min(wo), min(wn)
+            do, dn = statistics.median(wo), statistics.median(wn)
+            print(f"| {pair} | {mo * 1e3:.1f} / {do * 1e3:.1f} | {mn * 1e3:.1f} / {dn * 1e3:.1f} | {mn / mo:.3f} | "
+                  f"{dn / do:.3f} |", flush=True)
+    return 0
 
 
 def main() -> int:
@@ -61,7 +84,10 @@ def main() -> int:
     ap.add_argument("new")
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--pairs", default=",".join(PAIRS))
+    ap.add_argument("--warm-rounds", type=int, default=0, help="warm timings only, this many processes per tree")
     a = ap.parse_args()
+    if a.warm_rounds:
+        return warm_rounds(a, a.warm_rounds)
     print("| engine:kind | cold old [s] | cold new [s] | new/old | warm old [ms] | warm new [ms] | new/old |")
     print("|---|---|---|---|---|---|---|")
     for pair in a.pairs.split(","):
