@@ -64,7 +64,7 @@ def main() -> int:
         for label, exact in (("fast", False), ("exact", True)):
             r = _engine_run(sc, exact)
             d = r.data[::100]
-            if d.shape != rows.shape or r.events_raw.shape != ev.shape:
+            if d.shape[0] != rows.shape[0] or r.events_raw.shape != ev.shape:  # (columns added since: not compared)
                 print(f"{name} {label}: shapes differ: rows {d.shape} vs {rows.shape}, events {r.events_raw.shape} vs {ev.shape}")
                 return 1
             dx = float(np.max(np.abs(d[:, STATE] - rows[:, STATE])))
