@@ -46,9 +46,8 @@ from gearplay._jit import njit
 from gearplay.model.reference import motor_reference
 
 # the header of C (every kind; filled by gearplay.control.packing.pack_controller): gearplay.layout
-from gearplay.layout import (  # noqa: F401
+from gearplay.layout import (
     BM,
-    C_SIZE,
     CM,
     K_A1N,
     K_A2N,
@@ -71,12 +70,9 @@ from gearplay.layout import (  # noqa: F401
     K_JM,
     K_JMN,
     K_JN,
-    K_KIND,
     K_LBM,
     K_LCM,
-    K_LIMIT,
     K_N,
-    K_RATE,
     K_READING,
     K_SMOOTH,
 )

@@ -49,8 +49,8 @@ from gearplay.model.config import DisturbanceConfig
 from gearplay.model.params import PlantParams
 from gearplay.model.trig import sincos
 
-# the slots of P and D, the plant modes and the event codes: gearplay.layout
-from gearplay.layout import (  # noqa: E402,F401  (re-exported for the engines and tests)
+# the slots of P and D and the plant modes: gearplay.layout
+from gearplay.layout import (  # noqa: E402
     CONTACT_PAPER,
     CONTACT_RIGID,
     D_AMP,
@@ -58,11 +58,6 @@ from gearplay.layout import (  # noqa: E402,F401  (re-exported for the engines a
     D_PHASE,
     D_SIZE,
     D_W,
-    EVENT_NAMES,
-    EVT_CONTACT,
-    EVT_FLIP,
-    EVT_IMPACT,
-    EVT_SEPARATION,
     FREE,
     P_BETA,
     P_BL,

@@ -109,7 +109,7 @@ class Result:
         The samples, one column per name of :data:`COLUMNS` in that order.
     events_raw : numpy.ndarray, shape (m, 6)
         One row per event: time [s], type code (names in
-        :data:`gearplay.model.plant.EVENT_NAMES`), side (+1/-1 flank, 0),
+        :data:`gearplay.layout.EVENT_NAMES`), side (+1/-1 flank, 0),
         relative velocity v = omega_m - N omega_l [rad/s, motor side] just
         before it, kinetic energy lost [J], bounced (0/1).
     x : numpy.ndarray, shape (n, 4)
