@@ -155,10 +155,12 @@ def _crossing_time_stable(two_beta, a_acc, a_b, v_end, k_g):
     return (v_end + u) / a_acc + (u - v_end * L) / a_b + L / k_g
 
 
-def check_design_value(key: str, v, kind: str = "hybrid-smc") -> None:
+def check_design_value(key: str, v) -> None:
     """Raise ``ValueError("controller.design.<key>: must be in [lo, hi] (got v)")`` if a numeric design
-    value lies outside the range its :class:`~gearplay.control.spec.DesignKey` declares (the registry)."""
-    CONTROLLERS[kind].check_design(key, v)
+    value lies outside the range its :class:`~gearplay.control.spec.DesignKey` declares (the registry;
+    a key shared by two kinds has one range there, :func:`gearplay.control.registry.design_ranges`)."""
+    for spec in CONTROLLERS.values():
+        spec.check_design(key, v)
 
 
 def design_option(c, key: str, defaults: dict):
@@ -172,7 +174,7 @@ def design_option(c, key: str, defaults: dict):
     v = c.option(key, None)
     if v is None:
         return defaults[key]
-    check_design_value(key, v, c.kind if c.kind in CONTROLLERS else "hybrid-smc")
+    check_design_value(key, v)
     return v
 
 
