@@ -35,7 +35,7 @@ __all__ = [
     "paper_uncertainty_assumptions",
 ]
 
-CONTACT_MODELS = ("rigid", "paper")
+CONTACT_MODELS = ("rigid", "paper", "elastic")
 
 
 @dataclass(frozen=True)
@@ -61,12 +61,30 @@ class PlantParams:
         Coefficient of restitution e of the tooth impact, in [0, 1]
         (0 = plastic: the teeth stay together).
     contact : str
-        ``"rigid"`` (physically consistent: teeth cannot pull) or
-        ``"paper"`` (the mode rule of the paper's section 3.3).
+        ``"rigid"`` (physically consistent: teeth cannot pull),
+        ``"paper"`` (the mode rule of the paper's section 3.3) or
+        ``"elastic"`` (a compliant mesh that never pulls:
+        :mod:`gearplay.model.realistic`).
     stick_velocity : float
         Sticking threshold [rad/s, motor side]: an impact whose relative
         speed is below it is treated as plastic, whatever ``restitution``
         says. Prevents an infinite sequence of ever smaller bounces.
+    mesh_stiffness : float
+        k, torsional stiffness of the engaged mesh on the **load side**
+        [N m/rad]: the torque on the load per rad of load-side deflection
+        theta_m/N - theta_l beyond the dead zone. > 0 with
+        ``contact = "elastic"``, 0 (unused) otherwise.
+    mesh_damping : float
+        c, viscous damping of the engaged mesh on the load side
+        [N m s/rad], >= 0 (elastic contact only).
+    motor_coulomb, load_coulomb : float
+        Kinetic (Coulomb) friction level of the motor / load bearing [N m], >= 0.
+    motor_static, load_static : float or None
+        Breakaway (static) friction [N m], >= the Coulomb level; ``None``
+        (default) = the Coulomb level (see :attr:`motor_breakaway`).
+    stribeck_velocity : float
+        v_s of the Stribeck curve [rad/s of that body], >= 0; 0 = none:
+        F(v) = F_c + (F_s - F_c) exp(-(v/v_s)^2).
     """
 
     motor_inertia: float
@@ -78,6 +96,13 @@ class PlantParams:
     restitution: float = 0.0
     contact: str = "rigid"
     stick_velocity: float = 1e-6
+    mesh_stiffness: float = 0.0
+    mesh_damping: float = 0.0
+    motor_coulomb: float = 0.0
+    load_coulomb: float = 0.0
+    motor_static: float | None = None
+    load_static: float | None = None
+    stribeck_velocity: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -93,12 +118,31 @@ class PlantParams:
             "backlash": self.backlash >= 0,
             "restitution": 0 <= self.restitution <= 1,
             "stick_velocity": self.stick_velocity >= 0,
+            "mesh_stiffness": self.mesh_stiffness >= 0,
+            "mesh_damping": self.mesh_damping >= 0,
+            "motor_coulomb": self.motor_coulomb >= 0,
+            "load_coulomb": self.load_coulomb >= 0,
+            "stribeck_velocity": self.stribeck_velocity >= 0,
         }
         for name, ok in checks.items():
             if not ok:
                 raise ValueError(f"plant.{name}: non-physical value {getattr(self, name)!r}")
         if self.contact not in CONTACT_MODELS:
             raise ValueError(f"plant.contact: must be one of {CONTACT_MODELS}, got {self.contact!r}")
+        for side in ("motor", "load"):
+            st = getattr(self, f"{side}_static")
+            if st is not None and not st >= getattr(self, f"{side}_coulomb"):
+                raise ValueError(f"plant.{side}_static: breakaway friction {st!r} N m is below "
+                                 f"{side}_coulomb = {getattr(self, f'{side}_coulomb')!r} N m")
+        if self.contact == "elastic":
+            if not self.mesh_stiffness > 0:
+                raise ValueError(f"plant.mesh_stiffness: must be > 0 with contact = \"elastic\", got {self.mesh_stiffness!r}")
+        else:
+            for key in ("mesh_stiffness", "mesh_damping"):
+                if getattr(self, key) != 0.0:
+                    raise ValueError(f"plant.{key}: only used with contact = \"elastic\" (contact is {self.contact!r})")
+        if self.stribeck_velocity > 0 and not self.has_friction:
+            raise ValueError("plant.stribeck_velocity: a Stribeck curve needs Coulomb or static friction")
 
     # -- derived coefficients (eqs 5, 7, 14) ---------------------------------
     @property
@@ -141,6 +185,26 @@ class PlantParams:
         """Impact mass mu = J_m (J_l/N^2) / J [kg m^2], motor side."""
         jl = self.load_inertia / self.gear_ratio**2
         return self.motor_inertia * jl / (self.motor_inertia + jl)
+
+    @property
+    def motor_breakaway(self) -> float:
+        """Static (breakaway) friction of the motor [N m]: ``motor_static``, else the Coulomb level."""
+        return self.motor_coulomb if self.motor_static is None else self.motor_static
+
+    @property
+    def load_breakaway(self) -> float:
+        """Static (breakaway) friction of the load [N m]: ``load_static``, else the Coulomb level."""
+        return self.load_coulomb if self.load_static is None else self.load_static
+
+    @property
+    def has_friction(self) -> bool:
+        """True if any Coulomb or static friction level is non-zero."""
+        return max(self.motor_coulomb, self.load_coulomb, self.motor_breakaway, self.load_breakaway) > 0
+
+    @property
+    def is_ideal(self) -> bool:
+        """True for the paper's idealisation: rigid or paper contact, viscous damping only."""
+        return self.contact != "elastic" and not self.has_friction
 
     def replace(self, **changes) -> "PlantParams":
         """Return a copy with some fields changed (validated again)."""
