@@ -112,7 +112,7 @@ X_SIZE = X.size
 # ----------------------------------------------------------------------------------
 # P: plant parameters
 # ----------------------------------------------------------------------------------
-PL = ArrayLayout("P", 9)
+PL = ArrayLayout("P", 16)
 (P_JM,  # motor inertia J_m [kg m^2]
  P_JL,  # load inertia J_l [kg m^2]
  P_BM,  # motor damping B_m [N m s/rad]
@@ -122,9 +122,16 @@ PL = ArrayLayout("P", 9)
  P_E,  # coefficient of restitution
  P_CONTACT,  # contact model code (CONTACT_*)
  P_VSTICK,  # relative speed below which an impact sticks [rad/s]
- ) = PL.header("JM JL BM BL N BETA E CONTACT VSTICK")
+ P_KMESH,  # mesh stiffness k [N m/rad, load side] (elastic contact)
+ P_CMESH,  # mesh damping c [N m s/rad, load side] (elastic contact)
+ P_FCM,  # motor Coulomb friction [N m]
+ P_FCL,  # load Coulomb friction [N m]
+ P_FSM,  # motor breakaway (static) friction [N m]
+ P_FSL,  # load breakaway (static) friction [N m]
+ P_VSTR,  # Stribeck velocity [rad/s] (0 = none)
+ ) = PL.header("JM JL BM BL N BETA E CONTACT VSTICK KMESH CMESH FCM FCL FSM FSL VSTR")
 P_SIZE = PL.size
-CONTACT_RIGID, CONTACT_PAPER = 0, 1
+CONTACT_RIGID, CONTACT_PAPER, CONTACT_ELASTIC = 0, 1, 2
 
 # ----------------------------------------------------------------------------------
 # D: load torque
@@ -199,8 +206,11 @@ EV_NAMES = ("time", "type", "side", "relative_velocity", "energy_lost", "bounced
 EV_T, EV_TYPE, EV_SIDE, EV_VREL, EV_ELOSS, EV_BOUNCED = range(len(EV_NAMES))
 EV_COLS = len(EV_NAMES)
 # event type codes (column EV_TYPE)
-EVT_IMPACT, EVT_CONTACT, EVT_SEPARATION, EVT_FLIP = 1, 2, 3, 4
-EVENT_NAMES = {EVT_IMPACT: "impact", EVT_CONTACT: "contact", EVT_SEPARATION: "separation", EVT_FLIP: "flank-change"}
+# (elastic mesh: "impact" = engagement, relative speed at first touch, energy_lost 0; stick / slip: a body
+# (side +1 motor, -1 load, 2 the coupled pair) comes to rest / breaks away, relative_velocity = its torque)
+EVT_IMPACT, EVT_CONTACT, EVT_SEPARATION, EVT_FLIP, EVT_STICK, EVT_SLIP = 1, 2, 3, 4, 5, 6
+EVENT_NAMES = {EVT_IMPACT: "impact", EVT_CONTACT: "contact", EVT_SEPARATION: "separation", EVT_FLIP: "flank-change",
+               EVT_STICK: "stick", EVT_SLIP: "slip"}
 
 FAIL_T = 0  # fail[FAIL_T]: time [s]; fail[FAIL_X + i]: state component i
 FAIL_X = 1

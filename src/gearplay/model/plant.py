@@ -51,6 +51,7 @@ from gearplay.model.trig import sincos
 
 # the slots of P and D and the plant modes: gearplay.layout
 from gearplay.layout import (  # noqa: E402
+    CONTACT_ELASTIC,
     CONTACT_PAPER,
     CONTACT_RIGID,
     D_AMP,
@@ -63,12 +64,19 @@ from gearplay.layout import (  # noqa: E402
     P_BL,
     P_BM,
     P_CONTACT,
+    P_CMESH,
     P_E,
+    P_FCL,
+    P_FCM,
+    P_FSL,
+    P_FSM,
     P_JL,
     P_JM,
+    P_KMESH,
     P_N,
     P_SIZE,
     P_VSTICK,
+    P_VSTR,
 )
 
 
@@ -82,8 +90,15 @@ def pack_plant(p: PlantParams) -> np.ndarray:
     P[P_N] = p.gear_ratio
     P[P_BETA] = p.backlash
     P[P_E] = p.restitution
-    P[P_CONTACT] = CONTACT_PAPER if p.contact == "paper" else CONTACT_RIGID
+    P[P_CONTACT] = {"paper": CONTACT_PAPER, "elastic": CONTACT_ELASTIC}.get(p.contact, CONTACT_RIGID)
     P[P_VSTICK] = p.stick_velocity
+    P[P_KMESH] = p.mesh_stiffness
+    P[P_CMESH] = p.mesh_damping
+    P[P_FCM] = p.motor_coulomb
+    P[P_FCL] = p.load_coulomb
+    P[P_FSM] = p.motor_breakaway
+    P[P_FSL] = p.load_breakaway
+    P[P_VSTR] = p.stribeck_velocity
     return P
 
 

@@ -89,7 +89,13 @@ def run_compiled(scenario: Scenario, exact: bool = False, spec=None) -> Result:
     EV = np.empty((min(sim.max_events + 1, 1 << 20), EV_COLS))
     fail = np.zeros(FAIL_SIZE)
     rate = scenario.controller.sample_rate
-    if rate > 0:
+    realistic = not scenario.plant.is_ideal
+    if rate > 0 and realistic:
+        from gearplay.sim.realistic_loop import run_realistic
+
+        status, n, n_ev = run_realistic(spec, P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / rate, out_dt, OUT, EV,
+                                        sim.max_events, fail)
+    elif rate > 0:
         status, n, n_ev = run_sampled(spec, P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / rate, out_dt, OUT, EV,
                                       sim.max_events, fail, exact)
     else:
