@@ -176,15 +176,18 @@ CL = ArrayLayout("C", 64)
  K_DAC, K_DBC, K_DC, K_DA1, K_DA2, K_DBB, K_DB,  # coefficient bounds (Table 4)
  K_GAPTOL,  # "on the flank" tolerance [rad]
  K_ACN, K_JN, K_A1N, K_A2N, K_JMN,  # nominal coefficients a_cn, 1/b_cn, a_1n, a_2n, 1/b_bn
+ K_KMESH, K_CMESH,  # the nominal mesh stiffness and damping [N m/rad, N m s/rad, load side]; 0: rigid teeth
  ) = CL.header("kind rate limit smooth gamma boundary_layer lambda_cm lambda_bm reading gains "
-               "Jm Jl Bm Bl N beta da_c db_c d_c da_1 da_2 db_b d_b gap_tolerance a_cn J_n a_1n a_2n J_mn")
+               "Jm Jl Bm Bl N beta da_c db_c d_c da_1 da_2 db_b d_b gap_tolerance a_cn J_n a_1n a_2n J_mn "
+               "k_mesh c_mesh")
 # the step-profile generator (control.hybrid_smc.shaped_reference), used by hybrid-smc and pid
 (PR_AREF,  # profile acceleration [rad/s^2, load side]
  PR_TC,  # coast time [s]
  PR_H,  # sample period [s]
  PR_PROFILE,  # 1: shape step references
  PR_CDAMP,  # B_l / J_l of the nominal load [1/s] (coast phase)
- ) = CL.shared("profile", "a_ref coast_time sample_period profile coast_damping", start=32)
+ PR_CFRIC,  # F_c,l / J_l of the nominal load [rad/s^2] (coast phase: its Coulomb friction)
+ ) = CL.shared("profile", "a_ref coast_time sample_period profile coast_damping coast_friction", start=32)
 C_SIZE = CL.size
 
 # CS: controller discrete state, each kind's block from slot 0

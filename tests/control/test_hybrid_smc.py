@@ -150,7 +150,7 @@ def test_rest_to_rest_profile():
     a, tc, cd = 1.4, 0.27, 0.04
     x0, x1 = 1.0, -2.0
     ts = np.linspace(0.0, 4.0, 40001)
-    prof = np.array([rest_to_rest(x0, x1, t, a, tc, cd) for t in ts])
+    prof = np.array([rest_to_rest(x0, x1, t, a, tc, cd, 0.0) for t in ts])
     x, v, acc = prof.T
     assert x[0] == x0 and x[-1] == x1 and v[-1] == 0.0
     assert np.max(np.abs(acc)) == pytest.approx(a)
@@ -162,8 +162,8 @@ def test_rest_to_rest_profile():
     coast = np.abs(acc) < 0.5 * a
     assert np.sum(coast[(ts > 0.01) & (x != x1)]) * 1e-4 == pytest.approx(tc, abs=2e-4)
     # zero-length step and before the start
-    assert rest_to_rest(0.5, 0.5, 1.0, a, tc, cd) == (0.5, 0.0, 0.0)
-    assert rest_to_rest(0.0, 1.0, -1.0, a, tc, cd) == (0.0, 0.0, 0.0)
+    assert rest_to_rest(0.5, 0.5, 1.0, a, tc, cd, 0.0) == (0.5, 0.0, 0.0)
+    assert rest_to_rest(0.0, 1.0, -1.0, a, tc, cd, 0.0) == (0.0, 0.0, 0.0)
 
 
 def test_law_is_a_pure_function_of_its_arguments():

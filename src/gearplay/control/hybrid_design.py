@@ -49,6 +49,7 @@ class HybridDesign:
     motor_inertia_range: tuple  # clamp of the J_m estimate: (J_lo/2, 2 J_hi) of the bounds [kg m^2]
     contact_margin: float  # gear torque the contact clamp keeps [N m, load side]
     load_torque_bound: float  # |T_L| bound of the bounds, d_b J_l [N m]
+    coast_friction: float = 0.0  # F_c,l / J_l of the nominal load [rad/s^2] (step profile's coast)
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -309,6 +310,7 @@ def design_hybrid(sc) -> HybridDesign:
         coast_time=t_c,
         step_profile=bool(_opt(c, "step_profile")),
         coast_damping=nom.load_damping / nom.load_inertia,
+        coast_friction=nom.load_coulomb / nom.load_inertia,
         # the estimator's safety clamp: twice the range the bounds allow
         motor_inertia_range=(0.5 / (nom.b_b + b.db_b), 2.0 / bb_min),
         contact_margin=0.025 * tl_max,

@@ -104,7 +104,7 @@ import math
 from gearplay._jit import _bool, njit
 from gearplay.model.reference import STEPS, _level_index, load_reference
 from gearplay.control.hybrid_design import design_hybrid
-from gearplay.layout import R_KIND, R_NLEVELS, R_X3D0, CL, CSL, PR_AREF, PR_CDAMP, PR_H, PR_PROFILE, PR_TC, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_GAPTOL, K_JL, K_JM, K_N
+from gearplay.layout import R_KIND, R_NLEVELS, R_X3D0, CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_H, PR_PROFILE, PR_TC, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_CMESH, K_GAPTOL, K_JL, K_JM, K_KMESH, K_N
 
 # --- C: the kind's block (after the header K_* and the shared step-profile block PR_*) ----
 (
@@ -157,6 +157,7 @@ def pack_hybrid(sc, C, CS) -> None:
     C[PR_H] = d.sample_period
     C[PR_PROFILE] = 1.0 if d.step_profile else 0.0
     C[PR_CDAMP] = d.coast_damping
+    C[PR_CFRIC] = d.coast_friction
     C[H_AACC] = d.a_acc
     C[H_MARGIN] = d.contact_margin
     C[H_TLIM] = d.torque
@@ -194,11 +195,15 @@ def _clip(u, lim):
 
 
 @njit
-def rest_to_rest(x0, x1, tau, a, tc, cdamp):
+def rest_to_rest(x0, x1, tau, a, tc, cdamp, afric):
     """Accelerate / coast / decelerate from rest at x0 to rest at x1 (tau since start).
 
     Acceleration +-a [rad/s^2]; the coast phase lasts tc [s] with the constant
-    deceleration cdamp v_p of the load's own damping at the peak speed v_p.
+    deceleration a_c = cdamp v_p + afric of the load's own damping at the peak
+    speed v_p and its Coulomb friction (afric = F_c,l / J_l), so that a load
+    left to itself follows the coast. The peak speed solves
+    D = v_p^2 / 2a + v_p tc - a_c tc^2 / 2 + v_c^2 / 2a, v_c = v_p - a_c tc;
+    a step too short to coast against friction (v_c < 0) is planned without it.
     Returns (x, v, a).
     """
     d = x1 - x0
@@ -211,10 +216,20 @@ def rest_to_rest(x0, x1, tau, a, tc, cdamp):
         eps = 0.5
     A = (1.0 + (1.0 - eps) * (1.0 - eps)) / (2.0 * a)
     Bq = tc * (1.0 - 0.5 * eps)
-    vp = (-Bq + math.sqrt(Bq * Bq + 4.0 * A * D)) / (2.0 * A)
+    af = 0.0
+    if afric > 0.0 and tc > 0.0:
+        Bf = Bq - (1.0 - eps) * afric * tc / a
+        Cf = 0.5 * afric * tc * tc * (afric / a - 1.0) - D
+        vf = (-Bf + math.sqrt(Bf * Bf - 4.0 * A * Cf)) / (2.0 * A)
+        if vf * (1.0 - eps) - afric * tc >= 0.0:
+            af = afric
+    if af > 0.0:
+        vp = vf
+    else:
+        vp = (-Bq + math.sqrt(Bq * Bq + 4.0 * A * D)) / (2.0 * A)
     t1 = vp / a
-    vc = vp * (1.0 - eps)
-    ac = eps * vp / tc if tc > 0.0 else 0.0
+    vc = vp * (1.0 - eps) - af * tc
+    ac = (eps * vp / tc if tc > 0.0 else 0.0) + af
     t3 = vc / a
     p1 = 0.5 * vp * t1
     if tau < t1:
@@ -239,7 +254,7 @@ def shaped_reference(C, R, RT, RV, t):
     i = _level_index(t, RT, n)
     prev = R[R_X3D0] if i == 0 else RV[i - 1]
     t0 = 0.0 if i == 0 else RT[i]
-    xr, vr, ar = rest_to_rest(prev, RV[i], t - t0, C[PR_AREF], C[PR_TC], C[PR_CDAMP])
+    xr, vr, ar = rest_to_rest(prev, RV[i], t - t0, C[PR_AREF], C[PR_TC], C[PR_CDAMP], C[PR_CFRIC])
     return xr, vr, ar, x
 
 
@@ -250,11 +265,21 @@ def gap_side(C, x):
     Contact = the measured gap sits on the flank (within ``gap_tolerance``)
     *and* the relative speed omega_m - N omega_l is zero (to rounding): a motor
     that merely reaches the flank at zero speed without touching is not
-    counted as driving the load.
+    counted as driving the load. With an elastic mesh in the nominal model
+    (``K_KMESH`` > 0) the teeth are never at zero relative speed: contact is
+    then where the nominal mesh force k d + c d' is positive on a flank, d the
+    load-side deflection (:mod:`gearplay.model.realistic`).
     """
     N = C[K_N]
     beta = C[K_BETA]
     tol = C[K_GAPTOL]
+    if C[K_KMESH] > 0.0:
+        # an elastic mesh (nominal k, c): engaged where its force k d + c d' is positive on a flank
+        for sg in (1, -1):
+            d = sg * (x[0] / N - x[2]) - beta / N
+            if d > -tol / N and C[K_KMESH] * d + C[K_CMESH] * sg * (x[1] / N - x[3]) > 0.0:
+                return sg
+        return 0
     delta = x[0] - N * x[2]
     if abs(x[1] - N * x[3]) > 1e-9 * (1.0 + abs(x[1])):
         return 0

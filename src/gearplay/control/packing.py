@@ -35,7 +35,9 @@ from gearplay.layout import (
     K_GAMMA,
     K_GAPTOL,
     K_JL,
+    K_CMESH,
     K_JM,
+    K_KMESH,
     K_KIND,
     K_LBM,
     K_LCM,
@@ -116,6 +118,8 @@ def pack_controller(sc: Scenario, spec=None):
     C[K_DAC], C[K_DBC], C[K_DC] = b.da_c, b.db_c, b.d_c
     C[K_DA1], C[K_DA2], C[K_DBB], C[K_DB] = b.da_1, b.da_2, b.db_b, b.d_b
     C[K_GAPTOL] = float(c.option("gap_tolerance", 1e-9 * max(1.0, nom.backlash)))
+    if nom.contact == "elastic":
+        C[K_KMESH], C[K_CMESH] = nom.mesh_stiffness, nom.mesh_damping
     store_nominal(C)
     if c.gains == "rigorous":
         g = design_gains(nom, b)
