@@ -161,7 +161,7 @@ def _override(name: str, key: str, value: float) -> list[str]:
             vals = list(sc[section]["values"]) or [0.0]
             sets.append(f"reference.values=[{', '.join(repr(float(x)) for x in vals[:len(items)])}]")
         return sets + [f"{base}={rendered}"]
-    if key.endswith(".<field>"):
+    if ".<field>" in key:  # uncertainty.rel.<field>, uncertainty.plant.<field>.std, ...
         key = key.replace("<field>", "motor_inertia")
     return sets + [f"{key}={value!r}"]
 

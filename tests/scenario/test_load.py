@@ -118,7 +118,9 @@ def test_schema_fields_are_the_dataclass_fields():
     assert set(S.ReferenceModel.model_fields) == names(ReferenceConfig)
     assert set(S.DisturbanceModel.model_fields) == names(DisturbanceConfig)
     assert set(S.SimulationModel.model_fields) == names(SimulationConfig)
-    assert set(S.UncertaintyModel.model_fields) == names(UncertaintyConfig)
+    # [uncertainty]: rel and draws as stored; box expands into rel; one table of distributions per
+    # true-system section, stored together as UncertaintyConfig.dists
+    assert set(S.UncertaintyModel.model_fields) == (names(UncertaintyConfig) - {"dists"}) | {"box", *S.UNCERTAIN_SECTIONS}
     assert set(S.ScenarioModel.model_fields) == names(Scenario)
 
 

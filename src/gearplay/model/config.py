@@ -134,15 +134,58 @@ class SimulationConfig:
     seed: int = 0
 
 
+#: Distribution kinds of ``[uncertainty.<section>.<field>]``.
+DISTRIBUTIONS = ("uniform", "normal")
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """How one numeric scenario field of the *true* system varies between study runs.
+
+    Parameters
+    ----------
+    key : str
+        The dotted field, ``"<section>.<field>"`` (``"plant.backlash"``,
+        ``"disturbance.amplitude"``): any numeric field of a section that
+        describes the true system (``gearplay.scenario.schema.uncertain_fields``).
+    dist : ``uniform`` | ``normal``
+    rel : float or None
+        ``uniform`` only: value * (1 +/- rel), rel in [0, 1) (the form of
+        ``[uncertainty.rel]``).
+    low, high : float or None
+        ``uniform``: the absolute bounds (instead of ``rel``); ``normal``:
+        optional truncation bounds (the physical range always truncates).
+    std : float or None
+        ``normal``: the standard deviation, in the unit of the field; the
+        mean is the scenario's value.
+
+    Notes
+    -----
+    Drawing and the box are in :mod:`gearplay.studies.uncertainty`.
+    """
+
+    key: str
+    dist: str = "uniform"
+    rel: Optional[float] = None
+    low: Optional[float] = None
+    high: Optional[float] = None
+    std: Optional[float] = None
+
+
 @dataclass(frozen=True)
 class UncertaintyConfig:
-    """Monte Carlo description of the *true* plant around the scenario's plant.
+    """Study description of the *true* system around the scenario's values.
 
-    Each listed plant field is drawn uniformly in value*(1 +/- rel).
+    ``rel``: ((plant field, rel), ...): each listed plant field drawn
+    uniformly in value*(1 +/- rel) (sorted by field). ``dists``: further
+    :class:`Distribution` entries for any numeric field of the true system,
+    sorted by key. ``draws``: the default number of Monte Carlo draws.
+    The controller keeps its nominal model in a study.
     """
 
     rel: tuple = ()  # ((field, rel), ...)
     draws: int = 200
+    dists: tuple = ()  # (Distribution, ...) sorted by key
 
 
 @dataclass(frozen=True)
@@ -186,6 +229,8 @@ __all__ = [
     "DisturbanceConfig",
     "SimulationConfig",
     "UncertaintyConfig",
+    "Distribution",
+    "DISTRIBUTIONS",
     "Scenario",
     "resolved_bounds",
     "paper_table4_bounds",

@@ -105,6 +105,11 @@ def scenario_to_dict(sc: Scenario) -> dict:
     }
     u = sc.uncertainty
     unc = {"draws": int(u.draws), "rel": {k: _f(v) for k, v in u.rel}}
+    for d in u.dists:
+        sec, name = d.key.split(".", 1)
+        spec = {"dist": d.dist}
+        spec.update({k: _f(getattr(d, k)) for k in ("rel", "low", "high", "std") if getattr(d, k) is not None})
+        unc.setdefault(sec, {})[name] = spec
     return {
         "name": sc.name,
         "description": sc.description,

@@ -19,7 +19,10 @@ Special forms
 * ``[controller.design]``: kind-specific keys, listed per controller kind in
   :data:`gearplay.control.design_keys.DESIGN_KEYS`; stored as
   ``ControllerConfig.options`` (sorted ``(key, value)`` pairs).
-* ``[uncertainty.rel]``: plant field -> relative half-width in [0, 1).
+* ``[uncertainty]``: ``[uncertainty.rel]`` (plant field -> relative half-width
+  in [0, 1)), ``box = "paper-table4"`` (a named box), and
+  ``[uncertainty.<section>.<field>]`` distributions of any numeric true-system
+  field (:mod:`gearplay.scenario.uncertain`; physical ranges from the schema).
 
 Every problem is reported as one :class:`ScenarioError` line naming the dotted
 field, e.g. ``plant.motor_inertia: must be > 0 (got -0.02)``.
@@ -49,7 +52,8 @@ from gearplay.model.config import (
 from gearplay.model.params import CoefficientBounds, PlantParams
 from gearplay.scenario.errors import ScenarioError, format_error, one_line, show
 from gearplay.scenario.overrides import apply_overrides, expand_bounds_string
-from gearplay.scenario.schema import MAX_CONTROL_SAMPLES, MAX_SAMPLES, MIN_SAMPLE_RATE, UNCERTAIN_FIELDS, ReferenceModel, ScenarioModel
+from gearplay.scenario.schema import MAX_CONTROL_SAMPLES, MAX_SAMPLES, MIN_SAMPLE_RATE, UNCERTAIN_SECTIONS, ReferenceModel, ScenarioModel
+from gearplay.scenario.uncertain import build_distributions
 from gearplay.textio import fmt_num
 
 __all__ = ["load_scenario", "scenario_from_dict", "builtin_scenarios", "builtin_path"]
@@ -195,22 +199,18 @@ def _build(m: ScenarioModel, default_name: str) -> Scenario:
         )
     simulation = SimulationConfig(**s.model_dump(exclude={"initial_state"}), initial_state=tuple(s.initial_state))
 
-    u = m.uncertainty
-    for key in u.rel:
-        if key not in UNCERTAIN_FIELDS:
-            raise ScenarioError(f"uncertainty.rel.{key}: not a numeric plant field (allowed: {', '.join(UNCERTAIN_FIELDS)})")
-    uncertainty = UncertaintyConfig(rel=tuple(sorted(u.rel.items())), draws=u.draws)
-
-    return Scenario(
+    sc = Scenario(
         name=m.name if m.name is not None else default_name,
         plant=plant,
         controller=controller,
         reference=reference,
         disturbance=disturbance,
         simulation=simulation,
-        uncertainty=uncertainty,
         description=m.description,
     )
+    u = m.uncertainty  # the distributions vary around the built sections' values
+    rel, dists = build_distributions(u, {sec: getattr(sc, sec) for sec in UNCERTAIN_SECTIONS})
+    return sc.replace(uncertainty=UncertaintyConfig(rel=rel, draws=u.draws, dists=dists))
 
 
 def scenario_from_dict(data: dict, overrides: dict | None = None, *, name: str = "scenario") -> Scenario:

@@ -12,10 +12,11 @@ from dataclasses import fields
 import typing
 from typing import Annotated, Any, Literal, Optional
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, create_model
 
 from gearplay.model.config import (
     CONTROLLER_KINDS,
+    DISTRIBUTIONS,
     DISTURBANCE_KINDS,
     ENGINES,
     GAIN_RULES,
@@ -32,7 +33,8 @@ from gearplay.model.params import CONTACT_MODELS, PlantParams
 
 __all__ = [
     "ScenarioModel", "PlantModel", "NominalModel", "BoundsModel", "ControllerModel", "ReferenceModel",
-    "DisturbanceModel", "SimulationModel", "UncertaintyModel", "PHYSICAL_KEYS", "MAX_SAMPLES", "MAX_CONTROL_SAMPLES", "BOUNDS_TABLE4", "UNCERTAIN_FIELDS"]
+    "DisturbanceModel", "SimulationModel", "UncertaintyModel", "PHYSICAL_KEYS", "MAX_SAMPLES", "MAX_CONTROL_SAMPLES", "BOUNDS_TABLE4", "UNCERTAIN_FIELDS",
+    "DistributionModel", "NAMED_BOXES", "UNCERTAIN_SECTIONS", "uncertain_fields", "field_ranges"]
 
 #: The six physical plant keys (also the keys of ``[controller.nominal]``).
 PHYSICAL_KEYS = ("motor_inertia", "load_inertia", "motor_damping", "load_damping", "gear_ratio", "backlash")
@@ -49,6 +51,18 @@ BOUNDS_TABLE4 = "paper-table4"
 
 #: Plant fields that [uncertainty.rel] may perturb (the numeric ones).
 UNCERTAIN_FIELDS = tuple(f.name for f in fields(PlantParams) if f.name != "contact")
+
+#: Named uncertainty boxes (``[uncertainty] box = "<name>"``): plant field -> relative half-width.
+#: ``paper-table4``: +/-20 % on J_m, J_l, B_m, B_l, the largest equal box of true plants whose
+#: model coefficients stay inside the paper's Table 4 bounds (the robustness corners of `gearplay paper`).
+NAMED_BOXES = {
+    BOUNDS_TABLE4: {"motor_inertia": 0.2, "load_inertia": 0.2, "motor_damping": 0.2, "load_damping": 0.2},
+}
+
+#: Scenario sections that do not describe the true system (the controller keeps its nominal model,
+#: the reference and the run settings are the experiment); every other section's numeric fields
+#: may be given a distribution in ``[uncertainty.<section>]``.
+NOT_UNCERTAIN_SECTIONS = ("controller", "reference", "simulation", "uncertainty")
 
 _CFG = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
 
@@ -175,12 +189,17 @@ class SimulationModel(_Model):
     seed: int = Field(_S.seed, ge=0, le=2**63 - 1)
 
 
-class UncertaintyModel(_Model):
-    rel: dict[str, Annotated[float, Field(**REL)]] = Field(default_factory=lambda: dict(_U.rel))
-    draws: int = Field(_U.draws, ge=1, le=10**6)
+class DistributionModel(_Model):
+    """``[uncertainty.<section>.<field>]``: the distribution of one true-system field."""
+
+    dist: Literal[DISTRIBUTIONS] = "uniform"
+    rel: Optional[float] = Field(None, **REL)
+    low: Optional[float] = None
+    high: Optional[float] = None
+    std: Optional[float] = Field(None, gt=0.0, le=1e15)
 
 
-class ScenarioModel(_Model):
+class _ScenarioSections(_Model):
     name: Optional[str] = None
     description: str = ""
     plant: PlantModel
@@ -188,7 +207,64 @@ class ScenarioModel(_Model):
     reference: ReferenceModel = Field(default_factory=ReferenceModel)
     disturbance: DisturbanceModel = Field(default_factory=DisturbanceModel)
     simulation: SimulationModel = Field(default_factory=SimulationModel)
+
+
+def _section_model(annotation):
+    """The pydantic model of a section field's annotation (``X`` or ``Optional[X]``), else None."""
+    for a in (annotation, *typing.get_args(annotation)):
+        if isinstance(a, type) and issubclass(a, BaseModel):
+            return a
+    return None
+
+
+#: Sections of the true system: every section of the schema but :data:`NOT_UNCERTAIN_SECTIONS`
+#: (discovered from the schema, so a later section is included by declaring it above).
+UNCERTAIN_SECTIONS = tuple(
+    n for n, f in _ScenarioSections.model_fields.items() if _section_model(f.annotation) and n not in NOT_UNCERTAIN_SECTIONS
+)
+
+
+class _UncertaintyBase(_Model):
+    rel: dict[str, Annotated[float, Field(**REL)]] = Field(default_factory=lambda: dict(_U.rel))
+    draws: int = Field(_U.draws, ge=1, le=10**6)
+    box: Optional[Literal[tuple(NAMED_BOXES)]] = None
+
+
+UncertaintyModel = create_model(
+    "UncertaintyModel",
+    __base__=_UncertaintyBase,
+    **{sec: (dict[str, DistributionModel], Field(default_factory=dict)) for sec in UNCERTAIN_SECTIONS},
+)
+
+
+class ScenarioModel(_ScenarioSections):
     uncertainty: UncertaintyModel = Field(default_factory=UncertaintyModel)
+
+
+def _is_float(annotation) -> bool:
+    return annotation is float or (typing.get_origin(annotation) is typing.Union
+                                   and set(typing.get_args(annotation)) == {float, type(None)})
+
+
+def uncertain_fields() -> dict:
+    """Every field a study may perturb -> its physical range.
+
+    Returns
+    -------
+    dict
+        ``{"plant.backlash": {"ge": 0.0, "le": 10.0}, "disturbance.amplitude": {...}, ...}``:
+        the float fields of the sections in :data:`UNCERTAIN_SECTIONS`, read from
+        the schema (a field added to a section model is included with the range
+        its ``Field(ge=..., le=...)`` declares; ``{}`` if it declares none).
+    """
+    out = {}
+    for sec in UNCERTAIN_SECTIONS:
+        model = _section_model(ScenarioModel.model_fields[sec].annotation)
+        ranges = field_ranges(model, sec + ".")
+        for name, f in model.model_fields.items():
+            if _is_float(f.annotation):
+                out[f"{sec}.{name}"] = ranges.get(f"{sec}.{name}", {})
+    return out
 
 
 def field_ranges(model: type[BaseModel] = None, prefix: str = "") -> dict:
@@ -216,6 +292,9 @@ def field_ranges(model: type[BaseModel] = None, prefix: str = "") -> dict:
         ann = f.annotation
         args = [a for a in typing.get_args(ann) if a is not type(None)]
         sub = [a for a in [ann, *args] if isinstance(a, type) and issubclass(a, BaseModel)]
+        if sub and typing.get_origin(ann) is dict:  # dict[str, Model]: "<key>.<field>.<subkey>"
+            out.update(field_ranges(sub[0], key + ".<field>."))
+            continue
         if sub:
             out.update(field_ranges(sub[0], key + "."))
             continue
