@@ -8,7 +8,7 @@ Subcommands::
     gearplay paper --out DIR [--duration S] [--quick]
     gearplay compare SCENARIO --controllers a,b,c [--set k=v ...] --out DIR
     gearplay bench [--quick] [--out FILE]
-    gearplay study SCENARIO [--draws N] [--workers W] [--seed S] --out DIR
+    gearplay study SCENARIO [--corners|--sweep K=..|--sobol N|--worst-case] [--draws N] [--require ..] --out DIR
     gearplay compile [--engines E,..|all] [--controllers K,..|all] [--workers W]
 
 Bad input (an invalid scenario or ``--set``, a failed simulation, an unusable
@@ -228,7 +228,7 @@ _COMMANDS = {
     "paper": "gearplay.apps.paper.cli",
     "compare": "gearplay.studies.comparison",
     "bench": "gearplay.apps.bench",
-    "study": "gearplay.studies.study",
+    "study": "gearplay.studies.command",
     "precompile": "gearplay.apps.precompile",
 }
 
@@ -309,11 +309,24 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--out", default=None, metavar="FILE")
     sp.set_defaults(func=_delegate("bench"))
 
-    sp = sub.add_parser("study", help="Monte Carlo robustness study over [uncertainty]")
+    sp = sub.add_parser("study", help="robustness studies: Monte Carlo, corners, sweeps, Sobol', worst case (docs/studies.md)")
     sp.add_argument("scenario", metavar="SCENARIO")
-    sp.add_argument("--draws", type=int, default=None, metavar="N")
-    sp.add_argument("--workers", type=int, default=None, metavar="W")
+    kind = sp.add_argument_group("study kind (default: Monte Carlo over [uncertainty])")
+    kind.add_argument("--corners", action="store_true", help="all 2^k corners of the box, ranked")
+    kind.add_argument("--force", action="store_true", help="allow --corners with more than 12 fields")
+    kind.add_argument("--sweep", action="append", default=[], metavar="KEY=A:B:N|KEY=V1,V2",
+                      help="a grid axis, e.g. plant.backlash=0.02:0.2:10 (repeatable: a grid)")
+    kind.add_argument("--sobol", type=int, default=None, metavar="N", help="Sobol' indices from N (D + 2) runs (N a power of 2)")
+    kind.add_argument("--worst-case", action="store_true", help="differential-evolution search of the box for the worst --metric")
+    sp.add_argument("--draws", type=int, default=None, metavar="N", help="Monte Carlo draws / worst-case budget")
     sp.add_argument("--seed", type=int, default=None, metavar="S")
+    sp.add_argument("--metric", default=None, metavar="KEY", help="the study metric (default load_tracking.rms_after_5s)")
+    sp.add_argument("--require", action="append", default=[], metavar="'KEY<=V'", help="a pass criterion (repeatable)")
+    sp.add_argument("--resume", action="store_true", help="continue the study journaled in --out")
+    sp.add_argument("--workers", type=int, default=None, metavar="W")
+    sp.add_argument("--backend", default="threads", choices=("threads", "processes"), help="local workers (default threads)")
+    sp.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on a Dask distributed cluster")
+    sp.add_argument("--quiet", action="store_true", help="no progress and no report")
     set_opt(sp)
     sp.add_argument("--out", required=True, metavar="DIR")
     sp.set_defaults(func=_delegate("study"))

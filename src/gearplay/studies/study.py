@@ -453,38 +453,10 @@ def summarize(study: StudyResult) -> dict:
 
 
 # ----------------------------------------------------------------------------
-# CLI: gearplay study SCENARIO [--draws N] [--workers W] [--seed S] --out DIR
+# CLI
 # ----------------------------------------------------------------------------
 def main(args) -> int:
-    """``gearplay study``: Monte Carlo over the scenario's ``[uncertainty]``; writes summary.json, draws.csv.
+    """``gearplay study``: see :mod:`gearplay.studies.command` (this name is kept for callers of the first version)."""
+    from gearplay.studies.command import main as study_main
 
-    ``--out`` is checked before anything runs, and the two files are moved
-    into it together at the end (:func:`gearplay.apps.cli.write_outputs`):
-    a failed or interrupted study leaves it as it was.
-    """
-    import time
-
-    from gearplay.apps.cli import check_out_dir, write_outputs
-    from gearplay.scenario import load_scenario, parse_overrides
-
-    overrides = getattr(args, "overrides", None) or parse_overrides(getattr(args, "set", None) or [])
-    out = check_out_dir(args.out)
-    sc = load_scenario(args.scenario, overrides or None)
-    if not sc.uncertainty.rel:
-        raise ValueError(
-            f"{args.scenario}: the scenario has no [uncertainty.rel] table: nothing to draw "
-            f"(e.g. `gearplay show {args.scenario} > mc.toml`, add [uncertainty.rel] with motor_inertia = 0.2, ...)"
-        )
-    t0 = time.perf_counter()
-    res = monte_carlo(sc, draws=args.draws, seed=args.seed, workers=args.workers)
-    wall = time.perf_counter() - t0
-    write_outputs(out, res.write)
-    s = res.summary
-    line = f"{s['runs']} draws in {wall:.1f} s: {s['ok']} ok, {s['diverged']} diverged, {s['refused']} refused"
-    wk = s["worst_key"]
-    if wk is not None:
-        st = s["metrics"][wk]
-        line += f"; {wk}: mean {st['mean']:.4g}, max {st['max']:.4g} (draw {st['argmax']})"
-    print(line)
-    print(f"wrote {os.path.join(args.out, 'summary.json')} and {os.path.join(args.out, 'draws.csv')}")
-    return 0
+    return study_main(args)

@@ -1,0 +1,251 @@
+"""Where the runs of a study execute: threads, processes, or a Dask distributed cluster.
+
+Every executor takes an iterator of ``(run index, scenario)`` and yields one
+row per run *as the runs finish* (any order), so the caller can stream them
+to disk. A row is ``{"run", "status", "error", <every flat metric>}``
+computed where the run executed (:func:`run_row`), never the trajectory, so
+memory stays bounded and little crosses the network. Only a window of runs
+is submitted ahead (a few per worker): an interrupt loses at most those.
+
+``threads`` (default)
+    Worker threads of this process pulling the next run (the compiled
+    engines release the GIL). Daemon threads: Ctrl-C returns at once, the
+    runs in progress are abandoned.
+``processes``
+    A "spawn" process pool, runs sent in chunks (for runs that hold the GIL:
+    the scipy reference engine).
+``dask``
+    ``--scheduler tcp://HOST:PORT``: a :class:`distributed.Client` on an
+    existing scheduler; chunks are submitted with ``pure=False`` and
+    collected with ``as_completed``. A worker that dies takes its chunk with
+    it; Dask reschedules the chunk on another worker. Workers need gearplay
+    importable and should fill numba's cache once (``gearplay compile``, or
+    ``dask worker ... --preload gearplay.studies.dask_preload``).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import queue
+import threading
+
+from gearplay.results.measures import flatten_metrics
+from gearplay.studies.batch import RunError, _ignore_sigint, _run_one
+
+__all__ = ["run_row", "run_rows", "refused_row", "ThreadExecutor", "ProcessExecutor", "DaskExecutor", "make_executor",
+           "SchedulerError"]
+
+
+class SchedulerError(ValueError):
+    """The Dask scheduler cannot be reached or used (one line)."""
+
+
+def _status(err: RunError) -> str:
+    return "diverged" if err.diverged else "refused"
+
+
+def refused_row(index: int, exc: Exception) -> dict:
+    """The row of a run whose scenario was refused before it ran."""
+    return {"run": index, "status": "refused", "error": f"{type(exc).__name__}: {' '.join(str(exc).split())}"}
+
+
+def run_row(index: int, scenario) -> dict:
+    """Run one scenario: ``{"run", "status" (ok / diverged / refused), "error", flat metrics...}``.
+
+    ``scenario`` may be the ValueError that refused building it (a refused row).
+    """
+    if isinstance(scenario, Exception):
+        return refused_row(index, scenario)
+    out = _run_one(index, scenario, False, None)
+    if isinstance(out, RunError):
+        return {"run": index, "status": _status(out), "error": f"{out.kind}: {out.message}"}
+    row = {"run": index, "status": "ok", "error": ""}
+    row.update(flatten_metrics(out))
+    return row
+
+
+def run_rows(tasks: list) -> list:
+    """:func:`run_row` of each ``(index, scenario)`` (a chunk of a process or Dask task)."""
+    return [run_row(i, sc) for i, sc in tasks]
+
+
+def _chunks(tasks, size: int):
+    chunk = []
+    for t in tasks:
+        chunk.append(t)
+        if len(chunk) >= size:
+            yield chunk
+            chunk = []
+    if chunk:
+        yield chunk
+
+
+class ThreadExecutor:
+    """Worker threads pulling runs from the shared iterator."""
+
+    backend = "threads"
+
+    def __init__(self, workers: int):
+        self.workers = workers
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def imap(self, tasks):
+        """Rows of ``tasks`` as they finish; stops the workers (after their current run) on exit."""
+        it = iter(tasks)
+        lock, stop, q = threading.Lock(), threading.Event(), queue.Queue()
+
+        def worker():
+            try:
+                while not stop.is_set():
+                    with lock:
+                        task = next(it, None)
+                    if task is None:
+                        break
+                    q.put(("row", run_row(*task)))
+            except BaseException as exc:  # a programming error: end the study with it
+                stop.set()
+                q.put(("error", exc))
+            finally:
+                q.put(("done", None))
+
+        threads = [threading.Thread(target=worker, daemon=True, name=f"gearplay-study-{k}") for k in range(self.workers)]
+        for t in threads:
+            t.start()
+        try:
+            finished = 0
+            while finished < len(threads):
+                try:
+                    kind, x = q.get(timeout=0.25)
+                except queue.Empty:
+                    continue
+                if kind == "row":
+                    yield x
+                elif kind == "error":
+                    raise x
+                else:
+                    finished += 1
+        finally:
+            stop.set()
+
+
+class ProcessExecutor:
+    """A "spawn" process pool; runs sent in chunks, a window of 2 chunks per worker."""
+
+    backend = "processes"
+
+    def __init__(self, workers: int, chunk: int = 1):
+        self.workers, self.chunk = workers, max(1, chunk)
+        self.pool = None
+
+    def __enter__(self):
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        self._ctx = multiprocessing.get_context("spawn")
+        self._before = set(multiprocessing.active_children())
+        self.pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=self._ctx, initializer=_ignore_sigint)
+        return self
+
+    def __exit__(self, exc_type, *exc):
+        import multiprocessing
+
+        if exc_type is not None:
+            for p in set(multiprocessing.active_children()) - self._before:
+                p.terminate()
+        self.pool.shutdown(wait=exc_type is None, cancel_futures=exc_type is not None)
+        return False
+
+    def imap(self, tasks):
+        from concurrent.futures import FIRST_COMPLETED, wait
+        from concurrent.futures.process import BrokenProcessPool
+
+        chunks = _chunks(tasks, self.chunk)
+        pending = set()
+        try:
+            while True:
+                while len(pending) < 2 * self.workers:
+                    c = next(chunks, None)
+                    if c is None:
+                        break
+                    pending.add(self.pool.submit(run_rows, c))
+                if not pending:
+                    return
+                done, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
+                for f in done:
+                    yield from f.result()
+        except BrokenProcessPool:
+            raise RuntimeError("a worker process died; the runs that finished are kept: rerun with --resume") from None
+        finally:
+            for f in pending:
+                f.cancel()
+
+
+class DaskExecutor:
+    """Chunks submitted to a Dask distributed scheduler; a window of 2 chunks per worker thread."""
+
+    backend = "dask"
+
+    def __init__(self, address: str, chunk: int = 1, timeout: float = 10.0):
+        self.address, self.chunk, self.timeout = address, max(1, chunk), timeout
+        self.client = None
+        self.workers = 0
+
+    def __enter__(self):
+        try:
+            from distributed import Client
+        except ImportError:
+            raise SchedulerError("--scheduler: dask.distributed is not installed (pip install 'gearplay[dask]')") from None
+        try:
+            self.client = Client(self.address, timeout=self.timeout, set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise SchedulerError(f"--scheduler {self.address}: cannot connect ({' '.join(str(exc).split()) or type(exc).__name__})") from None
+        try:
+            self.client.wait_for_workers(1, timeout=self.timeout)
+        except (TimeoutError, OSError):
+            self.client.close()
+            raise SchedulerError(f"--scheduler {self.address}: no worker joined within {self.timeout:g} s") from None
+        self.workers = sum(self.client.nthreads().values())
+        return self
+
+    def __exit__(self, exc_type, *exc):
+        if self.client is not None:
+            self.client.close()
+        return False
+
+    def imap(self, tasks):
+        from distributed import as_completed
+
+        chunks = _chunks(tasks, self.chunk)
+        window = max(2, 2 * self.workers)
+        first = [self.client.submit(run_rows, c, pure=False) for c in itertools.islice(chunks, window)]
+        if not first:
+            return
+        ac = as_completed(first)
+        try:
+            for f in ac:
+                rows = f.result()
+                f.release()
+                c = next(chunks, None)
+                if c is not None:
+                    ac.add(self.client.submit(run_rows, c, pure=False))
+                yield from rows
+        finally:
+            for f in list(ac.futures):
+                f.cancel()
+
+
+def make_executor(backend: str, workers: int, n_runs: int, scheduler: str | None = None):
+    """The executor of ``--backend`` / ``--scheduler`` (chunk size: ~16 chunks per worker, at most 32 runs)."""
+    if scheduler:
+        return DaskExecutor(scheduler, chunk=max(1, min(8, math.ceil(n_runs / 256))))
+    if backend == "processes":
+        return ProcessExecutor(workers, chunk=max(1, min(32, n_runs // (16 * workers))))
+    if backend == "threads":
+        return ThreadExecutor(workers)
+    raise ValueError(f"--backend: must be threads or processes (got {backend!r})")
