@@ -191,7 +191,7 @@ class DaskExecutor:
 
     backend = "dask"
 
-    def __init__(self, address: str, chunk: int = 1, timeout: float = 10.0):
+    def __init__(self, address: str, chunk: int = 1, timeout: float = 5.0):
         self.address, self.chunk, self.timeout = address, max(1, chunk), timeout
         self.client = None
         self.workers = 0
