@@ -458,12 +458,16 @@ def test_ctrl_c_leaves_an_existing_out_unchanged(existing_out):
     assert _snapshot(existing_out) == before
 
 
-def test_ctrl_c_stops_a_study_after_the_runs_in_progress(tmp_path):
-    # 200 draws of 300 s at 10 kHz: over a minute of work for 2 workers; each worker ends its current run and stops
+def test_ctrl_c_stops_a_study_and_resume_continues_it(tmp_path):
+    # 200 draws of 300 s at 10 kHz: over a minute of work for 2 workers; Ctrl-C ends the study at once, the finished
+    # runs are in the journal (and only there: no output file is written), --resume continues from them
     out = tmp_path / "mc"
-    rc, err, wall = _interrupt(["study", "physical-test1", "--draws", "200", "--workers", "2", "--set",
-                                "simulation.duration=300", "--set", "simulation.output_rate=10", "--out", str(out)],
-                               delay=1.0)
+    args = ["study", "physical-test1", "--draws", "200", "--workers", "2", "--set", "simulation.duration=300",
+            "--set", "simulation.output_rate=10", "--out", str(out)]
+    rc, err, wall = _interrupt(args, delay=1.0)
     assert (rc, err) == (130, "gearplay: interrupted\n")
-    assert not out.exists()
+    assert os.listdir(out) == [".gearplay-study"]
     assert wall < 30.0
+    journal = (out / ".gearplay-study" / "runs.jsonl").read_text().splitlines()
+    assert all(line.startswith('{"run":') for line in journal)
+    assert main(args) == 2  # an unfinished study is not overwritten without --resume

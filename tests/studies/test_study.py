@@ -148,7 +148,8 @@ def _toml_file(tmp_path, sc):
     return path
 
 
-def test_main_writes_summary_and_draws(tmp_path, capsys):
+def test_main_writes_the_study_files(tmp_path, capsys):
+    """The first version's entry point (gearplay.studies.study.main) runs today's command; same draws."""
     path = _toml_file(tmp_path, _sc())
     out = tmp_path / "out"
     args = argparse.Namespace(scenario=str(path), draws=3, workers=1, seed=5, out=str(out))
@@ -159,10 +160,11 @@ def test_main_writes_summary_and_draws(tmp_path, capsys):
         rows = list(csv.DictReader(fh))
     assert len(rows) == 3
     params, _ = draw_scenarios(_sc(), 3, seed=5)
-    assert [float(r["motor_inertia"]) for r in rows] == [p["motor_inertia"] for p in params]
+    assert [float(r["plant.motor_inertia"]) for r in rows] == [p["motor_inertia"] for p in params]
     assert all(r["status"] == "ok" for r in rows)
-    assert sorted(os.listdir(out)) == ["draws.csv", "summary.json"]  # no temporary files left behind
-    assert "3 draws" in capsys.readouterr().out
+    assert {"draws.csv", "runs.parquet", "summary.json", "study.html"} <= set(os.listdir(out))
+    assert not [n for n in os.listdir(out) if n.endswith(".tmp")]  # no temporary files left behind
+    assert "3 runs" in capsys.readouterr().out
 
 
 def test_main_needs_an_uncertainty_section(tmp_path):
@@ -170,6 +172,7 @@ def test_main_needs_an_uncertainty_section(tmp_path):
     args = argparse.Namespace(scenario=str(path), draws=2, workers=1, seed=0, out=str(tmp_path / "o"))
     with pytest.raises(ValueError, match="uncertainty"):
         main(args)
+    assert not (tmp_path / "o").exists()
 
 
 def test_main_checks_out_before_running_and_leaves_it_alone_on_failure(tmp_path, monkeypatch):
@@ -179,7 +182,7 @@ def test_main_checks_out_before_running_and_leaves_it_alone_on_failure(tmp_path,
     target = tmp_path / "file"
     target.write_text("x")
     ran = []
-    monkeypatch.setattr("gearplay.studies.study.monte_carlo", lambda *a, **k: ran.append(1))
+    monkeypatch.setattr("gearplay.studies.command._nominal", lambda *a, **k: ran.append(1))
     with pytest.raises(CLIError, match="not a directory"):
         main(argparse.Namespace(scenario=str(path), draws=2, workers=1, seed=0, out=str(target)))
     assert not ran and target.read_text() == "x"

@@ -17,6 +17,9 @@ One table, written as markdown (default ``benchmarks/results.md``) and printed:
   Test 1 (a compliant contact cannot imitate the paper's pulling contact rule);
 * a batch of runs (1000, or 16 with ``--quick``) through
   :func:`gearplay.studies.batch.simulate_batch`;
+* ``gearplay study`` rows: Monte Carlo and corner studies in a fresh process
+  (warm cache), peak memory at two numbers of draws, and a Dask
+  ``LocalCluster`` against local threads;
 * start-up: first call in a fresh process with a cold numba cache
   (``NUMBA_CACHE_DIR`` set to an empty folder; skipped with ``--quick``) and
   with a warm one, ``gearplay --help``, and the peak memory of one run.
@@ -324,6 +327,86 @@ def _bench_startup(rep: dict, quick: bool, dur: float, log) -> None:
         st["memory_error"] = f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}"
 
 
+_STUDY = """
+import json, resource, sys, time
+t0 = time.perf_counter()
+from gearplay.apps.cli import main
+rc = main({argv!r})
+s = json.load(open({summary!r}))
+print(json.dumps({{"rc": rc, "inner": time.perf_counter() - t0, "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+                  "runs": s["runs"], "ok": s["ok"], "execution": s["execution"]}}))
+"""
+
+
+def _study_cases(quick: bool) -> list:
+    """(label, argv) of the study rows (``--quick``: fewer runs)."""
+    mc, ct, mem = (20, 50, (100, 1000)) if quick else (1000, 1000, (100, 10000))
+    box6 = ["--set", "uncertainty.rel.backlash=0.2", "--set", "uncertainty.rel.gear_ratio=0.05"]
+    cont = ["--set", "controller.sample_rate=0", "--set", "uncertainty.box=paper-table4"]
+    short = ["--set", "simulation.duration=0.5", "--set", "simulation.output_rate=100"]
+    return [
+        (f"Monte Carlo, {mc} draws of physical-test1 (100 s, 10 kHz, hybrid-smc)", ["physical-test1", "--draws", str(mc)]),
+        (f"Monte Carlo, {ct} draws of paper-test1, continuous-time paper-smc", ["paper-test1", *cont, "--draws", str(ct)]),
+        ("64 corners of physical-test1 (100 s, 10 kHz)", ["physical-test1", "--corners", *box6]),
+        ("64 corners of paper-test1, continuous-time paper-smc", ["paper-test1", "--corners", *cont, *box6]),
+        (f"memory: {mem[0]} draws of 0.5 s", ["physical-test1", "--draws", str(mem[0]), *short]),
+        (f"memory: {mem[1]} draws of 0.5 s", ["physical-test1", "--draws", str(mem[1]), *short]),
+    ]
+
+
+def _run_study(argv: list, d: str) -> dict:
+    out = os.path.join(d, "out")
+    t0 = time.perf_counter()
+    r = _subprocess_json(_STUDY.format(argv=["study", *argv, "--quiet", "--out", out], summary=os.path.join(out, "summary.json")),
+                         timeout=3600.0)
+    r["wall"] = time.perf_counter() - t0
+    return r
+
+
+def _bench_studies(rep: dict, quick: bool, log) -> None:
+    """``gearplay study`` rows: wall time in a fresh process (warm numba cache), peak RSS; Dask vs local."""
+    rows = rep["studies"] = []
+    for label, argv in _study_cases(quick):
+        log(f"[bench] study: {label} ...")
+        try:
+            with tempfile.TemporaryDirectory(prefix="gearplay-study-") as d:
+                rows.append(dict(_run_study(argv, d), label=label))
+        except Exception as exc:
+            rows.append({"label": label, "error": f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}"})
+    n = 10 if quick else 100
+    argv = ["physical-test1", "--draws", str(n)]
+    try:
+        from distributed import LocalCluster
+
+        log(f"[bench] study: {n} draws of physical-test1 on a local Dask cluster ...")
+        workers = machine()["usable_cores"]
+        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                          preload=["gearplay.studies.dask_preload"]) as cluster, tempfile.TemporaryDirectory() as d:
+            dask = _run_study([*argv, "--scheduler", cluster.scheduler_address], d)
+        with tempfile.TemporaryDirectory() as d:
+            local = _run_study([*argv, "--workers", str(workers)], d)
+        rows.append(dict(local, label=f"{n} draws of physical-test1, local threads ({workers})"))
+        rows.append(dict(dask, label=f"{n} draws of physical-test1, Dask LocalCluster ({workers} processes x 1 thread)",
+                         overhead_per_run=(dask["execution"]["wall_s"] - local["execution"]["wall_s"]) / n))
+    except Exception as exc:
+        rows.append({"label": "Dask", "error": f"{type(exc).__name__}: {' '.join(str(exc).split())[:200]}"})
+
+
+def _studies_markdown(rep: dict) -> list:
+    L = ["", "Studies (`gearplay study` in a fresh process, warm numba cache; wall includes start-up, the nominal run, "
+         "the figures and the files; the run phase is the time from the first to the last run):", "",
+         "| study | runs | wall | run phase | per run | peak RSS | note |", "|---|---|---|---|---|---|---|"]
+    for r in rep.get("studies", []):
+        if r.get("error"):
+            L.append(f"| {r['label']} | - | - | - | - | - | {r['error']} |")
+            continue
+        ex = r["execution"]
+        note = f"Dask overhead {r['overhead_per_run'] * 1e3:+.1f} ms per run" if "overhead_per_run" in r else ""
+        L.append(f"| {r['label']} | {r['runs']} ({r['ok']} ok) | {r['wall']:.1f} s | {ex['wall_s']:.1f} s | "
+                 f"{_ms(ex['wall_s'] / max(1, r['runs']))} | {r['peak_mb']:.0f} MB | {note} |")
+    return L
+
+
 def run_bench(quick: bool = False, log=print) -> dict:
     """Run every measurement; returns a dict for :func:`to_markdown`."""
     from gearplay.sim.run import simulate
@@ -387,7 +470,7 @@ def run_bench(quick: bool = False, log=print) -> dict:
 
     rows.append(_try_row("gearplay continuous (DOPRI5), output at 10 Hz", "continuous", ours_cont_sparse))
 
-    _bench_batches(rep, quick, n_batch, log)
+    _bench_batches(rep, quick, n_batch, log), _bench_studies(rep, quick, log)
 
     # the slow references after all of our timings (their minutes of Python leave the process slower)
     log("[bench] sampled reference (scipy DOP853, one solve_ivp per sample) ...")
@@ -506,6 +589,7 @@ def to_markdown(rep: dict) -> str:
             L.append(f"{head} - | - | - | {b.get('error')} |")
             continue
         L.append(f"{head} {b['wall']:.2f} s | {_ms(b['wall'] / b['runs'])} | {b['runs'] / b['wall']:.1f} | {b['failed']} |")
+    L += _studies_markdown(rep)
     L.append("")
     st = rep["startup"]
     L.append("Start-up and memory (fresh subprocesses):")

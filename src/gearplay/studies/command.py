@@ -53,7 +53,8 @@ def _opts(args) -> dict:
     if o["backend"] not in ("threads", "processes"):
         raise P.PlanError(f"--backend: must be threads or processes (got {o['backend']!r})")
     sch = o["scheduler"]
-    if sch is not None and not (sch.startswith(("tcp://", "tls://", "inproc://")) and ":" in sch.split("://", 1)[1]):
+    if sch is not None and not (sch.startswith(("tcp://", "tls://")) and ":" in sch.split("://", 1)[1]
+                                or sch.startswith("inproc://")):  # inproc: a cluster inside this process
         raise P.PlanError(f"--scheduler {sch!r}: expected tcp://HOST:PORT")
     return o
 

@@ -226,7 +226,7 @@ class DaskExecutor:
         first = [self.client.submit(run_rows, c, pure=False) for c in itertools.islice(chunks, window)]
         if not first:
             return
-        ac = as_completed(first)
+        ac = as_completed(first, loop=self.client.loop)
         try:
             for f in ac:
                 rows = f.result()
