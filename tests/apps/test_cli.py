@@ -464,7 +464,7 @@ def test_ctrl_c_stops_a_study_and_resume_continues_it(tmp_path):
     out = tmp_path / "mc"
     args = ["study", "physical-test1", "--draws", "200", "--workers", "2", "--set", "simulation.duration=300",
             "--set", "simulation.output_rate=10", "--out", str(out)]
-    rc, err, wall = _interrupt(args, delay=1.0)
+    rc, err, wall = _interrupt(args, delay=5.0)  # the nominal run first, then the study's runs
     assert (rc, err) == (130, "gearplay: interrupted\n")
     assert os.listdir(out) == [".gearplay-study"]
     assert wall < 30.0
