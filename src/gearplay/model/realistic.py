@@ -101,7 +101,6 @@ from gearplay.layout import (
     P_N,
     P_VSTR,
 )
-from gearplay.model.plant import load_torque
 
 # event kinds of the realistic plant (the event functions of :func:`event_g`)
 EK_CLOSE = 0  # rigid / paper: the gap closes on flank sigma (impact)
@@ -170,10 +169,9 @@ def g_engage(P, x, sigma):
 
 
 @njit
-def applied_torques(P, D, t, x, u, mode):
+def applied_torques(P, TL, x, u, mode):
     """(T_app,m, T_app,l): the torques on each body without its friction (FREE or elastic engaged)."""
     N = P[P_N]
-    TL, _ = load_torque(D, t)
     tm = u - P[P_BM] * x[1]
     tl = -P[P_BL] * x[3] - TL
     if mode != FREE and P[P_CONTACT] == CONTACT_ELASTIC:
@@ -191,34 +189,32 @@ def pair_inertia(P):
 
 
 @njit
-def pair_accel(P, D, t, x, u, dp):
+def pair_accel(P, TL, x, u, dp):
     """omega_m' of the slipping pair (direction dp) in rigid contact (eq 6 with friction)."""
     N = P[P_N]
     J, B = pair_inertia(P)
-    TL, _ = load_torque(D, t)
     fm, fl = friction_levels(P, x)
     return (u - B * x[1] - TL / N - dp * (fm + fl / N)) / J
 
 
 @njit
-def pair_gear_torque(P, D, t, x, u, dp):
+def pair_gear_torque(P, TL, x, u, dp):
     """T_g on the load while the pair slips in direction dp: J_l a/N + B_l omega_l + T_L + f_l."""
     N = P[P_N]
-    TL, _ = load_torque(D, t)
     _, fl = friction_levels(P, x)
-    a = pair_accel(P, D, t, x, u, dp)
+    a = pair_accel(P, TL, x, u, dp)
     return P[P_JL] * a / N + P[P_BL] * x[1] / N + TL + dp * fl
 
 
 @njit
-def accelerations(P, D, t, x, u, mode, dm, dl):
+def accelerations(P, TL, x, u, mode, dm, dl):
     """(omega_m', omega_l') in the current mode; a stuck body (dir 0) does not accelerate."""
     if mode != FREE and P[P_CONTACT] != CONTACT_ELASTIC:
         if dm == 0:
             return 0.0, 0.0
-        a = pair_accel(P, D, t, x, u, dm)
+        a = pair_accel(P, TL, x, u, dm)
         return a, a / P[P_N]
-    tm, tl = applied_torques(P, D, t, x, u, mode)
+    tm, tl = applied_torques(P, TL, x, u, mode)
     fm, fl = friction_levels(P, x)
     am = 0.0 if dm == 0 else (tm - dm * fm) / P[P_JM]
     al = 0.0 if dl == 0 else (tl - dl * fl) / P[P_JL]
@@ -248,10 +244,10 @@ def resolve_body(T_app, Fs, w, d):
 
 
 @njit
-def resolve_bodies(P, D, t, x, u, mode, dm, dl):
+def resolve_bodies(P, TL, x, u, mode, dm, dl):
     """Directions of both bodies in FREE or elastic modes (see :func:`resolve_body`);
     a body that sticks gets omega = 0 exactly."""
-    tm, tl = applied_torques(P, D, t, x, u, mode)
+    tm, tl = applied_torques(P, TL, x, u, mode)
     dm = resolve_body(tm, P[P_FSM], x[1], dm)
     dl = resolve_body(tl, P[P_FSL], x[3], dl)
     if dm == 0:
@@ -262,14 +258,13 @@ def resolve_bodies(P, D, t, x, u, mode, dm, dl):
 
 
 @njit
-def pair_break_g(P, D, t, u, sigma):
+def pair_break_g(P, TL, u, sigma):
     """lo - hi of the admissible gear torques of the stuck pair on flank sigma (> 0: it breaks).
 
     y in [N (u - F_s,m), N (u + F_s,m)] (motor balance), [T_L - F_s,l, T_L + F_s,l]
     (load balance) and sigma y >= 0 (the mesh does not pull).
     """
     N = P[P_N]
-    TL, _ = load_torque(D, t)
     lo = max(N * (u - P[P_FSM]), TL - P[P_FSL])
     hi = min(N * (u + P[P_FSM]), TL + P[P_FSL])
     if sigma > 0:
@@ -280,7 +275,7 @@ def pair_break_g(P, D, t, u, sigma):
 
 
 @njit
-def resolve_pair(P, D, t, x, u, sigma):
+def resolve_pair(P, TL, x, u, sigma):
     """(mode, dm, dl) of the pair on flank sigma at zero speed (rigid contact).
 
     Stuck if an admissible gear torque exists (:func:`pair_break_g` <= 0); else
@@ -294,23 +289,22 @@ def resolve_pair(P, D, t, x, u, sigma):
     x[1] = 0.0
     x[3] = 0.0
     x[2] = (x[0] - sigma * P[P_BETA]) / N
-    if pair_break_g(P, D, t, u, sigma) <= 0.0:
+    if pair_break_g(P, TL, u, sigma) <= 0.0:
         return sigma, 0, 0
-    TL, _ = load_torque(D, t)
     net = u - TL / N
     s = _sgn(net)
     if s != 0 and abs(net) > P[P_FSM] + P[P_FSL] / N:
-        if sigma * pair_gear_torque(P, D, t, x, u, s) >= 0.0 and s * pair_accel(P, D, t, x, u, s) > 0.0:
+        if sigma * pair_gear_torque(P, TL, x, u, s) >= 0.0 and s * pair_accel(P, TL, x, u, s) > 0.0:
             return sigma, s, s
-    dm, dl = resolve_bodies(P, D, t, x, u, FREE, 0, 0)
-    am, al = accelerations(P, D, t, x, u, FREE, dm, dl)
+    dm, dl = resolve_bodies(P, TL, x, u, FREE, 0, 0)
+    am, al = accelerations(P, TL, x, u, FREE, dm, dl)
     if P[P_CONTACT] != CONTACT_PAPER and sigma * (am - N * al) > 0.0:
         return sigma, 0, 0
     return FREE, dm, dl
 
 
 @njit
-def enter_contact(P, D, t, x, u, sigma):
+def enter_contact(P, TL, x, u, sigma):
     """(mode, dm, dl) after a plastic impact on flank sigma (the bodies move as one at omega_m).
 
     rigid: contact iff the coupled motion keeps the mesh compressive (sigma T_g >= 0);
@@ -318,28 +312,31 @@ def enter_contact(P, D, t, x, u, sigma):
     """
     w = x[1]
     if w == 0.0 and (P[P_FSM] > 0.0 or P[P_FSL] > 0.0):
-        return resolve_pair(P, D, t, x, u, sigma)
+        return resolve_pair(P, TL, x, u, sigma)
     s = _sgn(w)
     if s == 0:
         s = sigma
     if P[P_CONTACT] == CONTACT_PAPER:
         if sigma * w > 0.0:
             return sigma, s, s
-    if sigma * pair_gear_torque(P, D, t, x, u, s) >= 0.0:
+    if sigma * pair_gear_torque(P, TL, x, u, s) >= 0.0:
         return sigma, s, s
-    dm, dl = resolve_bodies(P, D, t, x, u, FREE, s, s)
+    dm, dl = resolve_bodies(P, TL, x, u, FREE, s, s)
     return FREE, dm, dl
 
 
 @njit
-def event_g(kind, sigma, P, D, t, x, u, mode, dm, dl):
-    """(g, dg/dt) of event function ``kind`` (``EK_*``) at (t, x) in the given mode.
+def event_g(kind, sigma, P, TL, dTL, x, am, al, u, mode, dm, dl):
+    """(g, dg/dt) of event function ``kind`` (``EK_*``) at state x in the given mode.
+
+    ``TL``, ``dTL``: the load torque and its rate at that time (the callers have them
+    from the propagated sin/cos of the load torque: no trigonometry here); ``am``, ``al``:
+    the accelerations there (:func:`accelerations`, once for all the event functions).
 
     An event is g crossing from <= 0 to > 0; each g carries a rounding guard, so
     that a restart exactly on a switching surface is not an event.
     """
     N = P[P_N]
-    am, al = accelerations(P, D, t, x, u, mode, dm, dl)
     if kind == EK_CLOSE:
         tol = 8e-16 * (abs(x[0]) + N * abs(x[2]) + P[P_BETA]) + 1e-300
         return sigma * (x[0] - N * x[2]) - P[P_BETA] - tol, sigma * (x[1] - N * x[3])
@@ -362,8 +359,7 @@ def event_g(kind, sigma, P, D, t, x, u, mode, dm, dl):
         return -sigma * x[1] - TOL_SPEED_R, -sigma * am
     if kind == EK_RIGID_EXIT:
         J, B = pair_inertia(P)
-        TL, dTL = load_torque(D, t)
-        tg = pair_gear_torque(P, D, t, x, u, dm)
+        tg = pair_gear_torque(P, TL, x, u, dm)
         add = (-B * am - dTL / N) / J
         dtg = P[P_JL] * add / N + P[P_BL] * am / N + dTL
         return -sigma * tg - TOL_TORQUE_R * (1.0 + abs(u) + abs(TL)), -sigma * dtg
@@ -372,12 +368,10 @@ def event_g(kind, sigma, P, D, t, x, u, mode, dm, dl):
     if kind == EK_STOP_L:
         return -dl * x[3] - TOL_SPEED_R, -dl * al
     if kind == EK_BREAK_PAIR:
-        TL, dTL = load_torque(D, t)
-        g = pair_break_g(P, D, t, u, sigma)
+        g = pair_break_g(P, TL, u, sigma)
         return g - TOL_TORQUE_R * (1.0 + abs(u) + abs(TL)), abs(dTL)
     # a stuck body: |T_app| - F_s
-    tm, tl = applied_torques(P, D, t, x, u, mode)
-    TL, dTL = load_torque(D, t)
+    tm, tl = applied_torques(P, TL, x, u, mode)
     dte = 0.0
     if mode != FREE and P[P_CONTACT] == CONTACT_ELASTIC:
         d, dd = deflection(P, x, mode)

@@ -27,9 +27,10 @@ import math
 
 import numpy as np
 
-from gearplay._jit import _bool, _i64, njit
+from gearplay._jit import JIT, _bool, _i64, njit
 from gearplay.layout import (
     CONTACT_ELASTIC,
+    D_AMP,
     D_OFFSET,
     D_PHASE,
     D_W,
@@ -63,6 +64,7 @@ from gearplay.model.realistic import (
     EK_STOP_L,
     EK_STOP_M,
     EK_STOP_PAIR,
+    accelerations,
     active_events,
     applied_torques,
     enter_contact,
@@ -73,7 +75,7 @@ from gearplay.model.realistic import (
     resolve_body,
     resolve_pair,
 )
-from gearplay.sim.codegen import per_spec, spec_copy, spec_kernels
+from gearplay.sim.codegen import PLAIN, inline_clone, kernel_clones, per_spec, spec_copy, spec_kernels
 from gearplay.sim.events import _record, cubic_crit, finite, saturate, write_out
 from gearplay.sim.linprop import LEVELS, UNIT_LEVEL, ensure, fill_rotations, forcing, linear_mode, new_tables, new_work, step
 
@@ -81,6 +83,7 @@ FULL = 1 << UNIT_LEVEL  # a whole sample in position units
 PIECE_LEVEL = 3  # the exact walk's pieces: h / 8
 GRAZE_EXTRA = 4  # a suspected graze is re-walked in pieces 2^-4 of the piece
 N_ACTIVE = 4
+TRIG_ANCHOR = 256  # sin/cos(W t) recomputed directly every this many samples
 
 
 @njit
@@ -104,11 +107,15 @@ def _graze(g0, d0, g1, d1, tau):
 
 
 @njit
-def _eval_all(P, D, t, x, u, mode, dm, dl, kinds, sigmas, n, G, DG):
-    """Values and slopes of the active event functions; True if any is > 0."""
+def _eval_all(P, DK, sc, x, u, mode, dm, dl, kinds, sigmas, n, G, DG):
+    """Values and slopes of the active event functions at state x, where (sin W t, cos W t) = sc;
+    True if any is > 0. ``DK`` = (offset, amp cos(phase), amp sin(phase), W) of the load torque."""
+    TL = DK[0] + DK[1] * sc[0] + DK[2] * sc[1]
+    dTL = DK[3] * (DK[1] * sc[1] - DK[2] * sc[0])
+    am, al = accelerations(P, TL, x, u, mode, dm, dl)
     hit = False
     for i in range(n):
-        G[i], DG[i] = event_g(kinds[i], sigmas[i], P, D, t, x, u, mode, dm, dl)
+        G[i], DG[i] = event_g(kinds[i], sigmas[i], P, TL, dTL, x, am, al, u, mode, dm, dl)
         if G[i] > 0.0:
             hit = True
     return hit
@@ -123,7 +130,7 @@ def _any_graze(G0, D0, G1, D1, n, tau):
 
 
 @njit
-def _bisect(P, D, TAB, ROT, lm, lev, g, xa, sa, x, sc, t0, unit, pos, u, mode, dm, dl, kinds, sigmas, n, G, DG, xb, sb):
+def _bisect(P, DK, TAB, ROT, lm, lev, g, xa, sa, x, sc, t0, unit, pos, u, mode, dm, dl, kinds, sigmas, n, G, DG, xb, sb):
     """The first crossing in the piece [pos, pos + 2^(62 - lev)] units.
 
     (xa, sa): the state at its start (every g <= 0, overwritten); (x, sc): at its end, where some
@@ -135,7 +142,7 @@ def _bisect(P, D, TAB, ROT, lm, lev, g, xa, sa, x, sc, t0, unit, pos, u, mode, d
     for m in range(lev + 1, LEVELS):
         step(TAB, ROT, lm, m, xa, g, sa, xb, sb)
         mid = lo + (_i64(1) << (UNIT_LEVEL - m))
-        if _eval_all(P, D, t0 + mid * unit, xb, u, mode, dm, dl, kinds, sigmas, n, G, DG):
+        if _eval_all(P, DK, sb, xb, u, mode, dm, dl, kinds, sigmas, n, G, DG):
             hi = mid
             for i in range(4):
                 x[i] = xb[i]
@@ -157,26 +164,23 @@ def _copy(a, b):
 
 
 @njit
-def _advance(P, D, TAB, READY, ROT, TAU, A, E, WK, x, sc, g, WX, WS, GG, kinds, sigmas, t0, unit, pos, target, u,
-             mode, dm, dl, fast_ok):
+def _advance(P, D, DK, TAB, READY, ROT, TAU, A, E, WK, x, sc, g, xn, xa, xb, xs, scn, sa, sb, ss, G0, D0, G1, D1,
+             kinds, sigmas, t0, unit, pos, target, u, mode, dm, dl, fast_ok):
     """Advance (x, sc) from position ``pos`` to ``target`` (units of h / 2^62 after t0) in the current mode.
 
     Stops at the first event: returns (pos, hit); with hit, (x, sc) is the state at the event.
-    ``WX`` (4 x 4), ``WS`` (4 x 2): work states; ``GG`` (4 x N_ACTIVE): g and slopes at both ends.
+    ``xn .. ss``: work states and sin/cos; ``G0, D0, G1, D1``: g and slopes at both ends.
     """
     lm = linear_mode(P, mode, dm, dl)
     forcing(P, D, x, u, mode, dm, dl, lm, g)
     n = active_events(P, mode, dm, dl, kinds, sigmas)
-    G0, D0, G1, D1 = GG[0], GG[1], GG[2], GG[3]
-    xn, xa, xb, xs = WX[0], WX[1], WX[2], WX[3]
-    scn, sa, sb, ss = WS[0], WS[1], WS[2], WS[3]
-    if _eval_all(P, D, t0 + pos * unit, x, u, mode, dm, dl, kinds, sigmas, n, G0, D0):
+    if _eval_all(P, DK, sc, x, u, mode, dm, dl, kinds, sigmas, n, G0, D0):
         return pos, True
     if fast_ok and pos == 0 and target == FULL:
         if not READY[lm, 0]:
             ensure(P, D, TAB, READY, TAU, lm, 0, A, E, WK)
         step(TAB, ROT, lm, 0, x, g, sc, xn, scn)
-        if not _eval_all(P, D, t0 + FULL * unit, xn, u, mode, dm, dl, kinds, sigmas, n, G1, D1):
+        if not _eval_all(P, DK, scn, xn, u, mode, dm, dl, kinds, sigmas, n, G1, D1):
             if not _any_graze(G0, D0, G1, D1, n, TAU[0]):
                 _copy(xn, x)
                 _copy(scn, sc)
@@ -191,12 +195,12 @@ def _advance(P, D, TAB, READY, ROT, TAU, A, E, WK, x, sc, g, WX, WS, GG, kinds, 
             lev += 1
         size = _i64(1) << (UNIT_LEVEL - lev)
         step(TAB, ROT, lm, lev, x, g, sc, xn, scn)
-        if _eval_all(P, D, t0 + (pos + size) * unit, xn, u, mode, dm, dl, kinds, sigmas, n, G1, D1):
+        if _eval_all(P, DK, scn, xn, u, mode, dm, dl, kinds, sigmas, n, G1, D1):
             _copy(x, xa)
             _copy(sc, sa)
             _copy(xn, x)
             _copy(scn, sc)
-            return _bisect(P, D, TAB, ROT, lm, lev, g, xa, sa, x, sc, t0, unit, pos, u, mode, dm, dl, kinds, sigmas,
+            return _bisect(P, DK, TAB, ROT, lm, lev, g, xa, sa, x, sc, t0, unit, pos, u, mode, dm, dl, kinds, sigmas,
                            n, G1, D1, xb, sb), True
         if lev < UNIT_LEVEL and _any_graze(G0, D0, G1, D1, n, TAU[lev]):
             # re-walk the piece finer: a graze between its ends
@@ -207,17 +211,17 @@ def _advance(P, D, TAB, READY, ROT, TAU, A, E, WK, x, sc, g, WX, WS, GG, kinds, 
             ssize = _i64(1) << (UNIT_LEVEL - sub)
             for _ in range(1 << (sub - lev)):
                 step(TAB, ROT, lm, sub, xs, g, ss, xb, sb)
-                if _eval_all(P, D, t0 + (p2 + ssize) * unit, xb, u, mode, dm, dl, kinds, sigmas, n, G1, D1):
+                if _eval_all(P, DK, sb, xb, u, mode, dm, dl, kinds, sigmas, n, G1, D1):
                     _copy(xs, xa)
                     _copy(ss, sa)
                     _copy(xb, x)
                     _copy(sb, sc)
-                    return _bisect(P, D, TAB, ROT, lm, sub, g, xa, sa, x, sc, t0, unit, p2, u, mode, dm, dl, kinds,
+                    return _bisect(P, DK, TAB, ROT, lm, sub, g, xa, sa, x, sc, t0, unit, p2, u, mode, dm, dl, kinds,
                                    sigmas, n, G1, D1, xs, ss), True
                 _copy(xb, xs)
                 _copy(sb, ss)
                 p2 += ssize
-            _eval_all(P, D, t0 + (pos + size) * unit, xn, u, mode, dm, dl, kinds, sigmas, n, G1, D1)
+            _eval_all(P, DK, scn, xn, u, mode, dm, dl, kinds, sigmas, n, G1, D1)
         _copy(xn, x)
         _copy(scn, sc)
         pos += size
@@ -240,8 +244,9 @@ def _stick_record(EV, n_ev, t, side, torque, before, after):
 @njit
 def _bodies_after(P, D, t, x, u, mode, dm, dl, EV, n_ev):
     """Resolve both bodies (FREE / elastic), recording sticks and breakaways."""
-    tm, tl = applied_torques(P, D, t, x, u, mode)
-    dm2, dl2 = resolve_bodies(P, D, t, x, u, mode, dm, dl)
+    TL, _ = load_torque(D, t)
+    tm, tl = applied_torques(P, TL, x, u, mode)
+    dm2, dl2 = resolve_bodies(P, TL, x, u, mode, dm, dl)
     if P[P_FSM] > 0.0:
         n_ev = _stick_record(EV, n_ev, t, 1, tm, dm, dm2)
     if P[P_FSL] > 0.0:
@@ -252,8 +257,8 @@ def _bodies_after(P, D, t, x, u, mode, dm, dl, EV, n_ev):
 @njit
 def _pair_after(P, D, t, x, u, sigma, dp, EV, n_ev):
     """Resolve the pair on flank sigma at zero speed, recording what happens."""
-    mode, dm, dl = resolve_pair(P, D, t, x, u, sigma)
     TL, _ = load_torque(D, t)
+    mode, dm, dl = resolve_pair(P, TL, x, u, sigma)
     if mode == FREE:
         n_ev = _record(EV, n_ev, t, _i64(EVT_SEPARATION), sigma, 0.0, 0.0, _bool(False))
         if dm != 0 or dl != 0:
@@ -266,6 +271,7 @@ def _pair_after(P, D, t, x, u, sigma, dp, EV, n_ev):
 @njit
 def _handle(kind, sigma, P, D, t, x, u, mode, dm, dl, EV, n_ev):
     """Apply the reset of event ``kind`` (``EK_*``) at (t, x); returns (mode, dm, dl, n_ev)."""
+    TL, _ = load_torque(D, t)
     N = P[P_N]
     fr = P[P_FSM] > 0.0 or P[P_FSL] > 0.0
     if kind == EK_ENGAGE:
@@ -283,16 +289,15 @@ def _handle(kind, sigma, P, D, t, x, u, mode, dm, dl, EV, n_ev):
             dl2 = _sgn(x[3]) if dl != 0 or x[3] != 0.0 else 0
             dm2, dl2, n_ev = _bodies_after(P, D, t, x, u, FREE, dm2, dl2, EV, n_ev)
             return FREE, dm2, dl2, n_ev
-        m, dm2, dl2 = enter_contact(P, D, t, x, u, sigma)
+        m, dm2, dl2 = enter_contact(P, TL, x, u, sigma)
         if m != FREE:
             n_ev = _record(EV, n_ev, t, _i64(EVT_CONTACT), sigma, 0.0, 0.0, _bool(False))
             if dm2 == 0:
-                TL, _ = load_torque(D, t)
                 n_ev = _record(EV, n_ev, t, _i64(EVT_STICK), 2, u - TL / N, 0.0, _bool(False))
         return m, dm2, dl2, n_ev
     if kind == EK_STOP_M or kind == EK_BREAK_M or kind == EK_STOP_L or kind == EK_BREAK_L:
         motor = kind == EK_STOP_M or kind == EK_BREAK_M
-        tm, tl = applied_torques(P, D, t, x, u, mode)
+        tm, tl = applied_torques(P, TL, x, u, mode)
         if motor:
             x[1] = 0.0
             dm2 = resolve_body(tm, P[P_FSM], 0.0, 0)
@@ -322,6 +327,7 @@ def _handle(kind, sigma, P, D, t, x, u, mode, dm, dl, EV, n_ev):
 @njit
 def _initial(P, D, t, x, u):
     """(mode, dm, dl) at the start of a run."""
+    TL, _ = load_torque(D, t)
     N = P[P_N]
     fr = P[P_FSM] > 0.0 or P[P_FSL] > 0.0
     dm = _sgn(x[1])
@@ -332,18 +338,18 @@ def _initial(P, D, t, x, u):
             if g_engage(P, x, sg) > 0.0:
                 mode = sg
         if fr:
-            dm, dl = resolve_bodies(P, D, t, x, u, mode, dm, dl)
+            dm, dl = resolve_bodies(P, TL, x, u, mode, dm, dl)
         return mode, dm, dl
     if P[P_BETA] == 0.0:
         x[2] = x[0] / N
         x[3] = x[1] / N
         sg = 1 if contact_gear_torque(P, D, t, x, u) >= 0.0 else -1
         if fr and x[1] == 0.0:
-            m, dm, dl = resolve_pair(P, D, t, x, u, sg)
+            m, dm, dl = resolve_pair(P, TL, x, u, sg)
             return (m if m != FREE else sg), dm, dl
         return sg, dm, dm
     if fr:
-        dm, dl = resolve_bodies(P, D, t, x, u, FREE, dm, dl)
+        dm, dl = resolve_bodies(P, TL, x, u, FREE, dm, dl)
     return FREE, dm, dl
 
 
@@ -352,8 +358,9 @@ def _sample_start(P, D, t, x, u, mode, dm, dl, EV, n_ev):
     """A new held torque: a stuck body (or pair) may break away at once."""
     if P[P_FSM] == 0.0 and P[P_FSL] == 0.0:
         return mode, dm, dl, n_ev
+    TL, _ = load_torque(D, t)
     if mode != FREE and P[P_CONTACT] != CONTACT_ELASTIC:
-        if dm == 0 and pair_break_g(P, D, t, u, mode) > 0.0:
+        if dm == 0 and pair_break_g(P, TL, u, mode) > 0.0:
             return _pair_after(P, D, t, x, u, mode, 0, EV, n_ev)
         return mode, dm, dl, n_ev
     if dm == 0 or dl == 0:
@@ -373,7 +380,7 @@ _k_supervise = _k_law = _k_post_sample = None
 
 
 def _realistic_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_events, fail, TAB, READY, ROT, TAU,
-                    A, E, WK, g, WX, WS, GG, kinds, sigmas, sc):
+                    A, E, WK, g, xn, xa, xb, xs, scn, sa, sb, ss, G0, D0, G1, D1, kinds, sigmas, sc, DK):
     """The sampled loop on the realistic plant; see :func:`run_realistic`. Returns (status, n_out, n_ev)."""
     n_out = OUT.shape[0]
     n_ev = _i64(0)
@@ -402,9 +409,10 @@ def _realistic_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max
             mode, dm, dl = _initial(P, D, tk, x, u)
         else:
             mode, dm, dl, n_ev = _sample_start(P, D, tk, x, u, mode, dm, dl, EV, n_ev)
-        sc[0] = math.sin(W * tk)
-        sc[1] = math.cos(W * tk)
-        last = FULL if t_end - tk >= h else _i64(round((t_end - tk) / h * FULL))
+        if k % TRIG_ANCHOR == 0:
+            sc[0] = math.sin(W * tk)  # else: carried over from the last sample's end (rotated exactly)
+            sc[1] = math.cos(W * tk)
+        last = FULL if t_end - tk >= h * (1.0 - 1e-9) else _i64(round((t_end - tk) / h * FULL))  # the grid's rounding
         pos = _i64(0)
         fast_ok = 0 < k < n_samples - 1
         while True:
@@ -417,18 +425,19 @@ def _realistic_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max
                     is_row = True
                     if t_row < t_end:
                         target = min(max(_i64(round((t_row - tk) / h * FULL)), pos), last)
-            pos, hit = _advance(P, D, TAB, READY, ROT, TAU, A, E, WK, x, sc, g, WX, WS, GG, kinds, sigmas, tk, unit,
-                                pos, target, u, mode, dm, dl, fast_ok and not (is_row and target < last))
+            fast_here = fast_ok and not (is_row and target < last)
+            pos, hit = _advance(P, D, DK, TAB, READY, ROT, TAU, A, E, WK, x, sc, g, xn, xa, xb, xs, scn, sa, sb, ss,
+                                G0, D0, G1, D1, kinds, sigmas, tk, unit, pos, target, u, mode, dm, dl, fast_here)
             if not finite(x):
                 _fail(fail, tk + pos * unit, x)
                 return STATUS_NONFINITE, j, n_ev
             if hit:
                 te = tk + pos * unit
                 n = active_events(P, mode, dm, dl, kinds, sigmas)
-                _eval_all(P, D, te, x, u, mode, dm, dl, kinds, sigmas, n, GG[0], GG[1])
+                _eval_all(P, DK, sc, x, u, mode, dm, dl, kinds, sigmas, n, G0, D0)
                 best = 0
                 for i in range(n):
-                    if GG[0][i] > GG[0][best]:
+                    if G0[i] > G0[best]:
                         best = i
                 mode, dm, dl, n_ev = _handle(kinds[best], sigmas[best], P, D, te, x, u, mode, dm, dl, EV, n_ev)
                 if n_ev > max_events:
@@ -456,18 +465,36 @@ def _run_realistic(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max
     TAB, READY, ROT, TAU = new_tables(h)
     fill_rotations(D, ROT, TAU)
     A, E, WK = new_work()
+    DK = np.array([D[D_OFFSET], D[D_AMP] * math.cos(D[D_PHASE]), D[D_AMP] * math.sin(D[D_PHASE]), D[D_W]])
+    z4 = np.zeros((8, 4))
+    z2 = np.zeros((5, 2))
+    zg = np.zeros((4, N_ACTIVE))
+    ki = np.zeros((2, N_ACTIVE), dtype=np.int64)
     return _realistic_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_events, fail, TAB, READY,
-                           ROT, TAU, A, E, WK, np.zeros(4), np.zeros((4, 4)), np.zeros((4, 2)),
-                           np.zeros((4, N_ACTIVE)), np.zeros(N_ACTIVE, dtype=np.int64), np.zeros(N_ACTIVE, dtype=np.int64),
-                           np.zeros(2))
+                           ROT, TAU, A, E, WK, z4[0], z4[1], z4[2], z4[3], z4[4], z2[0], z2[1], z2[2], z2[3],
+                           zg[0], zg[1], zg[2], zg[3], ki[0], ki[1], z2[4], DK)
+
+
+# called rarely (events, a new mode's tables) or from many places: ordinary calls, still without
+# reference counting, their own callees inlined; everything else is inlined into the loop
+_OUT_OF_LINE = (ensure, _handle, _bisect, _initial, _sample_start)
 
 
 @per_spec
 def _entry(spec):
-    """The compiled realistic loop for controller ``spec`` (built once per spec)."""
+    """The compiled realistic loop for controller ``spec`` (built once per spec).
+
+    As :func:`gearplay.sim.sampled._entry`: the spec's kernels and the loop's helpers are inlined
+    without reference counting (:mod:`gearplay.sim.codegen`), except :data:`_OUT_OF_LINE`.
+    """
     memo: dict = {}
     ks = spec_kernels(spec, memo)
-    core = spec_copy(_realistic_core, spec, ks)
+    if PLAIN or not JIT:
+        core = spec_copy(_realistic_core, spec, ks)
+    else:
+        for f in _OUT_OF_LINE:
+            memo[(f, True)] = inline_clone(f, memo, inline=False, subs=ks)
+        core = spec_copy(_realistic_core, spec, kernel_clones(_realistic_core, memo, subs=ks), _nrt=False)
     return spec_copy(_run_realistic, spec, {"_realistic_core": core})
 
 
