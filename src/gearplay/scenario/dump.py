@@ -14,11 +14,13 @@ from dataclasses import fields
 import tomli_w
 
 from gearplay.model.config import Scenario
-from gearplay.model.params import CoefficientBounds, paper_table4_bounds
+from gearplay.model.mesh import mesh_properties
+from gearplay.model.params import CoefficientBounds, PlantParams, paper_table4_bounds
 from gearplay.scenario.overrides import plain
 from gearplay.scenario.schema import BOUNDS_TABLE4, PHYSICAL_KEYS
+from gearplay.textio import fmt_num
 
-__all__ = ["scenario_to_dict", "scenario_to_toml", "toml_dumps"]
+__all__ = ["scenario_to_dict", "scenario_to_toml", "toml_dumps", "mesh_comments"]
 
 
 def _check_finite(v, where: str) -> None:
@@ -48,16 +50,29 @@ def _f(x) -> float:
     return float(x)
 
 
+def _plant_dict(p: PlantParams) -> dict:
+    """``[plant]``: every field, except the mesh keys of a non-elastic contact and an unset static friction."""
+    plant = {"contact": p.contact}
+    keys = ["backlash", "gear_ratio", "motor_inertia", "load_inertia", "motor_damping", "load_damping",
+            "restitution", "stick_velocity"]
+    if p.contact == "elastic":
+        keys += ["mesh_stiffness", "mesh_damping"]
+    keys += ["motor_coulomb", "load_coulomb", "motor_static", "load_static", "stribeck_velocity"]
+    plant.update({k: _f(getattr(p, k)) for k in keys if getattr(p, k) is not None})
+    return plant
+
+
 def scenario_to_dict(sc: Scenario) -> dict:
     """The fully resolved raw data of a scenario (loads back to an equal Scenario).
 
-    ``None`` fields (``torque_limit``, ``nominal``, ``bounds``) are left out,
-    which is what "absent" means in a file.
+    ``None`` fields (``torque_limit``, ``nominal``, ``bounds``,
+    ``plant.motor_static`` / ``load_static``: breakaway = the Coulomb level)
+    are left out, which is what "absent" means in a file; so are the mesh
+    keys unless ``plant.contact = "elastic"`` (they are an error with the
+    other contact models). The mesh is written as ``mesh_stiffness`` and
+    ``mesh_damping`` (resolved), never in the alternative forms.
     """
-    p = sc.plant
-    plant = {"contact": p.contact}
-    plant.update({k: _f(getattr(p, k)) for k in ("backlash", "gear_ratio", "motor_inertia", "load_inertia",
-                                                  "motor_damping", "load_damping", "restitution", "stick_velocity")})
+    plant = _plant_dict(sc.plant)
     c = sc.controller
     ctrl: dict = {"kind": c.kind, "sample_rate": _f(c.sample_rate)}
     if c.torque_limit is not None:
@@ -134,4 +149,40 @@ def scenario_to_toml(sc: Scenario) -> str:
         notes.append("no [controller.bounds]: bounds derived from coeff_rel and load_torque_max")
     elif c.bounds == paper_table4_bounds():
         notes.append(f'[controller.bounds]: the paper\'s Table 4 values (bounds = "{BOUNDS_TABLE4}")')
-    return "".join(f"# {n}\n" for n in notes) + "\n" + toml_dumps(scenario_to_dict(sc))
+    p = sc.plant
+    for side in ("motor", "load"):
+        if getattr(p, f"{side}_static") is None and getattr(p, f"{side}_coulomb") > 0:
+            notes.append(f"plant.{side}_static not set: the breakaway friction is {side}_coulomb")
+    text = toml_dumps(scenario_to_dict(sc))
+    return "".join(f"# {n}\n" for n in notes) + "\n" + _after_plant(text, mesh_comments(p))
+
+
+def mesh_comments(p: PlantParams) -> list[str]:
+    """Comment lines (without ``#``) with the derived numbers of an elastic mesh; [] for another contact.
+
+    Contact frequency, damping ratio, effective restitution of one free impact,
+    mesh period and contact duration (:func:`gearplay.model.mesh.mesh_properties`).
+    """
+    if p.contact != "elastic":
+        return []
+    m = mesh_properties(p)
+    return [
+        "derived from mesh_stiffness, mesh_damping and the inertias (gearplay.model.mesh), load side:",
+        f"  contact frequency     f_n  = {fmt_num(m.frequency_hz)} Hz (plant.mesh_frequency)",
+        f"  damping ratio         zeta = {fmt_num(m.damping_ratio)} (plant.mesh_damping_ratio)",
+        f"  effective restitution e    = {fmt_num(m.restitution)} (one free impact, the mesh never pulls)",
+        f"  mesh period           1/f_n = {fmt_num(m.period_s)} s, contact duration {fmt_num(m.contact_s)} s",
+        f"  reduced inertia       mu_l = {fmt_num(m.reduced_inertia)} kg m^2",
+    ]
+
+
+def _after_plant(text: str, comments: list[str]) -> str:
+    """``text`` (tomli-w output) with ``comments`` inserted at the end of the ``[plant]`` table."""
+    if not comments:
+        return text
+    block = "".join(f"# {c}\n" for c in comments)
+    start = text.find("[plant]\n")
+    end = text.find("\n[", start)  # tomli-w puts a blank line before the next table header
+    if start < 0 or end < 0:
+        return text + block
+    return text[:end] + "\n" + block + text[end:]

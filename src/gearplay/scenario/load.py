@@ -46,9 +46,10 @@ from gearplay.model.config import (
     SimulationConfig,
     UncertaintyConfig,
 )
-from gearplay.model.params import CoefficientBounds, PlantParams
+from gearplay.model.params import CoefficientBounds
 from gearplay.scenario.errors import ScenarioError, format_error, one_line, show
 from gearplay.scenario.overrides import apply_overrides, expand_bounds_string
+from gearplay.scenario.plant_keys import build_plant, drop_replaced_forms
 from gearplay.scenario.schema import MAX_CONTROL_SAMPLES, MAX_SAMPLES, MIN_SAMPLE_RATE, UNCERTAIN_FIELDS, ReferenceModel, ScenarioModel
 from gearplay.textio import fmt_num
 
@@ -152,8 +153,7 @@ def _check_count(field: str, rate_name: str, duration: float, rate: float, limit
 
 
 def _build(m: ScenarioModel, default_name: str) -> Scenario:
-    p = m.plant
-    plant = PlantParams(**p.model_dump())
+    plant = build_plant(m.plant)  # the mesh keys' forms converted (gearplay.scenario.plant_keys)
 
     c = m.controller
     nominal = None
@@ -220,7 +220,7 @@ def scenario_from_dict(data: dict, overrides: dict | None = None, *, name: str =
     """
     if not isinstance(data, dict):
         raise ScenarioError(f"<root>: must be a table (got {show(data)})")
-    raw = apply_overrides(data, overrides)
+    raw = apply_overrides(drop_replaced_forms(data, overrides), overrides)
     ctrl = raw.get("controller")
     if isinstance(ctrl, dict):
         expand_bounds_string(ctrl)

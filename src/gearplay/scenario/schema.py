@@ -32,7 +32,7 @@ from gearplay.model.params import CONTACT_MODELS, PlantParams
 
 __all__ = [
     "ScenarioModel", "PlantModel", "NominalModel", "BoundsModel", "ControllerModel", "ReferenceModel",
-    "DisturbanceModel", "SimulationModel", "UncertaintyModel", "PHYSICAL_KEYS", "MAX_SAMPLES", "MAX_CONTROL_SAMPLES", "BOUNDS_TABLE4", "UNCERTAIN_FIELDS"]
+    "DisturbanceModel", "SimulationModel", "UncertaintyModel", "PHYSICAL_KEYS", "MESH_KEYS", "MESH_FORMS", "MAX_SAMPLES", "MAX_CONTROL_SAMPLES", "BOUNDS_TABLE4", "UNCERTAIN_FIELDS"]
 
 #: The six physical plant keys (also the keys of ``[controller.nominal]``).
 PHYSICAL_KEYS = ("motor_inertia", "load_inertia", "motor_damping", "load_damping", "gear_ratio", "backlash")
@@ -87,6 +87,12 @@ OUTPUT_RATE = {"ge": 1e-3, "le": 1e7}  # [Hz]
 RTOL = {"ge": 1e-14, "le": 1.0}  # [-]
 ATOL = {"ge": 1e-15, "le": 1.0}  # [rad, rad/s]
 REL = {"ge": 0.0, "lt": 1.0}  # [-] relative half-widths and bounds
+MESH_STIFFNESS = {"ge": 0.0, "le": 1e12}  # [N m/rad] load side: a hair spring .. a ship's gearbox
+MESH_DAMPING = {"ge": 0.0, "le": 1e9}  # [N m s/rad] load side
+MESH_FREQUENCY = {"gt": 0.0, "le": 1e6}  # [Hz] contact frequency (alternative to mesh_stiffness)
+MESH_DAMPING_RATIO = {"ge": 0.0, "le": 1e3}  # [-] (alternative to mesh_damping)
+FRICTION = {"ge": 0.0, "le": 1e6}  # [N m] Coulomb and static friction levels
+STRIBECK_VELOCITY = {"ge": 0.0, "le": 1e3}  # [rad/s]
 
 #: Smallest non-zero controller.sample_rate [Hz].
 MIN_SAMPLE_RATE = 1.0
@@ -106,6 +112,24 @@ class PlantModel(_Model):
     load_damping: float = Field(**DAMPING)
     restitution: float = Field(_PLANT_DEFAULTS["restitution"], ge=0, le=1)
     stick_velocity: float = Field(_PLANT_DEFAULTS["stick_velocity"], **SPEED_LIMIT)
+    # elastic mesh (contact = "elastic" only; gearplay.scenario.plant_keys): either form of each quantity
+    mesh_stiffness: float = Field(_PLANT_DEFAULTS["mesh_stiffness"], **MESH_STIFFNESS)
+    mesh_damping: float = Field(_PLANT_DEFAULTS["mesh_damping"], **MESH_DAMPING)
+    mesh_frequency: Optional[float] = _opt(**MESH_FREQUENCY)
+    mesh_damping_ratio: Optional[float] = _opt(**MESH_DAMPING_RATIO)
+    # friction (any contact model)
+    motor_coulomb: float = Field(_PLANT_DEFAULTS["motor_coulomb"], **FRICTION)
+    load_coulomb: float = Field(_PLANT_DEFAULTS["load_coulomb"], **FRICTION)
+    motor_static: Optional[float] = Field(_PLANT_DEFAULTS["motor_static"], **FRICTION)
+    load_static: Optional[float] = Field(_PLANT_DEFAULTS["load_static"], **FRICTION)
+    stribeck_velocity: float = Field(_PLANT_DEFAULTS["stribeck_velocity"], **STRIBECK_VELOCITY)
+
+
+#: The [plant] keys of the elastic mesh: the stored ones and their alternative forms.
+MESH_KEYS = ("mesh_stiffness", "mesh_damping", "mesh_frequency", "mesh_damping_ratio")
+
+#: Alternative forms of one quantity: (stored key, alternative key). Giving both is an error.
+MESH_FORMS = (("mesh_stiffness", "mesh_frequency"), ("mesh_damping", "mesh_damping_ratio"))
 
 
 class NominalModel(_Model):
