@@ -111,7 +111,7 @@ def test_schema_fields_are_the_dataclass_fields():
     from gearplay.scenario import schema as S
 
     names = lambda dc: {f.name for f in dataclasses.fields(dc)}  # noqa: E731
-    assert set(S.PlantModel.model_fields) == names(PlantParams)
+    assert set(S.PlantModel.model_fields) == names(PlantParams) | {alt for _, alt in S.MESH_FORMS}
     assert set(S.NominalModel.model_fields) == set(S.PHYSICAL_KEYS)
     assert set(S.BoundsModel.model_fields) == names(CoefficientBounds)
     assert set(S.ControllerModel.model_fields) == (names(ControllerConfig) - {"options"}) | {"design"}
@@ -120,6 +120,15 @@ def test_schema_fields_are_the_dataclass_fields():
     assert set(S.SimulationModel.model_fields) == names(SimulationConfig)
     assert set(S.UncertaintyModel.model_fields) == names(UncertaintyConfig)
     assert set(S.ScenarioModel.model_fields) == names(Scenario)
+
+
+def test_plant_defaults_are_the_dataclass_defaults():
+    from gearplay.scenario import schema as S
+
+    for f in dataclasses.fields(PlantParams):
+        if f.default is not dataclasses.MISSING:
+            assert S.PlantModel.model_fields[f.name].default == f.default, f.name
+            assert type(S.PlantModel.model_fields[f.name].default) is type(f.default), f.name
 
 
 def test_defaults_are_the_dataclass_defaults():
@@ -351,7 +360,7 @@ REJECT = [
     ({"plant.restitution": 1.5}, "plant.restitution: must be <= 1"),
     ({"plant.restitution": -0.1}, "plant.restitution: must be >= 0"),
     ({"plant.stick_velocity": -1.0}, "plant.stick_velocity: must be >= 0"),
-    ({"plant.contact": "soft"}, "plant.contact: must be one of 'rigid' or 'paper'"),
+    ({"plant.contact": "soft"}, "plant.contact: must be one of 'rigid', 'paper' or 'elastic' (got 'soft')"),
     ({"plant.backlash": "abc"}, "plant.backlash: must be a number (got 'abc')"),
     ({"plant.backlash": True}, "plant.backlash: must be a number (got True)"),
     ({"plant.backlash": math.nan}, "plant.backlash: must be finite"),
@@ -558,7 +567,10 @@ def test_toml_round_trip(tmp_path, which):
         assert f.name in data["simulation"]
     for f in dataclasses.fields(ReferenceConfig):
         assert f.name in data["reference"]
-    assert set(data["plant"]) == {f.name for f in dataclasses.fields(PlantParams)}
+    # (the mesh keys only with elastic contact, a static friction level only when given: docs/scenario.md)
+    omitted = {"mesh_stiffness", "mesh_damping"} if sc.plant.contact != "elastic" else set()
+    omitted |= {k for k in ("motor_static", "load_static") if getattr(sc.plant, k) is None}
+    assert set(data["plant"]) == {f.name for f in dataclasses.fields(PlantParams)} - omitted
     assert scenario_from_dict(scenario_to_dict(sc)) == sc
 
 

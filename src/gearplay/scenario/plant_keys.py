@@ -36,7 +36,7 @@ def _converted(stored: str, alt: str, value: float, given: float) -> float:
     hi, unit = _LIMITS[stored]
     if not value <= hi:
         raise ScenarioError(
-            f"plant.{alt}: {fmt_num(given)} gives {stored} = {fmt_num(value)} {unit}, above its limit {fmt_num(hi)}"
+            f"plant.{alt}: {fmt_num(given)}{' Hz' if alt == 'mesh_frequency' else ''} gives {stored} = {fmt_num(value)} {unit}, above its limit {fmt_num(hi)}"
         )
     return value
 
