@@ -141,7 +141,12 @@ def _numeric_keys(name: str):
     return [(name, k) for k in keys]
 
 
+#: physical-test1 with an elastic mesh (given as mesh_frequency / mesh_damping_ratio) and friction:
+#: its plant keys, so that the mesh forms and the friction checks are fuzzed on an elastic plant too.
+ELASTIC = os.path.join(os.path.dirname(__file__), "..", "data", "elastic_friction.toml")
+
 CASES = _numeric_keys("physical-test1") + _numeric_keys("paper-test2")
+CASES += [(ELASTIC, k) for _, k in _numeric_keys(ELASTIC) if k.startswith("plant.")]
 
 
 def _override(name: str, key: str, value: float) -> list[str]:
@@ -198,7 +203,7 @@ def _run(args):
     return rc, err.getvalue()
 
 
-@pytest.mark.parametrize("name, key", CASES, ids=[f"{n}:{k}" for n, k in CASES])
+@pytest.mark.parametrize("name, key", CASES, ids=[f"{os.path.basename(n)}:{k}" for n, k in CASES])
 @FUZZ
 @given(value=FLOATS, frac=st.none() | st.floats(0.0, 1.0))
 @example(value=math.nan, frac=None)

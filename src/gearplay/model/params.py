@@ -73,7 +73,9 @@ class PlantParams:
         k, torsional stiffness of the engaged mesh on the **load side**
         [N m/rad]: the torque on the load per rad of load-side deflection
         theta_m/N - theta_l beyond the dead zone. > 0 with
-        ``contact = "elastic"``, 0 (unused) otherwise.
+        ``contact = "elastic"``, 0 (unused) otherwise. Its contact
+        frequency, damping ratio and effective restitution:
+        :func:`gearplay.model.mesh.mesh_properties`.
     mesh_damping : float
         c, viscous damping of the engaged mesh on the load side
         [N m s/rad], >= 0 (elastic contact only).

@@ -8,6 +8,7 @@ the field. Import-light: no numpy or numba is imported here.
 Modules: :mod:`~gearplay.scenario.errors` (the error and its messages),
 :mod:`~gearplay.scenario.schema` (the pydantic models),
 :mod:`~gearplay.scenario.overrides` (dotted overrides),
+:mod:`~gearplay.scenario.plant_keys` (``[plant]`` -> PlantParams, the mesh keys' forms),
 :mod:`~gearplay.scenario.load` (loading, built-ins),
 :mod:`~gearplay.scenario.dump` (back to data and TOML).
 """

@@ -10,6 +10,9 @@ defaults are those of the dataclasses in :mod:`gearplay.model.config` and
 
 Special forms
 -------------
+* ``[plant]`` with ``contact = "elastic"``: the mesh as ``mesh_stiffness`` /
+  ``mesh_damping`` or as ``mesh_frequency`` / ``mesh_damping_ratio``
+  (converted, :mod:`gearplay.scenario.plant_keys`).
 * ``[controller.nominal]`` (the controller's model): any of the six physical
   keys it omits is taken from ``[plant]``; without the table the controller
   uses the plant itself (``ControllerConfig.nominal = None``).
