@@ -106,6 +106,25 @@ def test_an_override_of_one_form_replaces_the_other_form_of_the_file():
         scenario_from_dict(base, {"plant.mesh_frequency": None, "plant.mesh_stiffness": None})
 
 
+@settings(max_examples=200, deadline=None)
+@given(k=st.one_of(st.sampled_from([5e-324, 1e-300, 1e12]), st.floats(5e-324, 1e12)),
+       zeta=st.one_of(st.just(0.0), st.floats(0.0, 1e3)), jm=st.floats(1e-9, 1e6), jl=st.floats(1e-9, 1e6),
+       n=st.floats(1e-3, 1e4))
+def test_any_accepted_mesh_loads_and_shows(k, zeta, jm, jl, n):
+    """Over the whole documented ranges: loads or names a field, and a loaded mesh is written with finite numbers."""
+    data = {"plant": dict(PLANT, motor_inertia=jm, load_inertia=jl, gear_ratio=n, contact="elastic",
+                          mesh_stiffness=k, mesh_damping_ratio=zeta)}
+    try:
+        sc = scenario_from_dict(data)
+    except ScenarioError as exc:
+        assert str(exc).startswith("plant.mesh_damping_ratio: "), exc  # c above 1e9
+        return
+    text = scenario_to_toml(sc)
+    m = mesh.mesh_properties(sc.plant)
+    assert all(math.isfinite(x) for x in dataclasses.astuple(m)) and 0 < m.restitution <= 1
+    assert scenario_from_dict(tomllib.loads(text)) == sc
+
+
 def test_the_studies_sweep_path_accepts_the_other_form():
     sc = scenario_from_dict(elastic(mesh_stiffness=5000, mesh_damping=1.0))
     p = scenario_from_dict(scenario_to_dict(sc), {"plant.mesh_frequency": 80}).plant
@@ -175,6 +194,7 @@ REJECT = [
     (elastic(mesh_stiffness=10, mesh_damping=1, mesh_damping_ratio=0.1),
      "plant.mesh_damping_ratio: give plant.mesh_damping or plant.mesh_damping_ratio, not both"),
     (elastic(mesh_frequency=1e6), "plant.mesh_frequency: 1e+06 Hz gives mesh_stiffness = "),  # 4e12 > 1e12
+    (elastic(mesh_frequency=1e-300), "plant.mesh_frequency: 1e-300 Hz gives mesh_stiffness = 0 N m/rad (must be > 0)"),
     (elastic(mesh_stiffness=1e12, mesh_damping_ratio=1000.0, motor_inertia=10, load_inertia=100),
      "plant.mesh_damping_ratio: 1000 gives mesh_damping = "),
     (plant(mesh_stiffness=5000), 'plant.mesh_stiffness: only used with contact = "elastic" (contact is "rigid")'),

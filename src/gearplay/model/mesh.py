@@ -63,6 +63,7 @@ __all__ = [
     "reduced_load_inertia",
     "natural_frequency",
     "damping_ratio",
+    "damping_of_ratio",
     "stiffness_damping",
     "restitution_of_damping_ratio",
     "contact_duration",
@@ -123,7 +124,12 @@ def natural_frequency(stiffness: float, reduced_inertia: float) -> float:
     """
     k = _nonnegative("mesh_stiffness", stiffness)
     mu = _positive("reduced_inertia", reduced_inertia)
-    return math.sqrt(k / mu) / _TWO_PI
+    return _omega(k, mu) / _TWO_PI
+
+
+def _omega(k: float, mu: float) -> float:
+    """omega_n = sqrt(k / mu) [rad/s], as sqrt(k) / sqrt(mu): no underflow of k / mu for tiny k."""
+    return math.sqrt(k) / math.sqrt(mu)
 
 
 def damping_ratio(stiffness: float, damping: float, reduced_inertia: float) -> float:
@@ -141,7 +147,25 @@ def damping_ratio(stiffness: float, damping: float, reduced_inertia: float) -> f
     k = _positive("mesh_stiffness", stiffness)
     c = _nonnegative("mesh_damping", damping)
     mu = _positive("reduced_inertia", reduced_inertia)
-    return c / (2.0 * math.sqrt(k * mu))
+    return c / (2.0 * math.sqrt(k) * math.sqrt(mu))  # (no underflow of k mu)
+
+
+def damping_of_ratio(stiffness: float, zeta: float, reduced_inertia: float) -> float:
+    """The inverse of :func:`damping_ratio` at fixed k: c = 2 zeta sqrt(k mu_l) [N m s/rad, load side].
+
+    Parameters
+    ----------
+    stiffness : float
+        k [N m/rad, load side], >= 0.
+    zeta : float
+        Damping ratio [-], >= 0.
+    reduced_inertia : float
+        mu_l [kg m^2], > 0.
+    """
+    k = _nonnegative("mesh_stiffness", stiffness)
+    z = _nonnegative("mesh_damping_ratio", zeta)
+    mu = _positive("reduced_inertia", reduced_inertia)
+    return 2.0 * z * math.sqrt(k) * math.sqrt(mu)
 
 
 def stiffness_damping(frequency_hz: float, zeta: float, reduced_inertia: float) -> tuple[float, float]:
@@ -214,7 +238,7 @@ def contact_duration(stiffness: float, damping: float, reduced_inertia: float) -
     k = _positive("mesh_stiffness", stiffness)
     mu = _positive("reduced_inertia", reduced_inertia)
     z = damping_ratio(k, damping, mu)
-    return 2.0 * _g(z) / math.sqrt(k / mu)
+    return 2.0 * _g(z) / _omega(k, mu)
 
 
 def unclamped_restitution(zeta: float) -> float:

@@ -34,10 +34,11 @@ _LIMITS = {"mesh_stiffness": (MESH_STIFFNESS["le"], "N m/rad"), "mesh_damping": 
 def _converted(stored: str, alt: str, value: float, given: float) -> float:
     """``value`` (computed for ``stored`` from ``alt`` = ``given``), checked against the range of ``stored``."""
     hi, unit = _LIMITS[stored]
+    what = f"plant.{alt}: {fmt_num(given)}{' Hz' if alt == 'mesh_frequency' else ''} gives {stored} = {fmt_num(value)} {unit}"
     if not value <= hi:
-        raise ScenarioError(
-            f"plant.{alt}: {fmt_num(given)}{' Hz' if alt == 'mesh_frequency' else ''} gives {stored} = {fmt_num(value)} {unit}, above its limit {fmt_num(hi)}"
-        )
+        raise ScenarioError(f"{what}, above its limit {fmt_num(hi)}")
+    if stored == "mesh_stiffness" and not value > 0:  # mu_l (2 pi f)^2 underflows
+        raise ScenarioError(f"{what} (must be > 0)")
     return value
 
 
@@ -60,9 +61,7 @@ def _mesh_values(p: PlantModel) -> dict:
     else:
         k = p.mesh_stiffness
     if "mesh_damping_ratio" in given:
-        if not k > 0:  # mesh_stiffness = 0: PlantParams names it below
-            return {"mesh_stiffness": k, "mesh_damping": 0.0}
-        _, c = mesh.stiffness_damping(mesh.natural_frequency(k, mu), p.mesh_damping_ratio, mu)
+        c = mesh.damping_of_ratio(k, p.mesh_damping_ratio, mu)  # (k = 0: PlantParams names mesh_stiffness below)
         c = _converted("mesh_damping", "mesh_damping_ratio", c, p.mesh_damping_ratio)
     else:
         c = p.mesh_damping
