@@ -10,6 +10,9 @@ defaults are those of the dataclasses in :mod:`gearplay.model.config` and
 
 Special forms
 -------------
+* ``[plant]`` with ``contact = "elastic"``: the mesh as ``mesh_stiffness`` /
+  ``mesh_damping`` or as ``mesh_frequency`` / ``mesh_damping_ratio``
+  (converted, :mod:`gearplay.scenario.plant_keys`).
 * ``[controller.nominal]`` (the controller's model): any of the six physical
   keys it omits is taken from ``[plant]``; without the table the controller
   uses the plant itself (``ControllerConfig.nominal = None``).
@@ -49,9 +52,10 @@ from gearplay.model.config import (
     SimulationConfig,
     UncertaintyConfig,
 )
-from gearplay.model.params import CoefficientBounds, PlantParams
+from gearplay.model.params import CoefficientBounds
 from gearplay.scenario.errors import ScenarioError, format_error, one_line, show
 from gearplay.scenario.overrides import apply_overrides, expand_bounds_string
+from gearplay.scenario.plant_keys import build_plant, drop_replaced_forms
 from gearplay.scenario.schema import MAX_CONTROL_SAMPLES, MAX_SAMPLES, MIN_SAMPLE_RATE, UNCERTAIN_SECTIONS, ReferenceModel, ScenarioModel
 from gearplay.scenario.uncertain import build_distributions
 from gearplay.textio import fmt_num
@@ -156,8 +160,7 @@ def _check_count(field: str, rate_name: str, duration: float, rate: float, limit
 
 
 def _build(m: ScenarioModel, default_name: str) -> Scenario:
-    p = m.plant
-    plant = PlantParams(**p.model_dump())
+    plant = build_plant(m.plant)  # the mesh keys' forms converted (gearplay.scenario.plant_keys)
 
     c = m.controller
     nominal = None
@@ -220,7 +223,7 @@ def scenario_from_dict(data: dict, overrides: dict | None = None, *, name: str =
     """
     if not isinstance(data, dict):
         raise ScenarioError(f"<root>: must be a table (got {show(data)})")
-    raw = apply_overrides(data, overrides)
+    raw = apply_overrides(drop_replaced_forms(data, overrides), overrides)
     ctrl = raw.get("controller")
     if isinstance(ctrl, dict):
         expand_bounds_string(ctrl)
