@@ -1,4 +1,14 @@
-"""``simulate(scenario) -> Result``: packs a scenario and runs an engine."""
+"""``simulate(scenario) -> Result``: packs a scenario and runs an engine.
+
+Dispatch: the ideal plant (rigid / paper contact, viscous damping only) runs on
+the compiled sampled (:mod:`gearplay.sim.sampled`) or continuous
+(:mod:`gearplay.sim.continuous`) engine, or with ``engine = "reference"`` on
+:mod:`gearplay.sim.scipy_engine`. A realistic plant (``not plant.is_ideal``:
+elastic mesh or friction) runs sampled on :mod:`gearplay.sim.realistic_loop`;
+with continuous-time control (``sample_rate = 0``, which the compiled
+continuous engine cannot do for this plant) or ``engine = "reference"`` it runs
+on the scipy engine :mod:`gearplay.sim.scipy_realistic`.
+"""
 
 from __future__ import annotations
 
@@ -18,7 +28,10 @@ def simulate(scenario: Scenario, *, engine: str | None = None, controller=None) 
         From :func:`gearplay.load_scenario`.
     engine : {"compiled", "reference"}, optional
         Overrides ``scenario.simulation.engine``. ``reference`` is the
-        independent scipy ``solve_ivp`` path (slow; for cross-checks).
+        independent scipy ``solve_ivp`` path (slow; for cross-checks):
+        :mod:`gearplay.sim.scipy_engine` for the ideal plant,
+        :mod:`gearplay.sim.scipy_realistic` for a realistic one (which also
+        runs every continuous-time control of a realistic plant).
     controller : ControllerSpec or object, optional
         Runs this controller instead of the scenario's ``controller.kind``
         (the rest of ``[controller]`` -- sample rate, torque limit, nominal
@@ -48,6 +61,21 @@ def simulate(scenario: Scenario, *, engine: str | None = None, controller=None) 
 
     check_initial_state(scenario)
     eng = engine or scenario.simulation.engine
+    if not scenario.plant.is_ideal and (eng == "reference" or not scenario.controller.sample_rate > 0
+                                         or (controller is not None and not isinstance(controller, ControllerSpec))):
+        # the realistic plant off the compiled sampled loop: the scipy engine of sim/scipy_realistic.py
+        from gearplay.control.registry import spec_of
+        from gearplay.sim.scipy_realistic import simulate_realistic_reference
+
+        spec = controller if isinstance(controller, ControllerSpec) else spec_of(scenario.controller.kind)
+        if controller is None or isinstance(controller, ControllerSpec):
+            if spec.sampled_only and not scenario.controller.sample_rate > 0:
+                raise ValueError(f"controller.sample_rate: {spec.name} is a sampled-data design, needs sample_rate > 0")
+        if isinstance(controller, ControllerSpec):
+            from gearplay.sim.scipy_parts import _PackedController
+
+            controller = _PackedController(scenario, controller)
+        return simulate_realistic_reference(scenario, controller)
     if controller is not None and not isinstance(controller, ControllerSpec):
         from gearplay.sim.scipy_engine import simulate_reference
 
@@ -98,6 +126,9 @@ def run_compiled(scenario: Scenario, exact: bool = False, spec=None) -> Result:
     elif rate > 0:
         status, n, n_ev = run_sampled(spec, P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / rate, out_dt, OUT, EV,
                                       sim.max_events, fail, exact)
+    elif realistic:
+        raise ValueError("controller.sample_rate: the compiled continuous engine runs only the ideal plant; "
+                         "continuous control of an elastic mesh / friction runs on sim.scipy_realistic (simulate())")
     else:
         from gearplay.sim.continuous import run_continuous
 
