@@ -268,3 +268,19 @@ def test_stribeck_sampled_engine_converges_with_the_sample_rate():
         assert [(e["type"], e["side"]) for e in r.events] == [(e["type"], e["side"]) for e in ref.events]
         errs.append(max(np.max(np.abs(r.x - ref.x)), max(abs(e["time"] - t) for e, t in zip(r.events, t_ref))))
     assert errs[1] < 0.3 * errs[0] and errs[2] < 0.3 * errs[1], errs
+
+
+def test_continuous_control_is_the_limit_of_sampled_control():
+    """paper-smc on the realistic plant: continuous-time control (scipy engine, supervisor events inside the
+    right-hand side) is the limit of the sampled loop as the rate grows (first order: / 10 per decade)."""
+    p = _elastic(mesh_damping=2.0, **FRICTION)
+
+    def run(rate):
+        return simulate(make_scenario(p, controller=ControllerConfig(kind="paper-smc", sample_rate=rate, torque_limit=0.4),
+                                      reference=ReferenceConfig(amplitude=0.5, period=2.0), duration=0.5,
+                                      output_rate=1000.0, initial_state=(0.0, 3.0, 0.0, 0.0)))
+
+    c = run(0.0)
+    assert [e["type"] for e in c.events] == ["impact", "contact", "slip", "separation"]
+    errs = [np.max(np.abs(run(rate).x - c.x)) for rate in (1e3, 1e4)]
+    assert errs[1] < 0.2 * errs[0], errs
