@@ -107,7 +107,7 @@ def test_coulomb_deceleration_of_the_rigid_pair():
 def test_breakaway_at_exactly_the_static_level():
     p = _elastic(load_coulomb=0.02, load_static=0.03)
     A, P = 0.05, 20.0
-    sc = free_plant_scenario(p, (0.0, 0.0, 0.0, 0.0), duration=2.5, sample_rate=1000.0, output_rate=100.0,
+    sc = free_plant_scenario(p, (0.0, 0.0, 0.0, 0.0), duration=2.5, sample_rate=100.0, output_rate=100.0,
                              disturbance=DisturbanceConfig(kind="sine", amplitude=A, period=P))
     t_star = P / (2 * math.pi) * math.asin(p.load_static / A)
     for r in _both(sc):
@@ -284,3 +284,20 @@ def test_continuous_control_is_the_limit_of_sampled_control():
     assert [e["type"] for e in c.events] == ["impact", "contact", "slip", "separation"]
     errs = [np.max(np.abs(run(rate).x - c.x)) for rate in (1e3, 1e4)]
     assert errs[1] < 0.2 * errs[0], errs
+
+
+_F2 = dict(motor_coulomb=0.01, load_coulomb=0.03, motor_static=0.015, load_static=0.045)
+
+
+@pytest.mark.parametrize("plant, x0, disturbance", [
+    (paper_table2(restitution=0.5, **_F2), (0.0, 3.0, 0.0, -0.3), None),  # rigid teeth, bounces, then a pair
+    (paper_table2(contact="paper", **_F2), (0.0, 3.0, 0.0, -0.3), None),
+    (paper_table2(backlash=0.0, **_F2), (0.0, 3.0, 0.0, 0.75), DisturbanceConfig(amplitude=0.2, period=0.7)),
+    (_elastic(**_F2), (0.0, 3.0, 0.0, -0.3), DisturbanceConfig(amplitude=0.05, period=0.7)),  # c = 0: release at d = 0
+], ids=["rigid-bounce", "paper", "no-play", "elastic-undamped-sine-load"])
+def test_engines_agree_on_every_contact_model_with_friction(plant, x0, disturbance):
+    sc = free_plant_scenario(plant, x0, duration=1.0, sample_rate=1000.0, output_rate=250.0, disturbance=disturbance)
+    a, b = _both(sc)
+    assert len(a.events) >= 2
+    _assert_same_events(a, b, 1e-9)
+    assert np.max(np.abs(a.x - b.x)) < 1e-8

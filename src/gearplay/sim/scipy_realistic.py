@@ -537,6 +537,8 @@ class _RRun(_Run):
                 return
             if key[0] == "close":
                 t_ev = self._refine_close(dense, t, t_ev, key[1])
+            elif key[0] not in ("apex", "sat", "sup"):
+                t_ev = self._just_past(evs, key, dense, t_ev)
             if key[0] == "apex":
                 found = self._missed_r(evs, dense, t, t_ev)
                 if found is not None:
@@ -582,6 +584,17 @@ class _RRun(_Run):
                 if len(te) and te[-1] == t_stop:
                     return sol, k, t_stop
         return sol, None, t_stop
+
+    def _just_past(self, evs, key, dense, t_ev):
+        """The first time at or after scipy's root where the event function is > 0.
+
+        scipy's brentq stops within 4 eps (1 + |t|) of the root, on either side: a
+        restart before the crossing would see the reversed condition of the new mode
+        (an engagement located early is a release at once).
+        """
+        f = next(fn for fn, k in evs if k == key)
+        hi = t_ev + 1e-12 * (1.0 + abs(t_ev))
+        return self._past(lambda tt: f(tt, dense(tt)) > 0.0, t_ev, hi)
 
     def _missed_r(self, evs, dense, t0, t1):
         """The earliest engagement / closure crossed twice inside the last step before the apex at t1."""
