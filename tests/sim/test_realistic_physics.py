@@ -301,3 +301,20 @@ def test_engines_agree_on_every_contact_model_with_friction(plant, x0, disturban
     assert len(a.events) >= 2
     _assert_same_events(a, b, 1e-9)
     assert np.max(np.abs(a.x - b.x)) < 1e-8
+
+
+@pytest.mark.parametrize("contact", ["rigid", "paper"])
+def test_stuck_pair_breaks_away_when_no_gear_torque_is_admissible(contact):
+    """No play: the pair at rest under T_L = A sin(2 pi t / P), T_m = 0, breaks when T_L > N F_s,m + F_s,l.
+
+    (Found with this test: in paper contact the sampled engine watched no breakaway of a stuck pair and
+    released it only at the next sample, up to one sample late.)"""
+    p = paper_table2(contact=contact, backlash=0.0, **_F2)
+    A, P = 0.2, 8.0
+    sc = free_plant_scenario(p, (0.0, 0.0, 0.0, 0.0), duration=1.0, sample_rate=1000.0, output_rate=250.0,
+                             disturbance=DisturbanceConfig(amplitude=A, period=P))
+    t_star = P / (2 * math.pi) * math.asin((p.gear_ratio * p.motor_breakaway + p.load_breakaway) / A)
+    for r in _both(sc):
+        slips = _events(r, "slip", 2)
+        assert len(slips) == 1 and slips[0]["time"] == pytest.approx(t_star, abs=1e-6)
+        assert np.all(r.x[r.t < t_star] == 0.0) and r.omega_m[-1] < 0.0

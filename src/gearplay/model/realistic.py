@@ -418,13 +418,13 @@ def active_events(P, mode, dm, dl, kinds, sigmas):
             sigmas[n] = mode
             n += 1
         return n
-    # rigid / paper pair on flank mode
-    if P[P_CONTACT] == CONTACT_PAPER:
-        kinds[n] = EK_PAPER_EXIT
+    # rigid / paper pair on flank mode (a stuck pair, in either model, waits for its breakaway)
+    if dm == 0 and (fm or fl):
+        kinds[n] = EK_BREAK_PAIR
         sigmas[n] = mode
         return n + 1
-    if dm == 0:
-        kinds[n] = EK_BREAK_PAIR
+    if P[P_CONTACT] == CONTACT_PAPER:
+        kinds[n] = EK_PAPER_EXIT
         sigmas[n] = mode
         return n + 1
     kinds[n] = EK_RIGID_EXIT
