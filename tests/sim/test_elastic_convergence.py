@@ -42,10 +42,17 @@ def runs():
 
 
 def test_trajectories_converge_decade_by_decade(runs):
+    """Angles at every output row and the whole state after the contacts: error ~ 1/sqrt(k).
+
+    (The speeds jump at a rigid impact and ramp over the elastic contact: inside that window their
+    difference is of the size of the jump whatever k, so they are compared after it.)
+    """
     rigid, elastic = runs
-    errs = [float(np.max(np.abs(r.x - rigid.x))) for _, r in elastic]
-    assert all(b < a / 2.0 for a, b in zip(errs, errs[1:])), errs
-    assert errs[-1] < 1e-3 * np.max(np.abs(rigid.x)), errs
+    angles = [float(np.max(np.abs(r.x[:, [0, 2]] - rigid.x[:, [0, 2]]))) for _, r in elastic]
+    final = [float(np.max(np.abs(r.x[-1] - rigid.x[-1]))) for _, r in elastic]
+    for errs in (angles, final):
+        assert all(b < a / 2.0 for a, b in zip(errs, errs[1:])), errs
+    assert angles[-1] < 1e-4 and final[-1] < 1e-4, (angles, final)
 
 
 def test_energy_lost_converges(runs):
@@ -61,14 +68,19 @@ def test_energy_lost_converges(runs):
 
 
 def test_event_sequence_converges(runs):
+    """The same sequence (each rigid impact = an engagement, its contact and its release), the
+    impact times converging (the first is the same free flight), the contacts ever shorter."""
     rigid, elastic = runs
-    (t_imp,) = rigid.event_times("impact")
-    assert [e["type"] for e in rigid.events] == ["impact"]
-    durations = []
+    t_rigid = rigid.event_times("impact")
+    assert [e["type"] for e in rigid.events] == ["impact"] * len(t_rigid) and len(t_rigid) == 2
+    time_errs, durations = [], []
     for _, r in elastic:
-        assert [e["type"] for e in r.events] == ["impact", "contact", "separation"]
-        assert r.event_times("impact")[0] == pytest.approx(t_imp, abs=1e-12)  # the same free flight before
-        durations.append(r.event_times("separation")[0] - t_imp)
-    # the contact lasts a fraction of the mesh period, ~ 1/sqrt(k): sqrt(10) times shorter per decade
-    assert all(b < a / 2.5 for a, b in zip(durations, durations[1:])), durations
-    assert durations[-1] < 1e-3
+        assert [e["type"] for e in r.events] == ["impact", "contact", "separation"] * len(t_rigid)
+        t_el = r.event_times("impact")
+        assert t_el[0] == pytest.approx(t_rigid[0], abs=1e-12)
+        time_errs.append(float(np.max(np.abs(t_el - t_rigid))))
+        durations.append(float(np.max(r.event_times("separation") - t_el)))
+    # ~ 1/sqrt(k): sqrt(10) per decade
+    for errs in (time_errs, durations):
+        assert all(b < a / 2.5 for a, b in zip(errs, errs[1:])), errs
+    assert durations[-1] < 1e-3 and time_errs[-1] < 1e-3

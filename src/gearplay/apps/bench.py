@@ -47,6 +47,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from gearplay.apps.realistic_rows import bench_realistic, realistic_markdown
 from gearplay.textio import atomic_write_text
 
 __all__ = ["main", "run_bench", "to_markdown", "test1"]
@@ -523,7 +524,7 @@ def run_bench(quick: bool = False, log=print) -> dict:
     rows.append(_try_row("python-control input_output_response", "continuous", pc_row,
                          scenario=f"Test 1, rigid contact, {pc_dur:g} s"))
 
-    _bench_startup(rep, quick, dur, log)
+    _bench_startup(rep, quick, dur, log), bench_realistic(rep, quick, log)
     rows.sort(key=lambda r: r["mode"] != "sampled 10 kHz")  # stable: sampled rows first
     rep["elapsed"] = time.perf_counter() - t_start
     return rep
@@ -589,7 +590,7 @@ def to_markdown(rep: dict) -> str:
             L.append(f"{head} - | - | - | {b.get('error')} |")
             continue
         L.append(f"{head} {b['wall']:.2f} s | {_ms(b['wall'] / b['runs'])} | {b['runs'] / b['wall']:.1f} | {b['failed']} |")
-    L += _studies_markdown(rep)
+    L += _studies_markdown(rep) + realistic_markdown(rep)
     L.append("")
     st = rep["startup"]
     L.append("Start-up and memory (fresh subprocesses):")

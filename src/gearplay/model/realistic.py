@@ -283,7 +283,7 @@ def resolve_pair(P, TL, x, u, sigma):
     motion breaks both frictions free and keeps the mesh compressive
     (sigma T_g >= 0); else the teeth separate and each body is resolved on its
     own (:func:`resolve_bodies`), provided they do not push into each other;
-    if they would, the pair stays stuck (the only consistent choice left).
+    if they would, the pair slips together in the direction of its net torque.
     """
     N = P[P_N]
     x[1] = 0.0
@@ -299,6 +299,13 @@ def resolve_pair(P, TL, x, u, sigma):
     dm, dl = resolve_bodies(P, TL, x, u, FREE, 0, 0)
     am, al = accelerations(P, TL, x, u, FREE, dm, dl)
     if P[P_CONTACT] != CONTACT_PAPER and sigma * (am - N * al) > 0.0:
+        # no gear torque holds the pair, yet apart the bodies would push into each other: they
+        # break away together in the direction of the net torque (the pair's static friction is
+        # exceeded, the load's alone would not be)
+        x[1] = 0.0
+        x[3] = 0.0
+        if s != 0:
+            return sigma, s, s
         return sigma, 0, 0
     return FREE, dm, dl
 

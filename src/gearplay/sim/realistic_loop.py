@@ -84,6 +84,7 @@ PIECE_LEVEL = 3  # the exact walk's pieces: h / 8
 GRAZE_EXTRA = 4  # a suspected graze is re-walked in pieces 2^-4 of the piece
 N_ACTIVE = 4
 TRIG_ANCHOR = 256  # sin/cos(W t) recomputed directly every this many samples
+REPEAT_LIMIT = 1000  # resets at one instant without progress before the run stops (event budget)
 
 
 @njit
@@ -414,6 +415,8 @@ def _realistic_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max
             sc[1] = math.cos(W * tk)
         last = FULL if t_end - tk >= h * (1.0 - 1e-9) else _i64(round((t_end - tk) / h * FULL))  # the grid's rounding
         pos = _i64(0)
+        last_pos = _i64(-1)
+        repeats = 0
         fast_ok = 0 < k < n_samples - 1
         while True:
             target = last
@@ -440,7 +443,12 @@ def _realistic_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max
                     if G0[i] > G0[best]:
                         best = i
                 mode, dm, dl, n_ev = _handle(kinds[best], sigmas[best], P, D, te, x, u, mode, dm, dl, EV, n_ev)
-                if n_ev > max_events:
+                if pos == last_pos:
+                    repeats += 1  # resets that leave the run where it was: a rule without progress
+                else:
+                    repeats = 0
+                    last_pos = pos
+                if n_ev > max_events or repeats > REPEAT_LIMIT:
                     _fail(fail, te, x)
                     return STATUS_EVENT_BUDGET, j, n_ev
                 continue

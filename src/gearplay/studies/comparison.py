@@ -42,6 +42,7 @@ CSV_COLUMNS = (
     "motor_torque.peak_abs",
     "motor_torque.rms",
     "motor_torque.total_variation",
+    "motor_torque.total_variation_per_s",
     "n_impacts",
     "max_impact_velocity",
     "impact_energy_lost",
