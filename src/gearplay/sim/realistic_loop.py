@@ -135,12 +135,16 @@ def _bisect(P, DK, TAB, ROT, lm, lev, g, xa, sa, x, sc, t0, unit, pos, u, mode, 
     """The first crossing in the piece [pos, pos + 2^(62 - lev)] units.
 
     (xa, sa): the state at its start (every g <= 0, overwritten); (x, sc): at its end, where some
-    g > 0. Dyadic bisection down to one unit (h / 2^62); on return (x, sc) is the state at the
-    first grid point with some g > 0, whose position is returned.
+    g > 0. Dyadic bisection down to 1e-15 (1 + t) s (at most one unit, h / 2^62); on return
+    (x, sc) is the state at the first grid point found with some g > 0, whose position is returned.
     """
     lo = pos
     hi = pos + (_i64(1) << (UNIT_LEVEL - lev))
+    # down to 1e-15 (1 + t) s: below the resolution of the time itself
+    tol = 1e-15 * (1.0 + abs(t0)) / unit
     for m in range(lev + 1, LEVELS):
+        if hi - lo <= tol:
+            break
         step(TAB, ROT, lm, m, xa, g, sa, xb, sb)
         mid = lo + (_i64(1) << (UNIT_LEVEL - m))
         if _eval_all(P, DK, sb, xb, u, mode, dm, dl, kinds, sigmas, n, G, DG):
@@ -429,8 +433,10 @@ def _realistic_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max
                     if t_row < t_end:
                         target = min(max(_i64(round((t_row - tk) / h * FULL)), pos), last)
             fast_here = fast_ok and not (is_row and target < last)
-            pos, hit = _advance(P, D, DK, TAB, READY, ROT, TAU, A, E, WK, x, sc, g, xn, xa, xb, xs, scn, sa, sb, ss,
-                                G0, D0, G1, D1, kinds, sigmas, tk, unit, pos, target, u, mode, dm, dl, fast_here)
+            hit = False
+            if pos < target or pos == 0:
+                pos, hit = _advance(P, D, DK, TAB, READY, ROT, TAU, A, E, WK, x, sc, g, xn, xa, xb, xs, scn, sa, sb, ss,
+                                    G0, D0, G1, D1, kinds, sigmas, tk, unit, pos, target, u, mode, dm, dl, fast_here)
             if not finite(x):
                 _fail(fail, tk + pos * unit, x)
                 return STATUS_NONFINITE, j, n_ev
