@@ -551,12 +551,11 @@ class _Run:
             d = base if d == 0.0 else 4.0 * d
 
     # -- continuous control ----------------------------------------------------------
-    def _control_events(self, t_ctl):
-        ctl = self.ctl
-        cmode = self.cmode
-        mode = self.mode
-        pl = self.pl
-        full = (lambda y: y) if mode == 0 else (lambda y: pl.full(y, mode))
+    def _control_events(self, t_ctl, full=None):
+        """Switch and limit restarts of continuous control; ``full``: integrated vector -> state."""
+        ctl, cmode, mode, pl = self.ctl, self.cmode, self.mode, self.pl
+        if full is None:
+            full = (lambda y: y) if mode == 0 else (lambda y: pl.full(y, mode))
         evs = []
         phi = ctl.switch_function(cmode)
         if phi is None:

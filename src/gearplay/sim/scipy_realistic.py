@@ -516,7 +516,7 @@ class _RRun(_Run):
                 return
             rhs, evs, full = self._make(u_of)
             if continuous:
-                evs += self._control_events_r(t_ctl, full)
+                evs += self._control_events(t_ctl, full)
             evs = [(f, k) for f, k in evs if k not in skip]
             y0 = self._reduced(self.x)
             # a reset condition already true at the start (the held torque jumped; a breakaway at once)
@@ -613,27 +613,6 @@ class _RRun(_Run):
             if best is None or r < best[0]:
                 best = (r, k)
         return best
-
-    def _control_events_r(self, t_ctl, full):
-        """Supervisor switch and actuator-limit restarts of continuous-time control."""
-        ctl = self.ctl
-        cmode = self.cmode
-        phi = ctl.switch_function(cmode) or _indicator(ctl, cmode)
-
-        def sup(t, y):
-            return phi(t_ctl(t), full(y))
-
-        sup.direction = 1.0
-        evs = [(sup, ("sup",))]
-        if math.isfinite(ctl.limit):
-            lim = ctl.limit
-
-            def sat(t, y):
-                return abs(ctl.torque(t_ctl(t), full(y), cmode)[0]) - lim
-
-            sat.direction = 0.0
-            evs.append((sat, ("sat",)))
-        return evs
 
     def _probe_r(self, dense, t_root, full, t_ctl):
         """(t, x, decision) just past a supervisor switch found at t_root."""
