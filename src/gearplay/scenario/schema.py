@@ -279,14 +279,17 @@ def uncertain_fields() -> dict:
         ``{"plant.backlash": {"ge": 0.0, "le": 10.0}, "disturbance.amplitude": {...}, ...}``:
         the float fields of the sections in :data:`UNCERTAIN_SECTIONS`, read from
         the schema (a field added to a section model is included with the range
-        its ``Field(ge=..., le=...)`` declares; ``{}`` if it declares none).
+        its ``Field(ge=..., le=...)`` declares; ``{}`` if it declares none). The
+        alternative input forms ``plant.mesh_frequency`` / ``mesh_damping_ratio`` are left
+        out: a study perturbs ``mesh_stiffness`` / ``mesh_damping``.
     """
     out = {}
+    alternates = {"plant." + alt for _, alt in MESH_FORMS}  # another form of a field: perturb the field
     for sec in UNCERTAIN_SECTIONS:
         model = _section_model(ScenarioModel.model_fields[sec].annotation)
         ranges = field_ranges(model, sec + ".")
         for name, f in model.model_fields.items():
-            if _is_float(f.annotation):
+            if _is_float(f.annotation) and f"{sec}.{name}" not in alternates:
                 out[f"{sec}.{name}"] = ranges.get(f"{sec}.{name}", {})
     return out
 
