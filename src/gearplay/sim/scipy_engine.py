@@ -114,6 +114,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from gearplay.model.config import Scenario
+from gearplay.model.reference import breakpoints
 from gearplay.results.result import Result, SimulationError
 
 # event codes and output layout (the Result format; see gearplay.results.result)
@@ -671,8 +672,7 @@ def simulate_reference(scenario: Scenario, controller=None, *, method: str = MET
         ``post_sample(t, x, u, mode)``); the scenario's ``torque_limit``
         is applied to its torque. Default: the scenario's packed controller.
     method, rtol, atol
-        The ``scipy.integrate.solve_ivp`` method and tolerances (default
-        DOP853, 1e-11, 1e-13: the tight reference of the tests).
+        ``scipy.integrate.solve_ivp`` method and tolerances (default DOP853, 1e-11, 1e-13: tests' reference).
 
     Returns
     -------
@@ -682,18 +682,19 @@ def simulate_reference(scenario: Scenario, controller=None, *, method: str = MET
     Raises
     ------
     SimulationError
-        Event budget exceeded (message names the time and the state), state
-        not finite, or the integrator failed.
+        Event budget exceeded (naming time and state), state not finite, or the integrator failed.
     """
-    from gearplay.sim.packing import check_initial_state as _check_initial_state
+    from gearplay.sim.packing import check_initial_state
 
-    _check_initial_state(scenario)
+    check_initial_state(scenario)
     ctl = _PackedController(scenario) if controller is None else _UserController(controller, scenario)
-    run = _Run(scenario, ctl, method, rtol, atol)
+    return drive(_Run(scenario, ctl, method, rtol, atol), scenario)
+
+
+def drive(run, scenario: Scenario) -> Result:
+    """Run ``run`` (a :class:`_Run`) as the scenario's control asks: sampled (rate > 0) or continuous."""
     if scenario.controller.sample_rate > 0:
         run.run_sampled()
     else:
-        from gearplay.model.reference import breakpoints
-
         run.run_continuous(breakpoints(scenario.reference, scenario.simulation.duration))
     return run.result()

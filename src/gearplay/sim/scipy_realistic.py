@@ -83,8 +83,8 @@ from gearplay.layout import (
 )
 from gearplay.model.config import Scenario
 from gearplay.results.result import Result
-from gearplay.sim.scipy_engine import ATOL, METHOD, RTOL, _Run
-from gearplay.sim.scipy_parts import _PackedController, _Plant, _UserController, _indicator
+from gearplay.sim.scipy_engine import ATOL, METHOD, RTOL, _Run, drive
+from gearplay.sim.scipy_parts import _PackedController, _Plant, _UserController
 
 __all__ = ["simulate_realistic_reference"]
 
@@ -667,11 +667,4 @@ def simulate_realistic_reference(scenario: Scenario, controller=None, *, method:
         ctl = controller
     else:
         ctl = _UserController(controller, scenario)
-    run = _RRun(scenario, ctl, method, rtol, atol)
-    if scenario.controller.sample_rate > 0:
-        run.run_sampled()
-    else:
-        from gearplay.model.reference import breakpoints
-
-        run.run_continuous(breakpoints(scenario.reference, scenario.simulation.duration))
-    return run.result()
+    return drive(_RRun(scenario, ctl, method, rtol, atol), scenario)
