@@ -121,12 +121,6 @@ TOL_TORQUE_R = 1e-14  # N m (relative to 1 + the torques involved)
 
 
 @njit
-def is_realistic(P):
-    """True if the plant needs the realistic engine (elastic mesh or any friction)."""
-    return P[P_CONTACT] == CONTACT_ELASTIC or P[P_FSM] > 0.0 or P[P_FSL] > 0.0
-
-
-@njit
 def friction_level(Fc, Fs, vs, v):
     """Kinetic friction level F(v) [N m] (Stribeck curve when vs > 0)."""
     if vs > 0.0 and Fs > Fc:

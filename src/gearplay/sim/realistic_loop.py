@@ -1,7 +1,7 @@
 """The sampled-data loop of the realistic plant (elastic mesh, friction with sticking): exact per mode.
 
 Used for every sampled run whose plant is not the ideal one
-(:func:`gearplay.model.realistic.is_realistic`); the ideal plant keeps
+(``not plant.is_ideal``, :class:`gearplay.model.params.PlantParams`); the ideal plant keeps
 :mod:`gearplay.sim.sampled`, untouched. Per sample k the controller runs as
 there (supervise, law, limit, post_sample at t_k), then the plant is advanced
 over [t_k, t_k+1] under the held torque:
