@@ -112,7 +112,7 @@ X_SIZE = X.size
 # ----------------------------------------------------------------------------------
 # P: plant parameters
 # ----------------------------------------------------------------------------------
-PL = ArrayLayout("P", 16)
+PL = ArrayLayout("P", 17)
 (P_JM,  # motor inertia J_m [kg m^2]
  P_JL,  # load inertia J_l [kg m^2]
  P_BM,  # motor damping B_m [N m s/rad]
@@ -129,7 +129,8 @@ PL = ArrayLayout("P", 16)
  P_FSM,  # motor breakaway (static) friction [N m]
  P_FSL,  # load breakaway (static) friction [N m]
  P_VSTR,  # Stribeck velocity [rad/s] (0 = none)
- ) = PL.header("JM JL BM BL N BETA E CONTACT VSTICK KMESH CMESH FCM FCL FSM FSL VSTR")
+ P_LAG,  # actuator (current-loop) time constant [s] (0 = an instant actuator; [actuator] lag)
+ ) = PL.header("JM JL BM BL N BETA E CONTACT VSTICK KMESH CMESH FCM FCL FSM FSL VSTR LAG")
 P_SIZE = PL.size
 CONTACT_RIGID, CONTACT_PAPER, CONTACT_ELASTIC = 0, 1, 2
 
@@ -177,9 +178,10 @@ CL = ArrayLayout("C", 64)
  K_GAPTOL,  # "on the flank" tolerance [rad]
  K_ACN, K_JN, K_A1N, K_A2N, K_JMN,  # nominal coefficients a_cn, 1/b_cn, a_1n, a_2n, 1/b_bn
  K_KMESH, K_CMESH,  # the nominal mesh stiffness and damping [N m/rad, N m s/rad, load side]; 0: rigid teeth
+ K_SENSED,  # 1: the kernels' y is the estimator's XH (a [sensors] section), 0: the exact state x
  ) = CL.header("kind rate limit smooth gamma boundary_layer lambda_cm lambda_bm reading gains "
                "Jm Jl Bm Bl N beta da_c db_c d_c da_1 da_2 db_b d_b gap_tolerance a_cn J_n a_1n a_2n J_mn "
-               "k_mesh c_mesh")
+               "k_mesh c_mesh sensed")
 # the step-profile generator (control.hybrid_smc.shaped_reference), used by hybrid-smc and pid
 (PR_AREF,  # profile acceleration [rad/s^2, load side]
  PR_TC,  # coast time [s]
@@ -187,8 +189,45 @@ CL = ArrayLayout("C", 64)
  PR_PROFILE,  # 1: shape step references
  PR_CDAMP,  # B_l / J_l of the nominal load [1/s] (coast phase)
  PR_CFRIC,  # F_c,l / J_l of the nominal load [rad/s^2] (coast phase: its Coulomb friction)
- ) = CL.shared("profile", "a_ref coast_time sample_period profile coast_damping coast_friction", start=32)
+ ) = CL.shared("profile", "a_ref coast_time sample_period profile coast_damping coast_friction", start=34)
 C_SIZE = CL.size
+
+# ----------------------------------------------------------------------------------
+# SN: the measurement and actuation chain ([sensors], [actuator]; gearplay.sim.chain)
+# ----------------------------------------------------------------------------------
+SNL = ArrayLayout("SN", 16)
+(SN_ON,  # 1: the controller sees measurements ([sensors] given)
+ SN_QM,  # motor encoder quantum 2 pi / counts [rad] (0 = exact angle)
+ SN_QL,  # load encoder quantum [rad] (0 = exact angle)
+ SN_LOADENC,  # 1: a load encoder exists
+ SN_NM,  # motor angle noise standard deviation [rad]
+ SN_NL,  # load angle noise standard deviation [rad]
+ SN_DELAY,  # measurement delay [samples]
+ SN_RATE,  # rate limit of the command per sample [N m] (inf = none)
+ SN_LAG,  # the actuator lag [s] as the estimators model it (0 = none)
+ SN_H,  # sample period [s]
+ ) = SNL.header("on q_m q_l load_encoder noise_m noise_l delay rate lag h")
+SN_SIZE = SNL.size
+
+# XH: what an estimator gives the controller's kernels in place of x (a [sensors] run)
+XHL = ArrayLayout("XH", 8)
+(XH_THM, XH_WM, XH_THL, XH_WL,  # estimated state, as x
+ XH_MODE,  # the estimator's contact flank +1 / -1, 0 in the gap (NaN: the estimator has no mode)
+ XH_TL,  # load-side lumped disturbance estimate [N m] (T_L + load model errors)
+ XH_DM,  # motor-side disturbance estimate [N m] (the torque the free motor needs beyond its model)
+ XH_GAP,  # the gap estimate theta_m - N theta_l [rad, motor side] before any reporting margin
+ ) = XHL.header("theta_m omega_m theta_l omega_l mode T_L d_m gap")
+XH_SIZE = XHL.size
+
+# ES: an estimator's parameters and state (one block per estimator, from slot 0)
+ESL = ArrayLayout("ES", 64)
+ES_SIZE = ESL.size
+
+#: Extra output columns of a run with a measurement / actuation chain (Result.sensing; docs/metrics.md)
+SENSE_NAMES = ("theta_m_meas", "theta_l_meas", "theta_m_est", "omega_m_est", "theta_l_est", "omega_l_est", "mode_est",
+               "motor_torque")
+(SO_YM, SO_YL, SO_THM, SO_WM, SO_THL, SO_WL, SO_MODE, SO_TM) = range(len(SENSE_NAMES))
+SENSE_COLS = len(SENSE_NAMES)
 
 # CS: controller discrete state, each kind's block from slot 0
 CSL = ArrayLayout("CS", 32)

@@ -41,7 +41,8 @@ FLOATS = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True),
 )
 FUZZ = settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow], database=None)
-SECTIONS = ("plant", "controller", "reference", "disturbance", "simulation", "uncertainty", "<root>", "name", "description")
+SECTIONS = ("plant", "controller", "reference", "disturbance", "simulation", "uncertainty", "sensors", "actuator", "<root>",
+            "name", "description")
 
 
 # ----------------------------------------------------------------------------
@@ -145,7 +146,8 @@ def _numeric_keys(name: str):
 #: its plant keys, so that the mesh forms and the friction checks are fuzzed on an elastic plant too.
 ELASTIC = os.path.join(os.path.dirname(__file__), "..", "data", "elastic_friction.toml")
 
-CASES = _numeric_keys("physical-test1") + _numeric_keys("paper-test2")
+CASES = _numeric_keys("physical-test1")  # the measurement chain's keys ([sensors], [actuator]) on this one only
+CASES += [(n, k) for n, k in _numeric_keys("paper-test2") if not k.startswith(("sensors.", "actuator."))]
 CASES += [(ELASTIC, k) for _, k in _numeric_keys(ELASTIC) if k.startswith("plant.")]
 
 
@@ -231,8 +233,9 @@ def test_numeric_key_runs_or_one_line(name, key, value, frac):
         assert err == ""
 
 
-INT_KEYS = ("simulation.max_events", "simulation.seed", "uncertainty.draws")
-INT_CASES = [(n, k) for n in ("physical-test1", "paper-test2") for k in INT_KEYS]
+INT_KEYS = ("simulation.max_events", "simulation.seed", "uncertainty.draws", "sensors.delay", "sensors.motor_counts")
+INT_CASES = [(n, k) for n in ("physical-test1", "paper-test2") for k in INT_KEYS
+             if n == "physical-test1" or not k.startswith("sensors.")]
 
 
 @pytest.mark.parametrize("name, key", INT_CASES, ids=[f"{n}:{k}" for n, k in INT_CASES])

@@ -245,7 +245,9 @@ def design_hybrid(sc) -> HybridDesign:
     if not 0 < eta <= 1:
         raise ValueError(f"controller.design.torque_margin: must be in (0, 1], got {eta}")
 
-    kb = float(_opt(c, "gap_bandwidth") or ws / 20.0)
+    # measured feedback ([sensors]): the observer (gearplay.control.observer) at ws / 500, the landing loop not faster
+    lobs = float(_opt(c, "observer_bandwidth") or (ws / 500.0 if sc.senses else ws / 50.0))
+    kb = float(_opt(c, "gap_bandwidth") or (min(ws / 20.0, lobs) if sc.senses else ws / 20.0))
     kg = kb / 4.0
     # worst-case input gains of the bounds (fall back to half the nominal one)
     bb_min = nom.b_b - b.db_b
@@ -265,7 +267,6 @@ def design_hybrid(sc) -> HybridDesign:
         )
     t_c = crossing_time(2 * beta, a_acc, a_b, v_creep, kg)
     wb = float(_opt(c, "bandwidth") or (1.0 / t_c if t_c > 0 else ws / 200.0))
-    lobs = float(_opt(c, "observer_bandwidth") or ws / 50.0)
     alpha = 1.0 - math.exp(-lobs * h)
     tl_max = b.d_b * nom.load_inertia  # |T_L| bound [N m]
     t_h = _opt(c, "flank_hysteresis")

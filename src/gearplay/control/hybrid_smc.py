@@ -104,7 +104,7 @@ import math
 from gearplay._jit import _bool, njit
 from gearplay.model.reference import STEPS, _level_index, load_reference
 from gearplay.control.hybrid_design import design_hybrid
-from gearplay.layout import R_KIND, R_NLEVELS, R_X3D0, CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_H, PR_PROFILE, PR_TC, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_CMESH, K_GAPTOL, K_JL, K_JM, K_KMESH, K_N
+from gearplay.layout import R_KIND, R_NLEVELS, R_X3D0, CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_H, PR_PROFILE, PR_TC, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_CMESH, K_GAPTOL, K_JL, K_JM, K_KMESH, K_N, K_SENSED, XH_DM, XH_MODE, XH_TL
 
 # --- C: the kind's block (after the header K_* and the shared step-profile block PR_*) ----
 (
@@ -270,6 +270,10 @@ def gap_side(C, x):
     then where the nominal mesh force k d + c d' is positive on a flank, d the
     load-side deflection (:mod:`gearplay.model.realistic`).
     """
+    if C[K_SENSED] > 0.0:
+        # measured feedback: the observer's flank (gearplay.control.observer), x = XH
+        m = x[XH_MODE]
+        return 1 if m > 0.5 else (-1 if m < -0.5 else 0)
     N = C[K_N]
     beta = C[K_BETA]
     tol = C[K_GAPTOL]
@@ -489,7 +493,11 @@ def hybrid_post_sample(C, CS, t, x, u, cmode):
       N (u - (B_n + theta_B) w - (J_n + theta_J) w').
     """
     on = float(gap_side(C, x))
-    if CS[S_INIT] == 1.0:
+    if C[K_SENSED] > 0.0:
+        # measured feedback: the observer estimates the disturbances (x = XH)
+        CS[S_TL] = x[XH_TL]
+        CS[S_DM] = x[XH_DM]
+    elif CS[S_INIT] == 1.0:
         N = C[K_N]
         Jm = C[K_JM]
         Jl = C[K_JL]

@@ -38,6 +38,7 @@ from gearplay.layout import (
     K_CMESH,
     K_JM,
     K_KMESH,
+    K_SENSED,
     K_KIND,
     K_LBM,
     K_LCM,
@@ -120,6 +121,7 @@ def pack_controller(sc: Scenario, spec=None):
     C[K_GAPTOL] = float(c.option("gap_tolerance", 1e-9 * max(1.0, nom.backlash)))
     if nom.contact == "elastic":
         C[K_KMESH], C[K_CMESH] = nom.mesh_stiffness, nom.mesh_damping
+    C[K_SENSED] = 1.0 if sc.senses else 0.0
     store_nominal(C)
     if c.gains == "rigorous":
         g = design_gains(nom, b)

@@ -48,9 +48,9 @@ from gearplay.control.registry import CONTROLLERS
 from gearplay.layout import CL, CM, CSL, K_LIMIT, K_N, PR_AREF, PR_CDAMP, PR_H, PR_PROFILE, PR_TC
 
 # C: the kind's block; the step-profile slots PR_* are shared with hybrid-smc (the same reference generator)
-Q_KP, Q_KV, Q_KI = CL.block("pid", "K_p K_v K_i", uses=("profile",))  # [1/s], [N m s/rad], [N m/rad]
+Q_KP, Q_KV, Q_KI, Q_BC = CL.block("pid", "K_p K_v K_i backlash_compensation", uses=("profile",))  # [1/s], [N m s/rad], [N m/rad], [rad]
 # CS: the integrator [N m]
-(S_I,) = CSL.block("pid", "integral")
+(S_I, S_DIR) = CSL.block("pid", "integral direction")
 
 DESIGN_DEFAULTS = CONTROLLERS["pid"].defaults()  # the design keys, their types and defaults: the registry
 
@@ -148,6 +148,7 @@ def pack_pid(sc, C, CS) -> None:
     C[Q_KP] = d.K_p
     C[Q_KV] = d.K_v
     C[Q_KI] = d.K_i
+    C[Q_BC] = float(_opt(sc.controller, "backlash_compensation"))
     C[PR_H] = d.sample_period
     C[PR_PROFILE] = 1.0 if d.step_profile else 0.0
     C[PR_AREF] = d.a_ref
@@ -163,10 +164,20 @@ def pid_supervise(C, CS, t, x):
 
 @njit
 def pid_law(C, CS, t, x, cmode, R, RT, RV):
-    """(u, e_v, x1d, x3d): torque before the limit and the speed error."""
+    """(u, e_v, x1d, x3d): torque before the limit and the speed error.
+
+    With ``backlash_compensation`` b > 0 the fed-back load angle is shifted by the reversal offset,
+    theta_l - dir b / N, dir = the sign of the reference speed (the last non-zero one): the load
+    angle of a motor-encoder feedback (theta_m / N) leads the load by b / N on the driving flank.
+    """
     N = C[K_N]
     x3r, v3r, a3r, x3d = shaped_reference(C, R, RT, RV, t)
-    wl = v3r + C[Q_KP] * (x3r - x[2])
+    th = x[2]
+    if C[Q_BC] > 0.0:
+        if v3r != 0.0:
+            CS[S_DIR] = 1.0 if v3r > 0.0 else -1.0
+        th = th - CS[S_DIR] * C[Q_BC] / N
+    wl = v3r + C[Q_KP] * (x3r - th)
     ev = N * wl - x[1]
     u = C[Q_KV] * ev + CS[S_I]
     return u, ev, N * x3r, x3d

@@ -114,6 +114,9 @@ class ControllerSpec:
         ``module``; None means the default attribute name in ``module``.
     sampled_only : bool
         The design needs ``controller.sample_rate > 0`` (no continuous engine).
+    estimator : str
+        What the kernels see in a ``[sensors]`` run: the name of an estimator of
+        :data:`gearplay.control.estimators.ESTIMATORS` (default ``"difference"``).
     doc : str
         One line for listings.
     """
@@ -128,6 +131,7 @@ class ControllerSpec:
     describe: Any = None
     sampled_only: bool = False
     doc: str = ""
+    estimator: str = "difference"
     _cache: dict = field(default_factory=dict, compare=False, repr=False, hash=False)
 
     def __post_init__(self):
@@ -181,6 +185,12 @@ class ControllerSpec:
     def kernels(self) -> tuple:
         """(supervise, law, post_sample)."""
         return self.part("supervise"), self.part("law"), self.part("post_sample")
+
+    def estimator_parts(self) -> tuple:
+        """(pack, estimate) of the spec's estimator (:mod:`gearplay.control.estimators`)."""
+        from gearplay.control.estimators import estimator_parts
+
+        return estimator_parts(self.estimator)
 
     @property
     def slug(self) -> str:

@@ -134,6 +134,54 @@ class SimulationConfig:
     seed: int = 0
 
 
+@dataclass(frozen=True)
+class SensorsConfig:
+    """What the controller measures (``[sensors]``; sampled control only).
+
+    With a ``[sensors]`` section the controller sees only encoder angles (and its own past
+    torques): speeds are estimated (:mod:`gearplay.control.estimators`), the exact state is
+    for the metrics. Without the section it reads the exact state (the default).
+
+    Parameters
+    ----------
+    motor_counts, load_counts : int
+        Encoder counts per revolution of the motor / load shaft; 0 = the exact angle.
+        A reading is floor(theta / q) q, q = 2 pi / counts [rad] (a counter).
+    load_encoder : bool
+        False: no load-side angle at all (motor-only sensing).
+    motor_noise, load_noise : float
+        Standard deviation [rad] of additive Gaussian noise on the angle before the
+        counter, drawn from ``simulation.seed``.
+    delay : int
+        [samples] the measurement used at sample k was taken at sample k - delay.
+    """
+
+    motor_counts: int = 0
+    load_counts: int = 0
+    load_encoder: bool = True
+    motor_noise: float = 0.0
+    load_noise: float = 0.0
+    delay: int = 0
+
+
+@dataclass(frozen=True)
+class ActuatorConfig:
+    """The torque actuator between the controller and the motor (``[actuator]``).
+
+    Parameters
+    ----------
+    lag : float or None
+        [s] first-order current (torque) loop T_m' = (u - T_m) / lag, propagated exactly
+        within a sample; None = an instant actuator.
+    rate_limit : float or None
+        [N m/s] |u_k - u_(k-1)| <= rate_limit h on the held command (after
+        ``controller.torque_limit``); None = none.
+    """
+
+    lag: Optional[float] = None
+    rate_limit: Optional[float] = None
+
+
 #: Distribution kinds of ``[uncertainty.<section>.<field>]``.
 DISTRIBUTIONS = ("uniform", "normal")
 
@@ -198,6 +246,19 @@ class Scenario:
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
     uncertainty: UncertaintyConfig = field(default_factory=UncertaintyConfig)
     description: str = ""
+    sensors: Optional[SensorsConfig] = None  # None: the controller reads the exact state
+    actuator: Optional[ActuatorConfig] = None  # None: the torque appears at once
+
+    @property
+    def senses(self) -> bool:
+        """True if the controller sees measurements (a ``[sensors]`` section)."""
+        return self.sensors is not None
+
+    @property
+    def has_chain(self) -> bool:
+        """True if a measurement or actuation chain is on (``[sensors]`` or an active ``[actuator]``)."""
+        a = self.actuator
+        return self.sensors is not None or (a is not None and (a.lag is not None or a.rate_limit is not None))
 
     # -- resolved helpers -----------------------------------------------------
     @property
@@ -228,6 +289,8 @@ __all__ = [
     "ReferenceConfig",
     "DisturbanceConfig",
     "SimulationConfig",
+    "SensorsConfig",
+    "ActuatorConfig",
     "UncertaintyConfig",
     "Distribution",
     "DISTRIBUTIONS",

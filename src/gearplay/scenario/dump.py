@@ -125,7 +125,7 @@ def scenario_to_dict(sc: Scenario) -> dict:
         spec = {"dist": d.dist}
         spec.update({k: _f(getattr(d, k)) for k in ("rel", "low", "high", "std") if getattr(d, k) is not None})
         unc.setdefault(sec, {})[name] = spec
-    return {
+    out = {
         "name": sc.name,
         "description": sc.description,
         "plant": plant,
@@ -135,6 +135,14 @@ def scenario_to_dict(sc: Scenario) -> dict:
         "simulation": sim,
         "uncertainty": unc,
     }
+    if sc.sensors is not None:
+        se = sc.sensors
+        out["sensors"] = {"motor_counts": int(se.motor_counts), "load_counts": int(se.load_counts),
+                          "load_encoder": bool(se.load_encoder), "motor_noise": _f(se.motor_noise),
+                          "load_noise": _f(se.load_noise), "delay": int(se.delay)}
+    if sc.actuator is not None:
+        out["actuator"] = {k: _f(v) for k in ("lag", "rate_limit") if (v := getattr(sc.actuator, k)) is not None}
+    return out
 
 
 def scenario_to_toml(sc: Scenario) -> str:

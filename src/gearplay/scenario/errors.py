@@ -110,6 +110,8 @@ def format_error(err: dict, root: type[BaseModel]) -> str:
         return f"{where}: must be {op} {fmt_num(ctx.get(key))}{got}"
     if typ == "literal_error":
         return f"{where}: must be one of {ctx.get('expected')}{got}"
+    if typ == "value_error":  # a validator's own message, which names the value
+        return f"{where}: {str(err.get('msg', 'invalid value')).removeprefix('Value error, ')}"
     return f"{where}: {err.get('msg', 'invalid value')}{got}"
 
 

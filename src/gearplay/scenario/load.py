@@ -50,6 +50,8 @@ from gearplay.model.config import (
     ReferenceConfig,
     Scenario,
     SimulationConfig,
+    SensorsConfig,
+    ActuatorConfig,
     UncertaintyConfig,
 )
 from gearplay.model.params import CoefficientBounds
@@ -202,8 +204,20 @@ def _build(m: ScenarioModel, default_name: str) -> Scenario:
         )
     simulation = SimulationConfig(**s.model_dump(exclude={"initial_state"}), initial_state=tuple(s.initial_state))
 
+    sensors = actuator = None
+    if m.sensors is not None:
+        if not controller.sample_rate > 0:
+            raise ScenarioError("sensors: measured (encoder) feedback needs sampled control, controller.sample_rate > 0")
+        sensors = SensorsConfig(**m.sensors.model_dump())
+    if m.actuator is not None:
+        if not controller.sample_rate > 0 and (m.actuator.lag is not None or m.actuator.rate_limit is not None):
+            raise ScenarioError("actuator: the current-loop lag and rate limit need sampled control, "
+                                "controller.sample_rate > 0")
+        actuator = ActuatorConfig(**m.actuator.model_dump())
     sc = Scenario(
         name=m.name if m.name is not None else default_name,
+        sensors=sensors,
+        actuator=actuator,
         plant=plant,
         controller=controller,
         reference=reference,

@@ -12,7 +12,7 @@ from dataclasses import fields
 import typing
 from typing import Annotated, Any, Literal, Optional
 
-from pydantic import BaseModel, ConfigDict, Field, create_model
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, create_model
 
 from gearplay.model.config import (
     CONTROLLER_KINDS,
@@ -62,7 +62,7 @@ NAMED_BOXES = {
 #: Scenario sections that do not describe the true system (the controller keeps its nominal model,
 #: the reference and the run settings are the experiment); every other section's numeric fields
 #: may be given a distribution in ``[uncertainty.<section>]``.
-NOT_UNCERTAIN_SECTIONS = ("controller", "reference", "simulation", "uncertainty")
+NOT_UNCERTAIN_SECTIONS = ("controller", "reference", "simulation", "uncertainty", "sensors", "actuator")
 
 _CFG = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
 
@@ -107,6 +107,12 @@ MESH_FREQUENCY = {"gt": 0.0, "le": 1e6}  # [Hz] contact frequency (alternative t
 MESH_DAMPING_RATIO = {"ge": 0.0, "le": 1e3}  # [-] (alternative to mesh_damping)
 FRICTION = {"ge": 0.0, "le": 1e6}  # [N m] Coulomb and static friction levels
 STRIBECK_VELOCITY = {"ge": 0.0, "le": 1e3}  # [rad/s]
+NOISE = {"ge": 0.0, "le": 1.0}  # [rad] standard deviation of an encoder's angle noise
+DELAY = {"ge": 0, "le": 1000}  # [samples]
+LAG = {"gt": 0.0, "le": 10.0}  # [s] current-loop time constant
+RATE_LIMIT = {"gt": 0.0, "le": 1e12}  # [N m/s]
+#: Smallest non-zero encoder resolution [counts per revolution].
+MIN_COUNTS = 4
 
 #: Smallest non-zero controller.sample_rate [Hz].
 MIN_SAMPLE_RATE = 1.0
@@ -213,6 +219,29 @@ class SimulationModel(_Model):
     seed: int = Field(_S.seed, ge=0, le=2**63 - 1)
 
 
+def _counts_ok(v: int) -> int:
+    if v != 0 and v < MIN_COUNTS:
+        raise ValueError(f"must be 0 (the exact angle) or >= {MIN_COUNTS} counts per revolution (got {v})")
+    return v
+
+
+Counts = Annotated[int, Field(ge=0, le=2**32), AfterValidator(_counts_ok)]
+
+
+class SensorsModel(_Model):
+    motor_counts: Counts = 0
+    load_counts: Counts = 0
+    load_encoder: bool = True
+    motor_noise: float = Field(0.0, **NOISE)
+    load_noise: float = Field(0.0, **NOISE)
+    delay: int = Field(0, **DELAY)
+
+
+class ActuatorModel(_Model):
+    lag: Optional[float] = _opt(**LAG)
+    rate_limit: Optional[float] = _opt(**RATE_LIMIT)
+
+
 class DistributionModel(_Model):
     """``[uncertainty.<section>.<field>]``: the distribution of one true-system field."""
 
@@ -231,6 +260,8 @@ class _ScenarioSections(_Model):
     reference: ReferenceModel = Field(default_factory=ReferenceModel)
     disturbance: DisturbanceModel = Field(default_factory=DisturbanceModel)
     simulation: SimulationModel = Field(default_factory=SimulationModel)
+    sensors: Optional[SensorsModel] = None
+    actuator: Optional[ActuatorModel] = None
 
 
 def _section_model(annotation):

@@ -182,6 +182,14 @@ def spec_kernels(spec, memo):
             "_k_post_sample": inline_clone(post, memo)}
 
 
+def estimator_kernel(spec, memo):
+    """``{"_k_estimate": ...}``: the spec's estimator kernel as the realistic loop calls it."""
+    _, est = spec.estimator_parts()
+    if PLAIN or not JIT:
+        return {"_k_estimate": est}
+    return {"_k_estimate": inline_clone(est, memo)}
+
+
 def spec_copy(fn, spec, overrides, **flags):
     """A copy of the module-level function ``fn`` for controller ``spec``, compiled.
 

@@ -12,7 +12,14 @@ Omega = [[0, W], [-W, 0]], and over a step tau (Van Loan 1978)::
 
     x(t + tau) = Phi x + Gamma g + S (sin W t, cos W t),   [Phi Gamma S] = top rows of expm(M tau)
 
-(E amp off is added to g). The blocks are tabulated lazily for the dyadic
+(E amp off is added to g). With an actuator lag tau_a ([actuator] lag, ``P_LAG``)
+the motor torque is T_m(t) = u + q(t), q' = -q / tau_a (u the held command): q
+is an 11th augmented component, coupled into x through the input column b
+of the mode (b_1 = 1/J_m free or engaged, b = (0, 1/J, 0, 1/(J N)) for the
+rigid pair, 0 for a stuck motor); the loop keeps q in x[4] and a step decays
+it exactly (``ROT[:, 2]`` = exp(-tau_j / tau_a)). Without a lag that column
+and row are zero, so the other blocks are bit-identical to the 10 x 10 ones.
+The blocks are tabulated lazily for the dyadic
 steps tau_j = h / 2^j, j = 0 .. LEVELS - 1, of the sample period h: a sample
 is one step of level 0, a bisection halves the step (one product per
 halving), and any other time in a sample is reached through the binary
@@ -44,6 +51,7 @@ from gearplay.layout import (
     P_JL,
     P_JM,
     P_KMESH,
+    P_LAG,
     P_N,
 )
 from gearplay.model.realistic import friction_levels, pair_inertia
@@ -51,7 +59,7 @@ from gearplay.model.realistic import friction_levels, pair_inertia
 LEVELS = 63  # dyadic levels 0..62: h / 2^62 ~ 2e-23 s at 10 kHz; positions in a sample are int64 units of h / 2^62
 UNIT_LEVEL = LEVELS - 1
 N_LM = 12  # linear modes: 3 types (free, engaged, pair) x motor stuck x load stuck
-NZ = 10  # augmented state: x (4), g (4), sin, cos
+NZ = 11  # augmented state: x (4), g (4), sin, cos, q (the actuator's lag)
 T_FREE, T_ENGAGED, T_PAIR = 0, 1, 2
 
 
@@ -69,6 +77,22 @@ def linear_mode(P, mode, dm, dl):
     sm = 1 if (dm == 0 and P[P_FSM] > 0.0) else 0
     sl = 1 if (dl == 0 and P[P_FSL] > 0.0) else 0
     return typ * 4 + 2 * sm + sl
+
+
+@njit
+def input_column(P, lm, b):
+    """b (4): the coefficient of the motor torque in x' of linear mode ``lm``."""
+    b[:] = 0.0
+    typ = lm // 4
+    sm = (lm // 2) % 2 == 1
+    if sm:
+        return
+    if typ == T_PAIR:
+        J, _ = pair_inertia(P)
+        b[1] = 1.0 / J
+        b[3] = 1.0 / (J * P[P_N])
+        return
+    b[1] = 1.0 / P[P_JM]
 
 
 @njit
@@ -189,7 +213,7 @@ def new_tables(h):
     """Empty lazy tables for sample period h: (TAB, READY, ROT, TAU)."""
     TAB = np.zeros((N_LM, LEVELS, 4, NZ))
     READY = np.zeros((N_LM, LEVELS), dtype=np.bool_)
-    ROT = np.zeros((LEVELS, 2))
+    ROT = np.zeros((LEVELS, 3))
     TAU = np.zeros(LEVELS)
     for j in range(LEVELS):
         TAU[j] = h * 0.5 ** j
@@ -197,16 +221,18 @@ def new_tables(h):
 
 
 @njit
-def fill_rotations(D, ROT, TAU):
+def fill_rotations(D, ROT, TAU, lag):
+    """cos / sin(W tau_j) and the lag's decay exp(-tau_j / lag) (1 without a lag) of every level."""
     for j in range(TAU.shape[0]):
         ROT[j, 0] = math.cos(D[D_W] * TAU[j])
         ROT[j, 1] = math.sin(D[D_W] * TAU[j])
+        ROT[j, 2] = math.exp(-TAU[j] / lag) if lag > 0.0 else 1.0
 
 
 @njit
 def new_work():
-    """Work arrays of :func:`ensure`: A (4 x 4), E (4), then three NZ x NZ matrices (M, expm, scratch x 2)."""
-    return np.zeros((4, 4)), np.zeros(4), np.zeros((4, NZ, NZ))
+    """Work arrays of :func:`ensure`: A (4 x 4), E (4 and the input column b, 4), then NZ x NZ matrices (M, expm, scratch x 2)."""
+    return np.zeros((4, 4)), np.zeros(8), np.zeros((4, NZ, NZ))
 
 
 @njit
@@ -214,7 +240,10 @@ def ensure(P, D, TAB, READY, TAU, lm, lev, A, E, WK):
     """Tabulate [Phi Gamma S] of linear mode lm for step TAU[lev] (once); A, E, WK: :func:`new_work`."""
     if READY[lm, lev]:
         return
-    mode_matrix(P, lm, A, E)
+    mode_matrix(P, lm, A, E[:4])
+    lag = P[P_LAG]
+    if lag > 0.0:
+        input_column(P, lm, E[4:])
     M = WK[0]
     M[:, :] = 0.0
     tau = TAU[lev]
@@ -227,6 +256,10 @@ def ensure(P, D, TAB, READY, TAU, lm, lev, A, E, WK):
         M[i, 4 + i] = tau
         M[i, 8] = E[i] * ca * tau
         M[i, 9] = E[i] * sa * tau
+        if lag > 0.0:
+            M[i, 10] = E[4 + i] * tau
+    if lag > 0.0:
+        M[10, 10] = -tau / lag
     M[8, 9] = W * tau
     M[9, 8] = -W * tau
     out = WK[1]
@@ -239,11 +272,13 @@ def ensure(P, D, TAB, READY, TAU, lm, lev, A, E, WK):
 
 @njit
 def step(TAB, ROT, lm, lev, x, g, sc, out, out_sc):
-    """One step of level ``lev``: x -> out, (sin W t, cos W t) = sc -> out_sc."""
+    """One step of level ``lev``: x -> out, (sin W t, cos W t) = sc -> out_sc; x[4] = q (the lag) decays."""
     for i in range(4):
         r = TAB[lm, lev, i]
         out[i] = (r[0] * x[0] + r[1] * x[1] + r[2] * x[2] + r[3] * x[3]
-                  + r[4] * g[0] + r[5] * g[1] + r[6] * g[2] + r[7] * g[3] + r[8] * sc[0] + r[9] * sc[1])
+                  + r[4] * g[0] + r[5] * g[1] + r[6] * g[2] + r[7] * g[3] + r[8] * sc[0] + r[9] * sc[1]
+                  + r[10] * x[4])
+    out[4] = x[4] * ROT[lev, 2]
     c = ROT[lev, 0]
     s = ROT[lev, 1]
     out_sc[0] = sc[0] * c + sc[1] * s

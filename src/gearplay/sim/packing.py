@@ -21,7 +21,11 @@ def packed(sc: Scenario, spec=None):
     from gearplay.model.plant import pack_disturbance, pack_plant
     from gearplay.model.reference import pack
 
+    from gearplay.layout import P_LAG
+
     P = pack_plant(sc.plant)
+    if sc.actuator is not None and sc.actuator.lag is not None:
+        P[P_LAG] = sc.actuator.lag  # the actuator is part of the true system (gearplay.sim.chain)
     D = pack_disturbance(sc.disturbance)
     R, RT, RV = pack(sc.reference, sc.simulation.initial_state[2])
     C, CS = pack_controller(sc, spec)

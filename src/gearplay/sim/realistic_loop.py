@@ -48,10 +48,31 @@ from gearplay.layout import (
     P_CONTACT,
     P_FSL,
     P_FSM,
+    P_LAG,
     P_N,
+    SN_DELAY,
+    SN_LOADENC,
+    SN_ON,
+    SN_QL,
+    SN_QM,
+    SN_RATE,
+    SO_MODE,
+    SO_THL,
+    SO_THM,
+    SO_TM,
+    SO_WL,
+    SO_WM,
+    SO_YL,
+    SO_YM,
     STATUS_EVENT_BUDGET,
     STATUS_NONFINITE,
     STATUS_OK,
+    XH_MODE,
+    XH_SIZE,
+    XH_THL,
+    XH_THM,
+    XH_WL,
+    XH_WM,
 )
 from gearplay.model.plant import contact_gear_torque, impact, load_torque
 from gearplay.model.realistic import (
@@ -75,7 +96,7 @@ from gearplay.model.realistic import (
     resolve_body,
     resolve_pair,
 )
-from gearplay.sim.codegen import PLAIN, inline_clone, kernel_clones, per_spec, spec_copy, spec_kernels
+from gearplay.sim.codegen import PLAIN, estimator_kernel, inline_clone, kernel_clones, per_spec, spec_copy, spec_kernels
 from gearplay.sim.events import _record, cubic_crit, finite, saturate, write_out
 from gearplay.sim.linprop import LEVELS, UNIT_LEVEL, ensure, fill_rotations, forcing, linear_mode, new_tables, new_work, step
 
@@ -110,13 +131,15 @@ def _graze(g0, d0, g1, d1, tau):
 @njit
 def _eval_all(P, DK, sc, x, u, mode, dm, dl, kinds, sigmas, n, G, DG):
     """Values and slopes of the active event functions at state x, where (sin W t, cos W t) = sc;
-    True if any is > 0. ``DK`` = (offset, amp cos(phase), amp sin(phase), W) of the load torque."""
+    True if any is > 0. ``DK`` = (offset, amp cos(phase), amp sin(phase), W) of the load torque;
+    the motor torque is u + x[4] (the held command and the actuator lag's part, 0 without a lag)."""
     TL = DK[0] + DK[1] * sc[0] + DK[2] * sc[1]
     dTL = DK[3] * (DK[1] * sc[1] - DK[2] * sc[0])
-    am, al = accelerations(P, TL, x, u, mode, dm, dl)
+    ue = u + x[4]
+    am, al = accelerations(P, TL, x, ue, mode, dm, dl)
     hit = False
     for i in range(n):
-        G[i], DG[i] = event_g(kinds[i], sigmas[i], P, TL, dTL, x, am, al, u, mode, dm, dl)
+        G[i], DG[i] = event_g(kinds[i], sigmas[i], P, TL, dTL, x, am, al, ue, mode, dm, dl)
         if G[i] > 0.0:
             hit = True
     return hit
@@ -149,13 +172,13 @@ def _bisect(P, DK, TAB, ROT, lm, lev, g, xa, sa, x, sc, t0, unit, pos, u, mode, 
         mid = lo + (_i64(1) << (UNIT_LEVEL - m))
         if _eval_all(P, DK, sb, xb, u, mode, dm, dl, kinds, sigmas, n, G, DG):
             hi = mid
-            for i in range(4):
+            for i in range(5):
                 x[i] = xb[i]
             sc[0] = sb[0]
             sc[1] = sb[1]
         else:
             lo = mid
-            for i in range(4):
+            for i in range(5):
                 xa[i] = xb[i]
             sa[0] = sb[0]
             sa[1] = sb[1]
@@ -381,12 +404,50 @@ def _fail(fail, t, x):
 
 
 # the controller's kernels: bound per spec by _entry (placeholders; the module-level loop is never compiled)
-_k_supervise = _k_law = _k_post_sample = None
+_k_supervise = _k_law = _k_post_sample = _k_estimate = None
+
+
+@njit
+def _read(theta, noise, q):
+    """An encoder reading: floor((theta + noise) / q) q (q = 0: the angle itself)."""
+    v = theta + noise
+    if q > 0.0:
+        return math.floor(v / q) * q
+    return v
+
+
+@njit
+def _measure(SN, x, NS, k, noisy, YR, delay):
+    """Store the readings of sample k in the ring YR; return those of sample k - delay (k < delay: 0)."""
+    n_yr = YR.shape[0]
+    slot = k % n_yr
+    YR[slot, 0] = _read(x[0], NS[k, 0] if noisy else 0.0, SN[SN_QM])
+    YR[slot, 1] = _read(x[2], NS[k, 1] if noisy else 0.0, SN[SN_QL]) if SN[SN_LOADENC] > 0.0 else math.nan
+    used = (k - delay if k >= delay else 0) % n_yr
+    return YR[used, 0], YR[used, 1]
+
+
+@njit
+def _rate_limited(un, u, rate):
+    """The command un moved at most ``rate`` [N m per sample] from the last one, u."""
+    if un > u + rate:
+        return u + rate
+    if un < u - rate:
+        return u - rate
+    return un
 
 
 def _realistic_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_events, fail, TAB, READY, ROT, TAU,
-                    A, E, WK, g, xn, xa, xb, xs, scn, sa, sb, ss, G0, D0, G1, D1, kinds, sigmas, sc, DK):
-    """The sampled loop on the realistic plant; see :func:`run_realistic`. Returns (status, n_out, n_ev)."""
+                    A, E, WK, g, xn, xa, xb, xs, scn, sa, sb, ss, G0, D0, G1, D1, kinds, sigmas, sc, DK,
+                    SN, ES, UH, YR, NS, XH, OUTS):
+    """The sampled loop on the realistic plant; see :func:`run_realistic`. Returns (status, n_out, n_ev).
+
+    The measurement and actuation chain (``SN``; :mod:`gearplay.sim.chain`): with ``SN_ON`` the
+    kernels get the estimate ``XH`` of the spec's estimator, fed the readings of sample
+    k - delay (ring ``YR``) and the past commands (ring ``UH``); ``NS``: the angle noise per sample;
+    the command is rate limited (``SN_RATE``); the actuator lag lives in x[4]. ``OUTS``: the
+    chain's output columns (no rows: not written).
+    """
     n_out = OUT.shape[0]
     n_ev = _i64(0)
     j = _i64(0)
@@ -398,22 +459,42 @@ def _realistic_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max
     W = D[D_W]
     pend_z = -1
     u = 0.0
+    sensed = SN[SN_ON] > 0.0
+    lagged = P[P_LAG] > 0.0
+    rate = SN[SN_RATE]
+    chain_out = OUTS.shape[0] > 0
+    n_uh = UH.shape[0]
+    delay = int(SN[SN_DELAY])
+    noisy = NS.shape[0] > 0
+    ym = math.nan
+    yl = math.nan
+    xc = x
+    if sensed:
+        xc = XH
     for k in range(n_samples):
         tk = k * h
         t_end = min((k + 1) * h, duration)
         if k == n_samples - 1:
             t_end = duration
-        cmode = _k_supervise(C, CS, tk, x)
-        ur, s, x1d, x3d = _k_law(C, CS, tk, x, cmode, R, RT, RV)
-        u = saturate(C, ur)
+        if sensed:
+            ym, yl = _measure(SN, x, NS, k, noisy, YR, delay)
+            _k_estimate(C, SN, ES, UH, k, tk, ym, yl, XH)
+        cmode = _k_supervise(C, CS, tk, xc)
+        ur, s, x1d, x3d = _k_law(C, CS, tk, xc, cmode, R, RT, RV)
+        un = _rate_limited(saturate(C, ur), u, rate)
+        if lagged:
+            x[4] = u + x[4] - un  # T_m is continuous: the lag's part takes up the command's jump
+        u = un
+        if n_uh > 0:
+            UH[k % n_uh] = u
         if pend_z >= 0:
             OUT[pend_z, OUT_TZOH] = u
             pend_z = -1
-        _k_post_sample(C, CS, tk, x, u, cmode)
+        _k_post_sample(C, CS, tk, xc, u, cmode)
         if k == 0:
-            mode, dm, dl = _initial(P, D, tk, x, u)
+            mode, dm, dl = _initial(P, D, tk, x, u + x[4])
         else:
-            mode, dm, dl, n_ev = _sample_start(P, D, tk, x, u, mode, dm, dl, EV, n_ev)
+            mode, dm, dl, n_ev = _sample_start(P, D, tk, x, u + x[4], mode, dm, dl, EV, n_ev)
         if k % TRIG_ANCHOR == 0:
             sc[0] = math.sin(W * tk)  # else: carried over from the last sample's end (rotated exactly)
             sc[1] = math.cos(W * tk)
@@ -448,7 +529,7 @@ def _realistic_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max
                 for i in range(n):
                     if G0[i] > G0[best]:
                         best = i
-                mode, dm, dl, n_ev = _handle(kinds[best], sigmas[best], P, D, te, x, u, mode, dm, dl, EV, n_ev)
+                mode, dm, dl, n_ev = _handle(kinds[best], sigmas[best], P, D, te, x, u + x[4], mode, dm, dl, EV, n_ev)
                 if pos == last_pos:
                     repeats += 1  # resets that leave the run where it was: a rule without progress
                 else:
@@ -461,32 +542,52 @@ def _realistic_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max
             if is_row:
                 tr = t_row if t_row < t_end else t_end
                 TL, _ = load_torque(D, tr)
-                _, _, rx1d, rx3d = _k_law(C, CS, tr, x, cmode, R, RT, RV)
+                _, _, rx1d, rx3d = _k_law(C, CS, tr, xc, cmode, R, RT, RV)
                 write_out(OUT, j, tr, x, u, mode, cmode, s, rx1d, rx3d, TL)
+                if chain_out:
+                    _write_chain(OUTS, j, ym, yl, XH, sensed, u + x[4])
                 if target == last:
                     pend_z = j
                 j += 1
                 continue
             break
     if pend_z >= 0:
-        ur, _, _, _ = _k_law(C, CS, duration, x, _k_supervise(C, CS, duration, x), R, RT, RV)
+        ur, _, _, _ = _k_law(C, CS, duration, xc, _k_supervise(C, CS, duration, xc), R, RT, RV)
         OUT[pend_z, OUT_TZOH] = saturate(C, ur)
     return STATUS_OK, j, n_ev
 
 
-def _run_realistic(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail):
-    x = x0.copy()
+@njit
+def _write_chain(OUTS, j, ym, yl, XH, sensed, tm):
+    """Row j of the chain's columns (layout SO_*): readings, estimate, the actual motor torque."""
+    OUTS[j, SO_YM] = ym
+    OUTS[j, SO_YL] = yl
+    nan = math.nan
+    OUTS[j, SO_THM] = XH[XH_THM] if sensed else nan
+    OUTS[j, SO_WM] = XH[XH_WM] if sensed else nan
+    OUTS[j, SO_THL] = XH[XH_THL] if sensed else nan
+    OUTS[j, SO_WL] = XH[XH_WL] if sensed else nan
+    OUTS[j, SO_MODE] = XH[XH_MODE] if sensed else nan
+    OUTS[j, SO_TM] = tm
+
+
+def _run_realistic(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail, SN, ES, UH, YR, NS,
+                   OUTS):
+    x = np.zeros(5)  # the state and, in x[4], the actuator lag's part of the motor torque
+    for i in range(4):
+        x[i] = x0[i]
     TAB, READY, ROT, TAU = new_tables(h)
-    fill_rotations(D, ROT, TAU)
+    fill_rotations(D, ROT, TAU, P[P_LAG])
     A, E, WK = new_work()
     DK = np.array([D[D_OFFSET], D[D_AMP] * math.cos(D[D_PHASE]), D[D_AMP] * math.sin(D[D_PHASE]), D[D_W]])
-    z4 = np.zeros((8, 4))
+    z4 = np.zeros((8, 5))
     z2 = np.zeros((5, 2))
     zg = np.zeros((4, N_ACTIVE))
     ki = np.zeros((2, N_ACTIVE), dtype=np.int64)
+    XH = np.zeros(XH_SIZE)
     return _realistic_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_events, fail, TAB, READY,
                            ROT, TAU, A, E, WK, z4[0], z4[1], z4[2], z4[3], z4[4], z2[0], z2[1], z2[2], z2[3],
-                           zg[0], zg[1], zg[2], zg[3], ki[0], ki[1], z2[4], DK)
+                           zg[0], zg[1], zg[2], zg[3], ki[0], ki[1], z2[4], DK, SN, ES, UH, YR, NS, XH, OUTS)
 
 
 # called rarely (events, a new mode's tables) or from many places: ordinary calls, still without
@@ -502,7 +603,7 @@ def _entry(spec):
     without reference counting (:mod:`gearplay.sim.codegen`), except :data:`_OUT_OF_LINE`.
     """
     memo: dict = {}
-    ks = spec_kernels(spec, memo)
+    ks = {**spec_kernels(spec, memo), **estimator_kernel(spec, memo)}
     if PLAIN or not JIT:
         core = spec_copy(_realistic_core, spec, ks)
     else:
@@ -512,11 +613,14 @@ def _entry(spec):
     return spec_copy(_run_realistic, spec, {"_realistic_core": core})
 
 
-def run_realistic(spec, P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail):
+def run_realistic(spec, P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail, chain):
     """Sampled-data closed loop on the realistic plant (arguments as :func:`gearplay.sim.sampled.run_sampled`).
+
+    ``chain``: the packed measurement and actuation chain, (SN, ES, UH, YR, NS, OUTS) of
+    :func:`gearplay.sim.chain.pack_chain`.
 
     Returns
     -------
     (status, n_out, n_events) : (int, int, int)
     """
-    return _entry(spec)(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail)
+    return _entry(spec)(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail, *chain)

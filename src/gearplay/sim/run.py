@@ -61,6 +61,9 @@ def simulate(scenario: Scenario, *, engine: str | None = None, controller=None) 
 
     check_initial_state(scenario)
     eng = engine or scenario.simulation.engine
+    if scenario.has_chain and (eng == "reference" or (controller is not None and not isinstance(controller, ControllerSpec))):
+        raise ValueError("sensors / actuator: the measurement and actuation chain runs on the compiled sampled engine "
+                         "only (simulation.engine = \"compiled\", a controller kind or ControllerSpec)")
     if not scenario.plant.is_ideal and (eng == "reference" or not scenario.controller.sample_rate > 0
                                          or (controller is not None and not isinstance(controller, ControllerSpec))):
         # the realistic plant off the compiled sampled loop: the scipy engine of sim/scipy_realistic.py
@@ -117,12 +120,16 @@ def run_compiled(scenario: Scenario, exact: bool = False, spec=None) -> Result:
     EV = np.empty((min(sim.max_events + 1, 1 << 20), EV_COLS))
     fail = np.zeros(FAIL_SIZE)
     rate = scenario.controller.sample_rate
-    realistic = not scenario.plant.is_ideal
+    realistic = not scenario.plant.is_ideal or scenario.has_chain
+    OUTS = None
     if rate > 0 and realistic:
+        from gearplay.sim.chain import pack_chain
         from gearplay.sim.realistic_loop import run_realistic
 
+        chain = pack_chain(scenario, spec, n_out, int(np.ceil(sim.duration * rate)) + 1)
+        OUTS = chain[-1]
         status, n, n_ev = run_realistic(spec, P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / rate, out_dt, OUT, EV,
-                                        sim.max_events, fail)
+                                        sim.max_events, fail, chain)
     elif rate > 0:
         status, n, n_ev = run_sampled(spec, P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / rate, out_dt, OUT, EV,
                                       sim.max_events, fail, exact)
@@ -139,4 +146,9 @@ def run_compiled(scenario: Scenario, exact: bool = False, spec=None) -> Result:
     if status != STATUS_OK:
         raise SimulationError.from_status(status, fail, sim.max_events)
     # the events copied out: a view would keep the whole event buffer alive with the result
-    return Result.from_arrays(scenario, OUT[:n], EV[: min(n_ev, EV.shape[0])].copy())
+    res = Result.from_arrays(scenario, OUT[:n], EV[: min(n_ev, EV.shape[0])].copy())
+    if OUTS is not None and OUTS.shape[0]:
+        from gearplay.layout import SENSE_NAMES
+
+        object.__setattr__(res, "sensing", {name: OUTS[:n, i].copy() for i, name in enumerate(SENSE_NAMES)})
+    return res

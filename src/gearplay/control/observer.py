@@ -1,0 +1,374 @@
+"""hybrid-smc's mode-aware observer: speeds, disturbances, the contact flank (and the load) from encoders.
+
+The estimator of hybrid-smc in a ``[sensors]`` run (:mod:`gearplay.control.estimators`). It runs
+the controller's nominal model (J_m, J_l, B_m, B_l, N, beta; the mesh stiffness k if the nominal
+contact is elastic; the nominal load Coulomb level F_l) in the mode it believes the drive is in,
+and reports that mode with the estimate (``XH_MODE``), which the controller's supervisor then uses.
+
+Models (per sample h, the motor torque T averaged over the sample from the command and the
+nominal actuator lag tau_a: T_bar = u + (T_0 - u)(1 - e) tau_a / h, T_1 = u + (T_0 - u) e,
+e = exp(-h / tau_a); T_bar = T_1 = u without a lag). Each body is a double integrator with a
+constant lumped disturbance w [N m] (everything the model leaves out: friction, T_L, model
+errors)::
+
+    a = (T - B omega + w) / J,  theta+ = theta + h omega + h^2 a / 2,  omega+ = omega + h a,  w+ = w
+
+* **gap** (mode 0): the free motor (J_m, B_m, input T_bar; w_m) and the free load (J_l, B_l,
+  no input; w_l), each corrected by its own encoder. Without a load encoder the load is
+  predicted open loop: w_l = -sign(omega_l) F_l - T_L_hat, stopping at zero speed;
+* **contact** on flank sigma (mode +-1): the rigid pair J = J_m + J_l / N^2, B = B_m + B_l / N^2,
+  input T_bar, disturbance w_p (motor side), corrected by the motor encoder; the load is slaved,
+  theta_l = (theta_m - sigma beta) / N - o, omega_l = omega_m / N, where o is the load-side
+  offset: with a load encoder a first-order filter of the measured (y_m - sigma beta) / N - y_l,
+  without one the nominal deflection sigma max(0, sigma T_g) / k of the predicted gear torque.
+
+Correction (current-estimator form): with e = y - theta_hat, (theta, omega, w) += (L1, L2, L3) e;
+the gains place the three eigenvalues of (I - L C) A at exp(-omega_o h) (Ackermann), omega_o the
+``observer_bandwidth`` of each model.
+
+Mode changes:
+
+* gap -> contact on sigma = sign(delta), delta = theta_m - N theta_l: with a load encoder when
+  sigma delta >= beta - tol (tol: one count of each encoder, motor side); without one
+  when the motor feels the mesh -- the sudden deceleration at engagement, sigma w_m < -w_thr
+  (w_thr = 2 F_m,s + 0.1 % of the torque limit, above the motor's own friction) while the predicted
+  gap is within the prediction's uncertainty m_u of the flank -- or when the predicted gap passes
+  the flank by m_u. The pair takes the plastic-impact speed (J_m omega_m + J_l omega_l / N) / J.
+* contact -> gap: when the predicted gear torque T_g = J_l a_m / N + B_l omega_m / N - N w_p
+  turns against the flank (sigma T_g < 0; teeth cannot pull), or with a load encoder when the
+  measured gap leaves the flank by 2 tol.
+
+Delay: the estimate is kept at the time of the reading used (sample k - d) and predicted forward
+over the d samples since with the stored commands (mode changes by the gear torque included).
+
+Reporting: in the gap the controller is told a distance to the nearer flank that is smaller by
+the estimate's uncertainty m_u (m_u0 = 2 tol; without a load encoder + F_l t^2 / (2 J_l) ... the
+growth of the open-loop prediction's error with the time t since the gap opened), and never
+below eps = 2 v_max h: the landing law arrives at the creep speed before the uncertain flank and
+the contact law only takes over once the observer has seen the contact.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gearplay._jit import njit
+from gearplay.control.estimators import centred
+from gearplay.layout import (
+    ESL,
+    K_BETA,
+    K_BLD,
+    K_BM,
+    K_JL,
+    K_JM,
+    K_KMESH,
+    K_N,
+    SN_DELAY,
+    SN_H,
+    SN_LAG,
+    SN_LOADENC,
+    SN_QL,
+    SN_QM,
+    XH_DM,
+    XH_GAP,
+    XH_MODE,
+    XH_THL,
+    XH_THM,
+    XH_TL,
+    XH_WL,
+    XH_WM,
+)
+
+(O_LM1, O_LM2, O_LM3,  # free-motor observer gains
+ O_LL1, O_LL2, O_LL3,  # free-load observer gains
+ O_LP1, O_LP2, O_LP3,  # rigid-pair observer gains
+ O_AO,  # offset filter coefficient (contact, load encoder)
+ O_TOL,  # gap tolerance [rad, motor side]
+ O_WTHR,  # motor-side contact threshold [N m]
+ O_MU0,  # reporting margin at the opening of the gap [rad, motor side]
+ O_MUA,  # its growth without a load encoder [rad/s^2, motor side]
+ O_EPS,  # smallest reported distance to a flank [rad]
+ O_FCL,  # nominal load Coulomb friction [N m]
+ O_FSL,  # nominal load breakaway friction [N m]
+ # state at the base time (the reading's)
+ B_THM, B_WM, B_WMD, B_THL, B_WL, B_WLD, B_WP, B_MODE, B_TM, B_OFF, B_TGAP, B_INIT, B_TLH, B_ARM,
+ ) = ESL.block("hybrid-observer", "lm1 lm2 lm3 ll1 ll2 ll3 lp1 lp2 lp3 a_o tol w_thr mu0 mu_a eps f_cl f_sl "
+                                  "thm wm wmd thl wl wld wp mode tm off tgap init tlh arm")
+_N_BASE = B_TLH - B_THM + 1
+
+
+def observer_gains(J: float, h: float, omega_o: float) -> tuple:
+    """(L1, L2, L3) of the current-estimator form placing eig((I - L C) A) at exp(-omega_o h) (triple).
+
+    A = [[1, h, h^2/(2J)], [0, 1, h/J], [0, 0, 1]], C = [1, 0, 0]: Ackermann's formula
+    L = phi(A) O^-1 (0, 0, 1)^T with O = [C A; C A^2; C A^3] and phi(z) = (z - p)^3.
+    """
+    A = np.array([[1.0, h, h * h / (2.0 * J)], [0.0, 1.0, h / J], [0.0, 0.0, 1.0]])
+    Cm = np.array([[1.0, 0.0, 0.0]])
+    p = math.exp(-omega_o * h)
+    I3 = np.eye(3)
+    phi = (A - p * I3) @ (A - p * I3) @ (A - p * I3)
+    O = np.vstack([Cm @ A, Cm @ A @ A, Cm @ A @ A @ A])
+    L = phi @ np.linalg.solve(O, np.array([0.0, 0.0, 1.0]))
+    return float(L[0]), float(L[1]), float(L[2])
+
+
+def pack(sc, SN, ES) -> None:
+    """The observer's gains and thresholds from the nominal model, the encoders and the design keys."""
+    from gearplay.control.hybrid_design import design_hybrid
+
+    d = design_hybrid(sc)
+    nom = sc.nominal
+    h = 1.0 / sc.controller.sample_rate
+    N = nom.gear_ratio
+    J = nom.motor_inertia + nom.load_inertia / N ** 2
+    wo = d.observer_bandwidth
+    ES[:] = 0.0
+    ES[O_LM1], ES[O_LM2], ES[O_LM3] = observer_gains(nom.motor_inertia, h, wo)
+    ES[O_LL1], ES[O_LL2], ES[O_LL3] = observer_gains(nom.load_inertia, h, wo)
+    ES[O_LP1], ES[O_LP2], ES[O_LP3] = observer_gains(J, h, wo)
+    ES[O_AO] = 1.0 - math.exp(-wo * h / 4.0)
+    se = sc.sensors
+    qm = 2 * math.pi / se.motor_counts if se.motor_counts else 0.0
+    ql = 2 * math.pi / se.load_counts if se.load_counts else 0.0
+    noise = 3.0 * (se.motor_noise + (N * se.load_noise if se.load_encoder else 0.0))
+    ES[O_TOL] = qm + (N * ql if se.load_encoder else 0.0) + noise + 1e-9 * max(1.0, nom.backlash)
+    ES[O_WTHR] = 2.0 * nom.motor_breakaway + 1e-3 * d.torque
+    ES[O_MU0] = 2.0 * ES[O_TOL]
+    ES[O_MUA] = 0.0 if se.load_encoder else N * 0.5 * max(nom.load_coulomb, 1e-3 * d.torque) / nom.load_inertia
+    ES[O_EPS] = 2.0 * d.landing_speed * h
+    ES[O_FCL] = nom.load_coulomb
+    ES[O_FSL] = nom.load_breakaway
+
+
+@njit
+def _torque(SN, T0, u):
+    """(T_bar, T_1): the motor torque averaged over the sample and at its end, from T_0 and command u."""
+    lag = SN[SN_LAG]
+    if lag <= 0.0:
+        return u, u
+    h = SN[SN_H]
+    e = math.exp(-h / lag)
+    return u + (T0 - u) * (1.0 - e) * lag / h, u + (T0 - u) * e
+
+
+@njit
+def _gear_torque(C, X, tb, sig):
+    """The pair's gear torque [N m, load side] under the mean motor torque tb (contact model)."""
+    N = C[K_N]
+    J = C[K_JM] + C[K_JL] / (N * N)
+    B = C[K_BM] + C[K_BLD] / (N * N)
+    am = (tb - B * X[B_WM] + X[B_WP]) / J
+    return C[K_JL] * am / N + C[K_BLD] * X[B_WM] / N - N * X[B_WP]
+
+
+@njit
+def _to_gap(C, X):
+    """Contact -> gap: the free bodies inherit the pair's state; the load-side disturbance N w_p."""
+    N = C[K_N]
+    X[B_THL] = (X[B_THM] - X[B_MODE] * C[K_BETA]) / N - X[B_OFF]
+    X[B_WL] = X[B_WM] / N
+    X[B_WLD] = N * X[B_WP]
+    X[B_WMD] = 0.0
+    X[B_MODE] = 0.0
+    X[B_TGAP] = 0.0
+    X[B_ARM] = 0.0
+
+
+@njit
+def _to_contact(C, X, sig):
+    """Gap -> contact on sig: plastic impact of the two estimates, the pair's disturbance w_m + w_l / N."""
+    N = C[K_N]
+    Jm = C[K_JM]
+    Jl = C[K_JL]
+    J = Jm + Jl / (N * N)
+    X[B_WM] = (Jm * X[B_WM] + Jl * X[B_WL] / N) / J
+    X[B_WP] = X[B_WMD] + X[B_WLD] / N
+    X[B_THL] = (X[B_THM] - sig * C[K_BETA]) / N
+    X[B_WL] = X[B_WM] / N
+    X[B_MODE] = sig
+    X[B_OFF] = 0.0
+
+
+@njit
+def _step(C, SN, ES, X, u, has_l):
+    """Propagate the estimate X (base-state slots) over one sample under command u, in its mode."""
+    h = SN[SN_H]
+    N = C[K_N]
+    tb, t1 = _torque(SN, X[B_TM], u)
+    X[B_TM] = t1
+    sig = X[B_MODE]
+    if sig != 0.0:
+        if sig * _gear_torque(C, X, tb, sig) < 0.0:
+            _to_gap(C, X)
+    sig = X[B_MODE]
+    if sig != 0.0:
+        J = C[K_JM] + C[K_JL] / (N * N)
+        B = C[K_BM] + C[K_BLD] / (N * N)
+        a = (tb - B * X[B_WM] + X[B_WP]) / J
+        X[B_THM] += h * X[B_WM] + 0.5 * h * h * a
+        X[B_WM] += h * a
+        return
+    a = (tb - C[K_BM] * X[B_WM] + X[B_WMD]) / C[K_JM]
+    X[B_THM] += h * X[B_WM] + 0.5 * h * h * a
+    X[B_WM] += h * a
+    wl = X[B_WL]
+    wld = X[B_WLD]
+    if not has_l:
+        # open loop: the load's Coulomb friction against its motion and the external torque held
+        ext = X[B_TLH]
+        F = ES[O_FCL]
+        if wl > 0.0:
+            wld = -ext - F
+        elif wl < 0.0:
+            wld = -ext + F
+        elif abs(ext) <= ES[O_FSL]:
+            wld = 0.0
+        else:
+            wld = -ext + (F if ext > 0.0 else -F)
+        X[B_WLD] = wld
+    al = (-C[K_BLD] * wl + wld) / C[K_JL]
+    wl2 = wl + h * al
+    if not has_l and wl != 0.0 and wl * wl2 < 0.0:
+        wl2 = 0.0  # stopped by friction
+    X[B_THL] += h * 0.5 * (wl + wl2)
+    X[B_WL] = wl2
+    X[B_TGAP] += h
+
+
+@njit
+def _correct(C, SN, ES, X, ym, yl, has_l):
+    """Correct X with the readings (centred) and decide the mode."""
+    N = C[K_N]
+    beta = C[K_BETA]
+    tol = ES[O_TOL]
+    sig = X[B_MODE]
+    if sig != 0.0:
+        e = ym - X[B_THM]
+        X[B_THM] += ES[O_LP1] * e
+        X[B_WM] += ES[O_LP2] * e
+        X[B_WP] += ES[O_LP3] * e
+        if has_l:
+            om = (ym - sig * beta) / N - yl
+            X[B_OFF] += ES[O_AO] * (om - X[B_OFF])
+            if sig * (ym - N * yl) < beta - 2.0 * tol:
+                _to_gap(C, X)  # the measured gap left the flank
+        return
+    e = ym - X[B_THM]
+    X[B_THM] += ES[O_LM1] * e
+    X[B_WM] += ES[O_LM2] * e
+    X[B_WMD] += ES[O_LM3] * e
+    if has_l:
+        el = yl - X[B_THL]
+        X[B_THL] += ES[O_LL1] * el
+        X[B_WL] += ES[O_LL2] * el
+        X[B_WLD] += ES[O_LL3] * el
+    delta = X[B_THM] - N * X[B_THL]
+    s = 1.0 if delta >= 0.0 else -1.0
+    if has_l:
+        if s * delta >= beta - tol:
+            _to_contact(C, X, s)
+        return
+    # motor only: the mesh shows as a torque on the motor, -sigma T_e / N on flank sigma (the sudden
+    # deceleration at engagement), whatever the open-loop gap says; or the predicted gap passes a flank
+    if abs(X[B_WMD]) > ES[O_WTHR]:
+        _to_contact(C, X, -1.0 if X[B_WMD] > 0.0 else 1.0)
+    elif s * delta >= beta + _margin(ES, X):
+        _to_contact(C, X, s)
+
+
+@njit
+def _margin(ES, X):
+    """The uncertainty of the gap estimate [rad, motor side] (grows in the gap without a load encoder)."""
+    t = X[B_TGAP]
+    return ES[O_MU0] + 0.5 * ES[O_MUA] * t * t
+
+
+@njit
+def estimate(C, SN, ES, UH, k, t, ym, yl, XH):
+    """The observer's estimate at sample k (see the module docstring); writes XH."""
+    N = C[K_N]
+    beta = C[K_BETA]
+    has_l = SN[SN_LOADENC] > 0.0
+    d = int(SN[SN_DELAY])
+    nu = UH.shape[0]
+    ymc = centred(ym, SN[SN_QM])
+    ylc = centred(yl, SN[SN_QL]) if has_l else 0.0
+    X = ES  # the base state lives in ES's B_* slots
+    if X[B_INIT] == 0.0:
+        X[B_THM] = ymc
+        X[B_THL] = ylc if has_l else ymc / N
+        X[B_INIT] = 1.0
+        X[B_ARM] = 1.0
+        if has_l:
+            delta = ymc - N * ylc
+            s = 1.0 if delta >= 0.0 else -1.0
+            if s * delta >= beta - ES[O_TOL]:
+                _to_contact(C, X, s)
+    else:
+        kb = k - d - 1  # the command that acted from the last reading to this one
+        _step(C, SN, ES, X, UH[kb % nu] if kb >= 0 else 0.0, has_l)
+    _correct(C, SN, ES, X, ymc, ylc, has_l)
+    # the external load torque T_L (the lumped disturbance less the nominal load friction)
+    if X[B_MODE] != 0.0:
+        w = X[B_WM]
+        X[B_TLH] = -N * X[B_WP] - (ES[O_FCL] if w > 0.0 else (-ES[O_FCL] if w < 0.0 else 0.0))
+    elif has_l:
+        w = X[B_WL]
+        X[B_TLH] = -X[B_WLD] - (ES[O_FCL] if w > 0.0 else (-ES[O_FCL] if w < 0.0 else 0.0))
+    # predict over the delay (a copy of the base state in XH's tail is not needed: keep it in locals)
+    thm = X[B_THM]
+    wm = X[B_WM]
+    wmd = X[B_WMD]
+    thl = X[B_THL]
+    wl = X[B_WL]
+    wld = X[B_WLD]
+    wp = X[B_WP]
+    mode = X[B_MODE]
+    tm = X[B_TM]
+    off = X[B_OFF]
+    tgap = X[B_TGAP]
+    arm = X[B_ARM]
+    for i in range(d):
+        kk = k - d + i
+        _step(C, SN, ES, X, UH[kk % nu] if kk >= 0 else 0.0, has_l)
+    sig = X[B_MODE]
+    XH[XH_THM] = X[B_THM]
+    XH[XH_WM] = X[B_WM]
+    XH[XH_MODE] = sig
+    if sig != 0.0:
+        o = X[B_OFF]
+        if not has_l and C[K_KMESH] > 0.0:
+            tg = _gear_torque(C, X, X[B_TM], sig)
+            o = sig * max(0.0, sig * tg) / C[K_KMESH]
+        XH[XH_THL] = (X[B_THM] - sig * beta) / N - o
+        XH[XH_WL] = X[B_WM] / N
+        XH[XH_TL] = -N * X[B_WP]
+        XH[XH_DM] = 0.0
+        XH[XH_GAP] = sig * beta
+    else:
+        delta = X[B_THM] - N * X[B_THL]
+        XH[XH_GAP] = delta
+        s = 1.0 if delta >= 0.0 else -1.0
+        rep = min(s * delta + _margin(ES, X), beta - ES[O_EPS])
+        if rep < s * delta:
+            rep = s * delta
+        XH[XH_THL] = (X[B_THM] - s * rep) / N
+        XH[XH_WL] = X[B_WL]
+        XH[XH_TL] = -X[B_WLD]
+        XH[XH_DM] = -X[B_WMD]
+    # restore the base state
+    X[B_THM] = thm
+    X[B_WM] = wm
+    X[B_WMD] = wmd
+    X[B_THL] = thl
+    X[B_WL] = wl
+    X[B_WLD] = wld
+    X[B_WP] = wp
+    X[B_MODE] = mode
+    X[B_TM] = tm
+    X[B_OFF] = off
+    X[B_TGAP] = tgap
+    X[B_ARM] = arm
