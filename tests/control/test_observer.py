@@ -1,0 +1,60 @@
+"""hybrid-smc's observer (gearplay.control.observer) against the exact state, and the realistic targets.
+
+The realistic built-ins are the issue-12 drive: elastic mesh and friction, 2^16 / 2^18-count encoders,
+one sample of delay, a 0.2 ms current loop (docs/realism.md has the table these numbers belong to).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gearplay import simulate
+from gearplay.control.observer import observer_gains
+from gearplay.results.measures import metrics
+from gearplay.scenario.load import load_scenario
+
+
+@pytest.mark.parametrize("J, wo", [(0.02, 126.0), (0.0303, 63.0), (0.165, 500.0)])
+def test_gains_place_the_error_eigenvalues(J, wo):
+    h = 1e-4
+    L = np.array(observer_gains(J, h, wo))
+    A = np.array([[1.0, h, h * h / (2 * J)], [0.0, 1.0, h / J], [0.0, 0.0, 1.0]])
+    Cm = np.array([[1.0, 0.0, 0.0]])
+    F = (np.eye(3) - np.outer(L, Cm)) @ A
+    p = math.exp(-wo * h)
+    # a triple eigenvalue: the characteristic polynomial is (z - p)^3
+    np.testing.assert_allclose(np.poly(F), np.poly([p, p, p]), atol=1e-9)
+
+
+@pytest.fixture(scope="module")
+def test1():
+    return simulate(load_scenario("realistic-test1"))
+
+
+def test_observer_tracks_the_exact_state(test1):
+    r = test1
+    S = r.sensing
+    d = r.data
+    N = r.scenario.plant.gear_ratio
+    late = r.t >= 5.0
+    # angles to a few encoder counts, speeds to a few % of the peak
+    assert np.abs(S["theta_l_est"] - d[:, 3])[late].max() < 1e-3
+    contact = (d[:, 6] != 0) & late
+    assert np.abs(S["omega_m_est"] - d[:, 2])[contact].max() < 0.05 * np.abs(d[:, 2]).max()
+    # the flank: the observer agrees with the plant's mode nearly all the time
+    agree = (np.sign(S["mode_est"]) == np.sign(d[:, 6]))[late]
+    assert agree.mean() > 0.97
+    # and its gap estimate with the true gap
+    gap = d[:, 1] - N * d[:, 3]
+    assert np.abs((S["theta_m_est"] - N * S["theta_l_est"]) - gap)[late].max() < 0.02
+
+
+def test_realistic_test1_targets(test1):
+    """Issue 12's Test 1 targets on realistic-test1 (measured: docs/realism.md)."""
+    m = metrics(test1)
+    assert m["load_tracking"]["rms_after_5s"] <= 2e-3
+    assert m["load_tracking"]["max_abs_after_5s"] <= 1e-2
+    assert m["max_impact_velocity"] <= 0.05
