@@ -169,3 +169,110 @@ def test_failed_save_leaves_nothing_behind(tmp_path):
         save_figure(fig, good)
     assert good.read_bytes() == b"old"
     assert sorted(os.listdir(tmp_path)) == ["adir", "keep.png"]
+
+
+# ----------------------------------------------------------------------------
+# estimate vs truth
+# ----------------------------------------------------------------------------
+def _with_sensing(r, *, load_encoder=True, torque=True, mode=True):
+    """A synthetic sensed run: delayed quantised encoders, offset estimates, a lagging actual torque."""
+    from gearplay.results.result import Result
+
+    t = r.t
+    step = 2 * np.pi / 2 ** 12
+    s = {
+        "theta_m_meas": np.floor(r.theta_m / step) * step,
+        "theta_l_meas": np.floor(r.theta_l / step) * step if load_encoder else np.full(t.size, np.nan),
+        "theta_m_est": r.theta_m + 2e-3 * np.sin(2 * np.pi * 3 * t),
+        "omega_m_est": r.omega_m + 0.01,
+        "theta_l_est": r.theta_l + 2e-4 * np.sin(2 * np.pi * 3 * t),
+        "omega_l_est": r.omega_l - 0.005,
+    }
+    if mode:
+        s["mode_est"] = np.concatenate([np.zeros(8), r.plant_mode[:-8]])
+    if torque:
+        s["motor_torque"] = 0.9 * r.torque
+    return Result.from_arrays(r.scenario, r.data, r.events_raw, s)
+
+
+def _line(ax, label):
+    found = [ln for ln in ax.get_lines() if ln.get_label() == label]
+    assert len(found) == 1, (label, [ln.get_label() for ln in ax.get_lines()])
+    return found[0]
+
+
+def test_estimate_figure_shows_estimates_against_the_truth(runs, tmp_path):
+    from gearplay.results.plot import estimate_figure
+
+    r = _with_sensing(runs["lambda 25"])
+    path = tmp_path / "est.png"
+    fig = estimate_figure(r, path=path)
+    png_size(path)
+    assert os.listdir(tmp_path) == ["est.png"]
+    ax = fig.axes
+    assert len(ax) == 5  # load angle errors, gap, omega_m, omega_l, torque
+    np.testing.assert_allclose(_line(ax[0], r"estimate $\hat\theta_l - \theta_l$").get_ydata(), r.theta_l_est - r.theta_l)
+    np.testing.assert_allclose(_line(ax[0], r"encoder $\theta_{l,meas} - \theta_l$").get_ydata(), r.theta_l_meas - r.theta_l)
+    # gap: the true and the estimated gap, motor side, the flanks and the estimator's flank
+    N, beta = r.scenario.plant.gear_ratio, r.scenario.plant.backlash
+    np.testing.assert_allclose(_line(ax[1], r"true $\theta_m - N\theta_l$").get_ydata(), r.gap)
+    np.testing.assert_allclose(_line(ax[1], r"estimated $\hat\theta_m - N\hat\theta_l$").get_ydata(),
+                               r.theta_m_est - N * r.theta_l_est)
+    ys = sorted({float(ln.get_ydata()[0]) for ln in ax[1].get_lines() if ln.get_linestyle() == "--" and len(ln.get_ydata()) == 2})
+    assert ys == pytest.approx([-beta, beta])
+    mode = _line(ax[1], r"estimator flank (mode$_{est}\,\beta$)")
+    assert mode.get_drawstyle() == "steps-post"
+    np.testing.assert_allclose(mode.get_ydata(), r.mode_est * beta)
+    np.testing.assert_allclose(_line(ax[2], r"estimated $\hat\omega_m$").get_ydata(), r.omega_m_est)
+    np.testing.assert_allclose(_line(ax[3], r"true $\omega_l$").get_ydata(), r.omega_l)
+    np.testing.assert_allclose(_line(ax[4], "actual (after the actuator)").get_ydata(), r.motor_torque)
+    # Result.plot(estimates=True) is the same figure
+    fig2 = r.plot(tmp_path / "via_result.png", estimates=True)
+    assert len(fig2.axes) == 5
+    png_size(tmp_path / "via_result.png")
+
+
+def test_estimate_figure_window_and_missing_signals(runs):
+    from gearplay.results.plot import estimate_figure
+
+    r = _with_sensing(runs["lambda 25"], load_encoder=False, torque=False, mode=False)
+    fig = r.plot(estimates=True, window=(12.3, 13.0))  # the Test 1 reversal at 12.5 s
+    ax = fig.axes
+    assert len(ax) == 4  # no actual torque recorded: no torque panel
+    w = (r.t >= 12.3) & (r.t <= 13.0)
+    assert ax[-1].get_xlim() == pytest.approx((12.3, 13.0))
+    for a in ax:
+        for ln in a.get_lines():
+            x = np.asarray(ln.get_xdata(), dtype=float)
+            if x.size > 2:  # data lines only hold the window's rows
+                np.testing.assert_array_equal(x, r.t[w])
+    labels0 = [ln.get_label() for ln in ax[0].get_lines()]
+    assert r"encoder $\theta_{l,meas} - \theta_l$" not in labels0  # no load encoder: all NaN, not drawn
+    assert not any("estimator flank" in ln.get_label() for ln in ax[1].get_lines())
+    # only some estimates: the missing one is marked, the truth still drawn
+    from gearplay.results.result import Result
+
+    part = Result.from_arrays(r.scenario, r.data, r.events_raw, {"omega_m_est": r.omega_m_est})
+    fig = estimate_figure(part)
+    texts = [t.get_text() for t in fig.axes[3].texts]
+    assert texts == [r"estimated $\hat\omega_l$: not recorded"]
+    assert [t.get_text() for t in fig.axes[0].texts] == ["no load angle estimate or reading"]
+
+
+def test_estimate_figure_refuses_bad_input_before_writing(runs, tmp_path):
+    from gearplay.results.plot import estimate_figure
+
+    plain = runs["lambda 25"]
+    path = tmp_path / "e.png"
+    with pytest.raises(ValueError, match="no sensing columns"):
+        estimate_figure(plain, path=path)
+    with pytest.raises(ValueError, match="no sensing columns"):
+        plain.plot(path, estimates=True)
+    r = _with_sensing(plain)
+    with pytest.raises(ValueError, match=r"need t0 < t1"):
+        estimate_figure(r, path=path, window=(2.0, 1.0))
+    with pytest.raises(ValueError, match=r"holds no sample of the run \[0, 15\] s"):
+        estimate_figure(r, path=path, window=(20.0, 21.0))
+    with pytest.raises(ValueError, match="window is for estimates=True"):
+        r.plot(path, window=(1.0, 2.0))
+    assert os.listdir(tmp_path) == []

@@ -17,6 +17,7 @@ callers that want pyplot on a headless machine.
 Functions
 ---------
 summary_figure(result)      load tracking, gap with flanks and impacts, torque, modes
+estimate_figure(result)     measured and estimated signals of a run with sensors against the true ones
 overlay_figure(results)     several controllers on one scenario
 timeseries_figure(series)   generic curves with an optional zoom inset
 save_figure(fig, path)      the atomic PNG save used by all of them
@@ -32,6 +33,7 @@ from gearplay.textio import atomic_write_bytes
 
 __all__ = [
     "summary_figure",
+    "estimate_figure",
     "overlay_figure",
     "timeseries_figure",
     "save_figure",
@@ -144,6 +146,121 @@ def summary_figure(result, path=None, title=None, dpi: int = DPI):
     for a in ax:
         a.grid(True, alpha=0.3)
     return _finish(fig, path, title if title is not None else result.scenario.name, dpi)
+
+
+# ----------------------------------------------------------------------------
+# estimate vs truth (runs with sensors)
+# ----------------------------------------------------------------------------
+def _sensed(result, name, w):
+    """The sensing column ``name`` on the window ``w``, or None if the result lacks it or it is all NaN there."""
+    v = (result.sensing or {}).get(name)
+    if v is None:
+        return None
+    v = v[w]
+    return v if np.isfinite(v).any() else None
+
+
+def _window(t, window):
+    """Boolean mask of the samples in ``window`` = (t0, t1) (all without); ValueError for an empty or reversed one."""
+    if window is None:
+        return np.ones(t.size, bool)
+    t0, t1 = (float(v) for v in window)
+    if not t1 > t0:
+        raise ValueError(f"estimate_figure: window: need t0 < t1, got {tuple(window)!r}")
+    w = (t >= t0) & (t <= t1)
+    if not w.any():
+        lo, hi = (float(t[0]), float(t[-1])) if t.size else (0.0, 0.0)
+        raise ValueError(f"estimate_figure: window ({t0:g}, {t1:g}) s holds no sample of the run [{lo:g}, {hi:g}] s")
+    return w
+
+
+def _pair(ax, t, truth, est, labels, ylabel):
+    """Truth (solid) and estimate (dashed) on one axes; 'not recorded' if there is no estimate."""
+    ax.plot(t, truth, color="k", lw=1.1, label=labels[0])
+    if est is not None:
+        ax.plot(t, est, color="C1", lw=1.0, ls="--", label=labels[1])
+    else:
+        ax.text(0.5, 0.85, f"{labels[1]}: not recorded", transform=ax.transAxes, ha="center", color="0.4")
+    ax.set_ylabel(ylabel)
+    ax.legend(loc="best", fontsize="small")
+
+
+def _gap_panel(ax, result, t, w):
+    """True and estimated gap (motor side) with the flanks and the estimator's flank."""
+    n_ratio = result.scenario.plant.gear_ratio
+    beta = result.scenario.plant.backlash
+    thm, thl = _sensed(result, "theta_m_est", w), _sensed(result, "theta_l_est", w)
+    est = thm - n_ratio * thl if thm is not None and thl is not None else None
+    _pair(ax, t, result.gap[w], est, (r"true $\theta_m - N\theta_l$", r"estimated $\hat\theta_m - N\hat\theta_l$"),
+          "gap [rad]")
+    _flanks(ax, beta, label=r"$\pm\beta$")
+    mode = _sensed(result, "mode_est", w)
+    if mode is not None:
+        ax.plot(t, mode * beta, color="C2", lw=0.9, ls=":", drawstyle="steps-post", label=r"estimator flank (mode$_{est}\,\beta$)")
+    ax.legend(loc="best", fontsize="small")
+
+
+def estimate_figure(result, path=None, window=None, title=None, dpi: int = DPI):
+    """What the controller saw against the truth, for a run with sensing columns (:attr:`Result.sensing`).
+
+    Panels sharing t (the rows in ``window`` = (t0, t1) [s] only, e.g. a
+    reversal zoom; the whole run without):
+
+    (1) load angle errors [rad]: the estimate's theta_l_est - theta_l and
+        the encoder's theta_l_meas - theta_l (quantisation, noise and delay;
+        absent without a load encoder);
+    (2) gap, motor side [rad]: true delta = theta_m - N theta_l and
+        estimated theta_m_est - N theta_l_est, the flanks +/-beta dashed and
+        the estimator's flank mode_est x beta (0 = in the gap) as steps;
+    (3) motor speed omega_m and omega_m_est [rad/s];
+    (4) load speed omega_l and omega_l_est [rad/s];
+    (5) only with ``motor_torque``: the torque column (the controller's
+        command) and the actual motor torque after the actuator [N m].
+
+    A signal the result does not carry is left out (marked "not recorded").
+    Raises ValueError (nothing written) without sensing columns or for a
+    window t1 <= t0 or with no sample. Saved as PNG to ``path`` if given.
+    Returns the Figure.
+    """
+    if not result.sensing:
+        raise ValueError("estimate_figure: the result has no sensing columns (only a run with sensors records them)")
+    t_all = result.t
+    w = _window(t_all, window)
+    t = t_all[w]
+    has_torque = "motor_torque" in result.sensing
+    fig, ax = _figure(5 if has_torque else 4)
+
+    thl = result.theta_l[w]
+    drawn = False
+    for name, label, style in (("theta_l_est", r"estimate $\hat\theta_l - \theta_l$", dict(color="C1", lw=1.0)),
+                               ("theta_l_meas", r"encoder $\theta_{l,meas} - \theta_l$", dict(color="C0", lw=0.8, alpha=0.7))):
+        v = _sensed(result, name, w)
+        if v is not None:
+            ax[0].plot(t, v - thl, label=label, **style)
+            drawn = True
+    ax[0].axhline(0.0, color="0.35", lw=0.7)
+    if drawn:
+        ax[0].legend(loc="best", fontsize="small")
+    else:
+        ax[0].text(0.5, 0.5, "no load angle estimate or reading", transform=ax[0].transAxes, ha="center", color="0.4")
+    ax[0].set_ylabel("load angle error [rad]")
+
+    _gap_panel(ax[1], result, t, w)
+    _pair(ax[2], t, result.omega_m[w], _sensed(result, "omega_m_est", w), (r"true $\omega_m$", r"estimated $\hat\omega_m$"),
+          r"$\omega_m$ [rad/s]")
+    _pair(ax[3], t, result.omega_l[w], _sensed(result, "omega_l_est", w), (r"true $\omega_l$", r"estimated $\hat\omega_l$"),
+          r"$\omega_l$ [rad/s]")
+    if has_torque:
+        ax[4].plot(t, result.torque[w], color="C3", lw=0.8, label="commanded (torque column)")
+        ax[4].plot(t, result.sensing["motor_torque"][w], color="k", lw=1.0, label="actual (after the actuator)")
+        ax[4].set_ylabel(r"$T_m$ [N m]")
+        ax[4].legend(loc="best", fontsize="small")
+    ax[-1].set_xlabel("t [s]")
+    if window is not None:
+        ax[-1].set_xlim(float(window[0]), float(window[1]))
+    for a in ax:
+        a.grid(True, alpha=0.3)
+    return _finish(fig, path, title if title is not None else f"{result.scenario.name}: estimate vs truth", dpi)
 
 
 # ----------------------------------------------------------------------------

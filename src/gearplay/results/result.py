@@ -23,7 +23,7 @@ from gearplay.textio import atomic_savetxt, atomic_write_bytes, atomic_write_tex
 #: Names of the columns of :attr:`Result.data` and of ``trajectory.csv``, in order (units in :data:`UNITS`;
 #: the slots are gearplay.layout's OUT_*).
 COLUMNS = OUT_NAMES
-#: Unit (or meaning, for the mode columns) of each name of :data:`COLUMNS`.
+#: Unit (or meaning, for the mode columns) of each name of :data:`COLUMNS` and :data:`SENSING_COLUMNS`.
 UNITS = {
     "t": "s",
     "theta_m": "rad",
@@ -39,6 +39,28 @@ UNITS = {
     "T_L": "N m",
     "torque_zoh": "N m (the command applied from this row's time on: the zero-order-hold reading)",
 }
+#: Optional measured and estimated signals of a run with sensors (:attr:`Result.sensing`), in the order of
+#: their extra columns in ``trajectory.csv`` (after :data:`COLUMNS`); units in :data:`UNITS`, docs/metrics.md.
+SENSING_COLUMNS = (
+    "theta_m_meas",
+    "theta_l_meas",
+    "theta_m_est",
+    "omega_m_est",
+    "theta_l_est",
+    "omega_l_est",
+    "mode_est",
+    "motor_torque",
+)
+UNITS.update({
+    "theta_m_meas": "rad (motor encoder reading the controller used at this row's sample: quantised, noisy, delayed)",
+    "theta_l_meas": "rad (load encoder reading as theta_m_meas; NaN without a load encoder)",
+    "theta_m_est": "rad (the controller's estimate)",
+    "omega_m_est": "rad/s (the controller's estimate)",
+    "theta_l_est": "rad (the controller's estimate)",
+    "omega_l_est": "rad/s (the controller's estimate)",
+    "mode_est": "the estimator's contact flank +1/-1, 0 in the gap; NaN if the estimator has no mode",
+    "motor_torque": "N m (the actual motor torque after the actuator at this row's time)",
+})
 #: Columns of ``events.csv`` (:meth:`Result.events_to_csv`), the keys of :attr:`Result.events` (gearplay.layout: EV_*).
 EVENT_COLUMNS = EV_NAMES
 
@@ -105,7 +127,7 @@ class Result:
     ----------
     scenario : Scenario
         The scenario that was simulated.
-    data : numpy.ndarray, shape (n, 12)
+    data : numpy.ndarray, shape (n, 13)
         The samples, one column per name of :data:`COLUMNS` in that order.
     events_raw : numpy.ndarray, shape (m, 6)
         One row per event: time [s], type code (names in
@@ -120,6 +142,12 @@ class Result:
         paper eq. 3).
     events : list of dict
         ``events_raw`` with names (see :attr:`events`).
+    sensing : dict of str to numpy.ndarray, or None
+        The measured and estimated signals of a run with sensors (None
+        without): names from :data:`SENSING_COLUMNS` (a run records the ones
+        it has), each a float array of shape (n,), one value per row;
+        units in :data:`UNITS`. Every present name is an attribute too
+        (``result.theta_l_est``).
 
     Notes
     -----
@@ -129,18 +157,54 @@ class Result:
     """
 
     scenario: Scenario
-    data: np.ndarray  # (n, 12)
+    data: np.ndarray  # (n, 13)
     events_raw: np.ndarray = field(repr=False)  # (m, 6)
+    sensing: dict | None = field(default=None, repr=False)  # name -> (n,)
+
+    def __post_init__(self):
+        if self.sensing is None:
+            return
+        if not isinstance(self.sensing, dict):
+            raise TypeError(f"Result.sensing: expected a dict of arrays or None, got {type(self.sensing).__name__}")
+        n = self.data.shape[0]
+        clean = {}
+        for name, v in self.sensing.items():
+            if name not in SENSING_COLUMNS:
+                raise ValueError(f"Result.sensing: unknown column {name!r} (known: {', '.join(SENSING_COLUMNS)})")
+            a = np.ascontiguousarray(v, dtype=float)
+            if a.shape != (n,):
+                raise ValueError(f"Result.sensing[{name!r}]: expected shape ({n},), one value per row, got {a.shape}")
+            clean[name] = a
+        # in SENSING_COLUMNS order, so files and frames list them the same way whatever the engine's order
+        object.__setattr__(self, "sensing", {k: clean[k] for k in SENSING_COLUMNS if k in clean} or None)
 
     @classmethod
-    def from_arrays(cls, scenario: Scenario, out: np.ndarray, ev: np.ndarray) -> "Result":
-        """A Result of an engine's output rows ``out`` (n, 12) and events ``ev`` (m, 6) (made C-contiguous)."""
-        return cls(scenario, np.ascontiguousarray(out), np.ascontiguousarray(ev))
+    def from_arrays(cls, scenario: Scenario, out: np.ndarray, ev: np.ndarray, sensing: dict | None = None) -> "Result":
+        """A Result of an engine's output rows ``out`` (n, 13), events ``ev`` (m, 6) (made C-contiguous) and
+        optional sensing columns (``{name: (n,) array}``, names from :data:`SENSING_COLUMNS`)."""
+        return cls(scenario, np.ascontiguousarray(out), np.ascontiguousarray(ev), sensing)
 
     def __getattr__(self, name):
         if name in COLUMNS:
             return self.data[:, COLUMNS.index(name)]
+        if name in SENSING_COLUMNS:
+            sensing = self.__dict__.get("sensing")
+            if sensing and name in sensing:
+                return sensing[name]
+            raise AttributeError(f"{name}: this result has no such sensing column (recorded: "
+                                 f"{', '.join(sensing) if sensing else 'none'})")
         raise AttributeError(name)
+
+    @property
+    def sensing_columns(self) -> tuple:
+        """Names of the sensing columns this result carries, in :data:`SENSING_COLUMNS` order (() without)."""
+        return tuple(self.sensing) if self.sensing else ()
+
+    def _table(self) -> tuple[np.ndarray, tuple]:
+        """(rows, names): :attr:`data` followed by the sensing columns, if any (the data itself without)."""
+        if not self.sensing:
+            return self.data, COLUMNS
+        return np.column_stack([self.data, *self.sensing.values()]), COLUMNS + self.sensing_columns
 
     @property
     def x(self) -> np.ndarray:
@@ -203,10 +267,14 @@ class Result:
 
         Notes
         -----
-        First line the column names (:data:`COLUMNS`), then one line per
-        output sample, ``%.10g`` per value (10 significant digits).
+        First line the column names (:data:`COLUMNS`, then the sensing
+        columns the result carries, in :data:`SENSING_COLUMNS` order; none
+        without sensors, so such a file is unchanged), then one line per
+        output sample, ``%.10g`` per value (10 significant digits; a missing
+        value, e.g. ``theta_l_meas`` without a load encoder, is ``nan``).
         """
-        atomic_savetxt(path, self.data, ",".join(COLUMNS))
+        rows, names = self._table()
+        atomic_savetxt(path, rows, ",".join(names))
 
     def events_to_csv(self, path) -> None:
         """Write :attr:`events` as CSV (columns :data:`EVENT_COLUMNS`, floats in full precision), atomically."""
@@ -224,13 +292,18 @@ class Result:
 
         Notes
         -----
-        Arrays ``data`` (n, 12), ``events`` (m, 6) and ``columns`` (the
-        names of the data columns); read back with :func:`numpy.load`. The
-        archive is built in memory and written with
-        :func:`gearplay.textio.atomic_write_bytes`.
+        Arrays ``data`` (n, 13), ``events`` (m, 6) and ``columns`` (the
+        names of the data columns), and with sensing columns also
+        ``sensing`` (n, k) and ``sensing_columns`` (their k names); read back
+        with :func:`numpy.load`. The archive is built in memory and written
+        with :func:`gearplay.textio.atomic_write_bytes`.
         """
         buf = io.BytesIO()
-        np.savez_compressed(buf, data=self.data, events=self.events_raw, columns=np.array(COLUMNS))
+        extra = {}
+        if self.sensing:
+            extra = {"sensing": np.column_stack(list(self.sensing.values())),
+                     "sensing_columns": np.array(self.sensing_columns)}
+        np.savez_compressed(buf, data=self.data, events=self.events_raw, columns=np.array(COLUMNS), **extra)
         atomic_write_bytes(path, buf.getvalue())
 
     def to_dataframe(self):
@@ -239,7 +312,8 @@ class Result:
         Returns
         -------
         pandas.DataFrame
-            One column per name of :data:`COLUMNS`, one row per output sample.
+            One column per name of :data:`COLUMNS` (then the sensing
+            columns the result carries), one row per output sample.
 
         Raises
         ------
@@ -250,10 +324,11 @@ class Result:
             import pandas as pd
         except ImportError as exc:  # pragma: no cover - depends on the environment
             raise ImportError("to_dataframe needs pandas: pip install pandas") from exc
-        return pd.DataFrame(self.data, columns=list(COLUMNS))
+        rows, names = self._table()
+        return pd.DataFrame(rows, columns=list(names))
 
-    def plot(self, path=None, title: str | None = None):
-        """The summary figure: load tracking, gap, motor torque, modes.
+    def plot(self, path=None, title: str | None = None, *, estimates: bool = False, window=None):
+        """The summary figure (load tracking, gap, motor torque, modes), or estimate vs truth.
 
         Parameters
         ----------
@@ -261,6 +336,13 @@ class Result:
             Save as PNG there (atomically); nothing is written without it.
         title : str, optional
             Figure title; default the scenario's name.
+        estimates : bool, optional
+            Draw the measured and estimated signals against the true ones
+            instead (:func:`gearplay.results.plot.estimate_figure`; needs
+            :attr:`sensing`, ValueError without).
+        window : (t0, t1), optional
+            With ``estimates``: only the rows t0 <= t <= t1 [s] (e.g. a
+            reversal zoom).
 
         Returns
         -------
@@ -268,6 +350,10 @@ class Result:
             Rendered by the Agg canvas (no display needed); see
             :func:`gearplay.results.plot.summary_figure`.
         """
-        from gearplay.results.plot import summary_figure
+        from gearplay.results.plot import estimate_figure, summary_figure
 
+        if estimates:
+            return estimate_figure(self, path=path, window=window, title=title)
+        if window is not None:
+            raise ValueError("Result.plot: window is for estimates=True (the summary figure shows the whole run)")
         return summary_figure(self, path=path, title=title)
