@@ -21,21 +21,23 @@ def _col(name):
     return COLUMNS.index(name)
 
 
-def crafted(duration=10.0, *, reference=None, initial_state=(0.0, 0.0, 0.0, 0.0), events=(), plant=None, **cols):
-    """A Result from hand-made arrays: columns given as functions of t or arrays."""
+def crafted(duration=10.0, *, reference=None, initial_state=(0.0, 0.0, 0.0, 0.0), events=(), plant=None, fs=FS,
+            sensing=None, **cols):
+    """A Result from hand-made arrays at output rate ``fs``: columns (and sensing columns) as functions of t or arrays."""
     sc = Scenario(
         "crafted",
         plant or paper_table2(),
         reference=reference or ReferenceConfig(),
-        simulation=SimulationConfig(duration=duration, output_rate=FS, initial_state=initial_state),
+        simulation=SimulationConfig(duration=duration, output_rate=fs, initial_state=initial_state),
     )
-    t = np.arange(int(round(duration * FS)) + 1) / FS
+    t = np.arange(int(round(duration * fs)) + 1) / fs
     out = np.zeros((t.size, len(COLUMNS)))
     out[:, OUT_T] = t
     for name, v in cols.items():
         out[:, _col(name)] = v(t) if callable(v) else v
     ev = np.array(events, dtype=float).reshape(-1, 6)
-    return Result.from_arrays(sc, out, ev)
+    sens = None if sensing is None else {k: (v(t) if callable(v) else np.broadcast_to(v, t.shape)) for k, v in sensing.items()}
+    return Result.from_arrays(sc, out, ev, sens)
 
 
 def _ev(time, typ, side=1, vrel=0.0, eloss=0.0, bounced=False):
@@ -365,3 +367,155 @@ def test_flatten_metrics_summarises_intervals_and_steps():
     f1 = flatten_metrics(one)
     assert f1["n_backlash_intervals"] == 1 and f1["max_backlash_interval_after_first"] is None
     assert not any(k.startswith("steps.") for k in f1)
+
+
+# ----------------------------------------------------------------------------
+# motor_torque.hf_rms: zero-phase 4th-order Butterworth high-pass at 100 Hz
+# ----------------------------------------------------------------------------
+def _gain(f, fs, fc=100.0):
+    """Effective (forward-backward) gain of the high-pass: |H|^2 = 1 / (1 + (tan(pi fc/fs) / tan(pi f/fs))^8)."""
+    r = math.tan(math.pi * fc / fs) / math.tan(math.pi * f / fs)
+    return 1.0 / (1.0 + r ** 8)
+
+
+def _rms(x):
+    return math.sqrt(float(np.mean(np.square(x))))
+
+
+@pytest.mark.parametrize("fs", [1000.0, 10000.0])
+def test_hf_rms_of_a_300_hz_sine_is_its_rms(fs):
+    """In the pass band: hf_rms = G(300 Hz) x RMS of the sine.
+
+    The sine starts and ends on a zero crossing after whole periods, so the odd-extension padding continues it
+    exactly and what is left of the filter's start-up is 1e-6 of it: the prediction holds to 1e-6. Against the
+    nominal A/sqrt(2) the tolerance is the filter's own deviation from flat, 1 - G(300 Hz) (Butterworth: no
+    ripple, G = 0.99985 at 10 kHz, 0.99999 at 1 kHz), plus 1/n for the sample mean of sin^2 over n = fs T + 1
+    samples with both ends on a zero.
+    """
+    A = 0.2
+    r = crafted(1.0, fs=fs, torque=lambda t: A * np.sin(2 * np.pi * 300.0 * t))
+    got = metrics(r)["motor_torque"]["hf_rms"]
+    g = _gain(300.0, fs)
+    assert got == pytest.approx(g * _rms(r.torque), rel=1e-6)
+    assert abs(got / (A / math.sqrt(2)) - 1.0) <= (1.0 - g) + 1.0 / r.t.size
+
+
+@pytest.mark.parametrize("fs", [1000.0, 10000.0])
+def test_hf_rms_of_a_5_hz_sine_is_nil(fs):
+    """In the stop band: G(5 Hz) = 3.0e-11 (1 kHz) / 3.9e-11 (10 kHz) of the RMS in steady state.
+
+    With ends on zero crossings the padding is exact and only the start-up transient, decayed by 1e-6 before the
+    first sample, adds to it: bound 1e-9 of the RMS (25 x G; scipy's default 15-sample padding gives 3.5e-4
+    at 10 kHz, which this bound rejects). With the ends mid-swing the odd extension flips the curvature there:
+    the documented edge bound 6.4e-5 (f / 5 Hz)^2 sqrt(1 s / T) of the RMS, checked here at 1e-4.
+    """
+    from gearplay.results.measures import hf_rms
+
+    A = 0.3
+    t = np.arange(int(fs) + 1) / fs
+    x = A * np.sin(2 * np.pi * 5.0 * t)
+    assert _gain(5.0, fs) < 4e-11
+    assert hf_rms(x, fs) <= 1e-9 * _rms(x)
+    for phase in np.linspace(0.0, np.pi, 9):
+        y = A * np.sin(2 * np.pi * 5.0 * t + phase)
+        assert hf_rms(y, fs) <= 1e-4 * _rms(y)
+
+
+def test_hf_rms_of_a_constant_is_zero():
+    r = crafted(2.0, torque=0.37)
+    assert metrics(r)["motor_torque"]["hf_rms"] == 0.0
+    assert metrics(crafted(2.0, fs=10000.0, torque=-0.2))["motor_torque"]["hf_rms"] == 0.0
+
+
+@pytest.mark.parametrize("fs", [1000.0, 10000.0])
+def test_hf_rms_of_a_torque_step(fs):
+    """A jump of h in mid-run: hf_rms = h sqrt(S / n), S = sum of the squared zero-phase step response.
+
+    Parseval for the discrete step (|X|^2 = 1 / (4 sin^2(w/2))) through the effective gain G:
+    S = (1/pi) int_0^pi G(w)^2 / (4 sin^2(w/2)) dw, G(w) = 1 / (1 + (tan(pi fc/fs) / tan(w/2))^8), exact for
+    an infinite record (the step is 1 s from both ends, 240+ time constants). In continuous time
+    S -> fs (1/(pi wc)) int_0^inf u^14 / (1 + u^8)^2 du, wc = 2 pi 100 rad/s: within 1 % at 10 kHz.
+    """
+    from scipy.integrate import quad
+
+    h = 0.25
+    r = crafted(2.0, fs=fs, torque=lambda t: np.where(t < 1.0, 0.1, 0.1 + h))
+    got = metrics(r)["motor_torque"]["hf_rms"]
+    assert got is not None and 0.0 < got < h
+    k = math.tan(math.pi * 100.0 / fs)
+    S, _ = quad(lambda w: (1.0 / (1.0 + (k / math.tan(w / 2)) ** 8)) ** 2 / (4.0 * math.sin(w / 2) ** 2), 1e-9, math.pi,
+                limit=200, points=[2 * math.atan(k)])
+    assert got == pytest.approx(h * math.sqrt(S / math.pi / r.t.size), rel=1e-6)
+    if fs == 10000.0:
+        c, _ = quad(lambda u: u ** 14 / (1.0 + u ** 8) ** 2, 0.0, math.inf)
+        analog = h * math.sqrt(fs * c / (math.pi * 2 * math.pi * 100.0) / r.t.size)
+        assert got == pytest.approx(analog, rel=1e-2)
+
+
+def test_hf_rms_does_not_grow_with_the_sample_rate_under_noise():
+    """White noise of one standard deviation per sample: total variation per s grows with fs, hf_rms does not.
+
+    E|x_k+1 - x_k| = 2 sigma / sqrt(pi), so total_variation_per_s ~ 1.13 sigma fs; hf_rms^2 = sigma^2 times the
+    mean of G^2 over the band, 1 - O(fc / fs): 0.70 sigma at 1 kHz, 0.97 sigma at 10 kHz.
+    """
+    sigma = 0.01
+    rng = np.random.default_rng(12)
+    hf, tv = {}, {}
+    for fs in (1000.0, 10000.0):
+        r = crafted(5.0, fs=fs, torque=lambda t: 0.1 + sigma * rng.standard_normal(t.size))
+        mt = metrics(r)["motor_torque"]
+        hf[fs], tv[fs] = mt["hf_rms"], mt["total_variation_per_s"]
+        assert tv[fs] == pytest.approx(2 * sigma / math.sqrt(math.pi) * fs, rel=0.03)
+        k = math.tan(math.pi * 100.0 / fs)
+        from scipy.integrate import quad
+
+        band, _ = quad(lambda w: (1.0 / (1.0 + (k / math.tan(w / 2)) ** 8)) ** 2, 1e-9, math.pi, points=[2 * math.atan(k)])
+        assert hf[fs] == pytest.approx(sigma * math.sqrt(band / math.pi), rel=0.03)
+    assert tv[10000.0] / tv[1000.0] == pytest.approx(10.0, rel=0.05)
+    assert hf[10000.0] / hf[1000.0] < 1.5
+
+
+def test_hf_rms_none_when_it_cannot_be_computed():
+    from gearplay.results.measures import hf_padlen, hf_rms
+
+    chatter = lambda t: np.where(np.arange(t.size) % 2 == 0, 0.1, -0.1)  # noqa: E731
+    # cutoff at or above Nyquist: output rate <= 200 Hz
+    for fs in (100.0, 200.0):
+        m = metrics(crafted(5.0, fs=fs, torque=chatter))
+        assert m["motor_torque"]["hf_rms"] is None
+        json.dumps(m, allow_nan=False)
+    assert hf_padlen(200.0) is None and hf_padlen(1000.0) == 61 and hf_padlen(10000.0) == 575
+    # too few samples for the padding: n <= padlen -> None, n = padlen + 1 -> a value
+    pad = hf_padlen(1000.0)
+    x = np.where(np.arange(pad + 1) % 2 == 0, 0.1, -0.1)
+    assert hf_rms(x[:pad], 1000.0) is None
+    assert hf_rms(x, 1000.0) > 0.0
+    assert metrics(crafted(0.05, torque=chatter))["motor_torque"]["hf_rms"] is None  # 51 samples at 1 kHz
+    # a NaN torque: None, not NaN
+    r = crafted(1.0, torque=lambda t: np.where(t == 0.5, np.nan, 0.0))
+    assert metrics(r)["motor_torque"]["hf_rms"] is None
+
+
+def test_hf_rms_uses_the_actual_motor_torque_when_the_result_has_it():
+    chatter = lambda t: np.where(np.arange(t.size) % 2 == 0, 0.1, -0.1)  # noqa: E731
+    smooth = crafted(1.0, torque=chatter, sensing={"motor_torque": 0.05})
+    m = metrics(smooth)["motor_torque"]
+    assert m["hf_rms"] == 0.0  # the actual torque is constant ...
+    assert m["total_variation"] == pytest.approx(0.2 * 1000)  # ... the other statistics stay on the torque column
+    assert metrics(crafted(1.0, torque=chatter))["motor_torque"]["hf_rms"] > 0.09
+    assert metrics(crafted(1.0, torque=0.05, sensing={"motor_torque": chatter}))["motor_torque"]["hf_rms"] > 0.09
+    # other sensing columns do not change it
+    r = crafted(1.0, torque=chatter, sensing={"theta_l_est": 0.0})
+    assert metrics(r)["motor_torque"]["hf_rms"] == metrics(crafted(1.0, torque=chatter))["motor_torque"]["hf_rms"]
+
+
+def test_hf_rms_is_a_flat_and_comparison_column():
+    from gearplay.results.measures import flatten_metrics
+    from gearplay.studies.comparison import CSV_COLUMNS
+
+    r = crafted(1.0, torque=lambda t: 0.1 * np.sin(2 * np.pi * 300.0 * t))
+    row = flatten_metrics(metrics(r))
+    keys = list(row)
+    assert keys.index("motor_torque.hf_rms") == keys.index("motor_torque.total_variation_per_s") + 1
+    assert row["motor_torque.hf_rms"] == metrics(r)["motor_torque"]["hf_rms"]
+    assert CSV_COLUMNS.index("motor_torque.hf_rms") == CSV_COLUMNS.index("motor_torque.total_variation_per_s") + 1

@@ -43,6 +43,7 @@ CSV_COLUMNS = (
     "motor_torque.rms",
     "motor_torque.total_variation",
     "motor_torque.total_variation_per_s",
+    "motor_torque.hf_rms",
     "n_impacts",
     "max_impact_velocity",
     "impact_energy_lost",
