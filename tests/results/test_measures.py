@@ -409,7 +409,7 @@ def test_hf_rms_of_a_5_hz_sine_is_nil(fs):
     at 10 kHz, which this bound rejects). With the ends mid-swing the odd extension flips the curvature there:
     the documented edge bound 6.4e-5 (f / 5 Hz)^2 sqrt(1 s / T) of the RMS, checked here at 1e-4.
     """
-    from gearplay.results.measures import hf_rms
+    from gearplay.results.highpass import hf_rms
 
     A = 0.3
     t = np.arange(int(fs) + 1) / fs
@@ -456,7 +456,7 @@ def test_hf_rms_does_not_grow_with_the_sample_rate_under_noise():
     """White noise of one standard deviation per sample: total variation per s grows with fs, hf_rms does not.
 
     E|x_k+1 - x_k| = 2 sigma / sqrt(pi), so total_variation_per_s ~ 1.13 sigma fs; hf_rms^2 = sigma^2 times the
-    mean of G^2 over the band, 1 - O(fc / fs): 0.70 sigma at 1 kHz, 0.97 sigma at 10 kHz.
+    mean of G^2 over the band, 1 - O(fc / fs): 0.88 sigma at 1 kHz, 0.99 sigma at 10 kHz.
     """
     sigma = 0.01
     rng = np.random.default_rng(12)
@@ -476,7 +476,7 @@ def test_hf_rms_does_not_grow_with_the_sample_rate_under_noise():
 
 
 def test_hf_rms_none_when_it_cannot_be_computed():
-    from gearplay.results.measures import hf_padlen, hf_rms
+    from gearplay.results.highpass import hf_padlen, hf_rms
 
     chatter = lambda t: np.where(np.arange(t.size) % 2 == 0, 0.1, -0.1)  # noqa: E731
     # cutoff at or above Nyquist: output rate <= 200 Hz
@@ -519,3 +519,17 @@ def test_hf_rms_is_a_flat_and_comparison_column():
     assert keys.index("motor_torque.hf_rms") == keys.index("motor_torque.total_variation_per_s") + 1
     assert row["motor_torque.hf_rms"] == metrics(r)["motor_torque"]["hf_rms"]
     assert CSV_COLUMNS.index("motor_torque.hf_rms") == CSV_COLUMNS.index("motor_torque.total_variation_per_s") + 1
+
+
+def test_every_metric_key_is_documented():
+    """docs/metrics.md lists every key of metrics() (the keys are an interface), hf_rms included."""
+    import os
+
+    doc = open(os.path.join(os.path.dirname(__file__), "..", "..", "docs", "metrics.md")).read()
+    ref = ReferenceConfig(kind="steps", times=(0.0, 4.0), values=(1.0, 0.5))
+    m = metrics(crafted(8.0, reference=ref, theta_l=lambda t: np.minimum(t, 1.0)))
+    keys = [k for k, v in m.items() if not isinstance(v, dict)]
+    keys += [f"{k}.{kk}" for k, v in m.items() if isinstance(v, dict) for kk in v]
+    missing = [k for k in keys if f"`{k}`" not in doc]
+    assert not missing, f"not in docs/metrics.md: {missing}"
+    assert "motor_torque.hf_rms" in keys

@@ -15,28 +15,24 @@ Conventions
 * Mode intervals and impacts come from the *event list*, whose times are
   exact (located to ~1e-13 s by the engine), not from the sampled modes.
 * ``motor_torque.hf_rms`` is the one filtered statistic: the motor torque
-  through a zero-phase high-pass (:func:`hf_rms`).
+  through a zero-phase high-pass (:func:`gearplay.results.highpass.hf_rms`).
 """
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
 
 from gearplay._jit import njit
 from gearplay.layout import OUT_CMODE, OUT_S, OUT_T, OUT_THL, OUT_TORQUE, OUT_X3D
+from gearplay.results.highpass import hf_rms
 from gearplay.textio import finite_or_none
 
-__all__ = ["metrics", "flatten_metrics", "backlash_intervals", "step_metrics", "hf_rms", "hf_padlen", "TRANSIENT",
-           "STEP_KEYS", "HF_CUTOFF", "HF_ORDER"]
+__all__ = ["metrics", "flatten_metrics", "backlash_intervals", "step_metrics", "TRANSIENT", "STEP_KEYS"]
 
 TRANSIENT = 5.0  # [s] start of the "after 5 s" statistics
 
-HF_CUTOFF = 100.0  # [Hz] corner frequency of the high-pass of motor_torque.hf_rms
-HF_ORDER = 4  # order of that Butterworth high-pass (one pass; forward-backward doubles the attenuation in dB)
-HF_SETTLE = 1e-6  # the padding lets the filter's start-up transient decay by this factor before the first sample
 
 STEP_KINDS = ("steps", "point-to-point")
 
@@ -120,104 +116,6 @@ def _actual_torque(result) -> np.ndarray:
 def _duration(result) -> float:
     t = result.t
     return float(t[-1] - t[0]) if t.size else 0.0
-
-
-# ----------------------------------------------------------------------------
-# high-frequency content of the motor torque
-# ----------------------------------------------------------------------------
-@functools.lru_cache(maxsize=16)
-def _hf_design(fs: float):
-    """(sos, padlen) of the high-pass of :func:`hf_rms` at the output rate ``fs`` [Hz] (cached per rate)."""
-    from scipy.signal import butter
-
-    sos = butter(HF_ORDER, HF_CUTOFF, btype="highpass", fs=fs, output="sos")
-    # slowest pole of the digital filter: its transient decays like r^k per sample
-    r = max(float(np.max(np.abs(np.roots(sec[3:])))) for sec in sos)
-    settle = int(math.ceil(math.log(HF_SETTLE) / math.log(r)))
-    # scipy's own default (3 x the taps) is the floor; at 10 kHz it is 15 samples, a third of the slowest time constant
-    ntaps = 2 * len(sos) + 1 - min(int((sos[:, 2] == 0).sum()), int((sos[:, 5] == 0).sum()))
-    return sos, max(settle, 3 * ntaps)
-
-
-def hf_padlen(fs: float):
-    """Samples of padding :func:`hf_rms` uses at output rate ``fs`` [Hz]; None if fs <= 2 x HF_CUTOFF.
-
-    A run needs more samples than this for ``motor_torque.hf_rms`` to exist.
-    10 kHz: 575, 1 kHz: 61 (see :func:`hf_rms`, Notes).
-    """
-    fs = float(fs)
-    if not fs > 2.0 * HF_CUTOFF:
-        return None
-    return _hf_design(fs)[1]
-
-
-def hf_rms(x, fs: float):
-    """RMS of ``x`` after a zero-phase 4th-order Butterworth high-pass at 100 Hz.
-
-    Parameters
-    ----------
-    x : array_like, shape (n,)
-        Uniformly spaced samples (the motor torque T_m [N m] in :func:`metrics`).
-    fs : float
-        Their rate [Hz] (``simulation.output_rate``).
-
-    Returns
-    -------
-    float or None
-        sqrt(mean(y_k^2)) over all n samples, y the filtered series, in the
-        unit of ``x``. None when it cannot be computed: ``fs <= 2 x 100 Hz``
-        (the cutoff at or above the Nyquist frequency), ``n <=``
-        :func:`hf_padlen` (too few samples for the padding), or a non-finite
-        sample or result.
-
-    Notes
-    -----
-    H(z) = ``scipy.signal.butter(4, 100, btype="highpass", fs=fs,
-    output="sos")``, the bilinear (prewarped) 4th-order Butterworth
-    high-pass, |H(f)|^2 = 1 / (1 + (tan(pi f_c/f_s) / tan(pi f/f_s))^8),
-    f_c = 100 Hz (-3 dB at f_c). It is applied forward and backward
-    (``scipy.signal.sosfiltfilt``): the phase cancels and the magnitude is
-    squared, so the effective gain is
-
-        G(f) = |H(f)|^2 = 1 / (1 + (tan(pi f_c/f_s) / tan(pi f/f_s))^8)
-
-    -6 dB at 100 Hz (not -3 dB), 160 dB/decade (8th order) below it, e.g.
-    G(5 Hz) = 3.9e-11 (-208 dB), G(50 Hz) = 3.9e-3 (-48 dB), G(200 Hz) =
-    0.9961, G(300 Hz) = 0.99985 at f_s = 10 kHz (1 kHz: 0.99999).
-    Butterworth is maximally flat: no ripple, G rises monotonically to 1.
-
-    The series is first shifted by its first sample (exact: the filter has
-    zero gain at DC, so a constant gives exactly 0) and padded at both ends
-    by its odd extension (``padtype="odd"``, 2 x_0 - x_{k}: value and slope
-    continue) of :func:`hf_padlen` samples: long enough for the filter's
-    start-up transient to decay by 1e-6 (slowest digital pole r,
-    ceil(ln 1e-6 / ln r) samples; 575 at 10 kHz, 61 at 1 kHz) before the
-    first real sample. scipy's default of 15 samples is a third of the
-    slowest time constant at 10 kHz and leaves a start-up error of ~3e-4 of
-    a slow signal's amplitude; with this padding a 5 Hz sine starting and
-    ending on a zero crossing gives 1e-10 of its RMS. What remains at the
-    ends is the response to the odd extension's curvature flip,
-    ~ |x''| / (2 pi f_c)^2 over a few ms: for a sine of frequency f << f_c
-    at the worst end phases, at most 6.4e-5 (f / 5 Hz)^2 sqrt(1 s / T) of
-    its RMS in a run of length T (measured at 1 and 10 kHz, 1 and 10 s).
-    Close to the Nyquist limit the poles approach the unit circle and the
-    padding grows (250 Hz: 61 samples, 201 Hz: 2310).
-
-    The samples are the output samples: content of the simulated torque
-    above ``fs / 2`` (e.g. chattering at a 10 kHz control rate in 1 kHz
-    output) is aliased into [0, fs / 2] and counts only where it lands
-    above 100 Hz.
-    """
-    from scipy.signal import sosfiltfilt
-
-    fs = float(fs)
-    x = np.asarray(x, dtype=float)
-    pad = hf_padlen(fs)
-    if pad is None or x.size <= pad or not np.isfinite(x).all():
-        return None
-    sos = _hf_design(fs)[0]
-    y = sosfiltfilt(sos, x - x[0], padtype="odd", padlen=pad)
-    return finite_or_none(math.sqrt(float(np.dot(y, y)) / y.size))
 
 
 # ----------------------------------------------------------------------------
@@ -409,7 +307,7 @@ def metrics(result, *, settle_band: float = 0.02) -> dict:
           ``total_variation`` = sum |T_m(k+1) - T_m(k)| [N m] (the
           chattering index), ``total_variation_per_s`` [N m/s] and
           ``hf_rms`` [N m]: the RMS of T_m after a zero-phase 4th-order
-          Butterworth high-pass at 100 Hz (:func:`hf_rms`; T_m is the
+          Butterworth high-pass at 100 Hz (:func:`~gearplay.results.highpass.hf_rms`; T_m is the
           actual motor torque ``result.sensing["motor_torque"]`` when the
           result has it, else the ``torque`` column; None below 200 Hz
           output rate or for too short a run);
