@@ -14,6 +14,8 @@ Conventions
   including the first closing of the gap, is left out).
 * Mode intervals and impacts come from the *event list*, whose times are
   exact (located to ~1e-13 s by the engine), not from the sampled modes.
+* ``motor_torque.hf_rms`` is the one filtered statistic: the motor torque
+  through a zero-phase high-pass (:func:`gearplay.results.highpass.hf_rms`).
 """
 
 from __future__ import annotations
@@ -24,11 +26,13 @@ import numpy as np
 
 from gearplay._jit import njit
 from gearplay.layout import OUT_CMODE, OUT_S, OUT_T, OUT_THL, OUT_TORQUE, OUT_X3D
+from gearplay.results.highpass import hf_rms
 from gearplay.textio import finite_or_none
 
 __all__ = ["metrics", "flatten_metrics", "backlash_intervals", "step_metrics", "TRANSIENT", "STEP_KEYS"]
 
 TRANSIENT = 5.0  # [s] start of the "after 5 s" statistics
+
 
 STEP_KINDS = ("steps", "point-to-point")
 
@@ -49,7 +53,7 @@ def _running_max(m, nan, a):
 
 @njit
 def _series_stats(data, t_late):
-    """One pass over a Result's (n, 12) array: the sample statistics of :func:`metrics`.
+    """One pass over a Result's (n, 13) array: the sample statistics of :func:`metrics`.
 
     Returns (sum e^2, max|e|, sum e^2 and max|e| and count for t >= t_late, max|T|,
     sum T^2, sum |dT|, sum s^2 and max|s| for t >= t_late, controller-mode switches),
@@ -100,6 +104,13 @@ def _series_stats(data, t_late):
 
 def _rms_of(sum_sq, n):
     return finite_or_none(math.sqrt(sum_sq / n)) if n > 0 else None
+
+
+def _actual_torque(result) -> np.ndarray:
+    """T_m [N m]: the sensing column ``motor_torque`` (after the actuator) if the result has it, else ``torque``."""
+    if result.sensing and "motor_torque" in result.sensing:
+        return result.sensing["motor_torque"]
+    return result.torque
 
 
 def _duration(result) -> float:
@@ -294,7 +305,12 @@ def metrics(result, *, settle_band: float = 0.02) -> dict:
           ``max_abs_after_5s``; None without such samples);
         * ``motor_torque``: ``peak_abs`` = max |T_m|, ``rms``,
           ``total_variation`` = sum |T_m(k+1) - T_m(k)| [N m] (the
-          chattering index) and ``total_variation_per_s`` [N m/s];
+          chattering index), ``total_variation_per_s`` [N m/s] and
+          ``hf_rms`` [N m]: the RMS of T_m after a zero-phase 4th-order
+          Butterworth high-pass at 100 Hz (:func:`~gearplay.results.highpass.hf_rms`; T_m is the
+          actual motor torque ``result.sensing["motor_torque"]`` when the
+          result has it, else the ``torque`` column; None below 200 Hz
+          output rate or for too short a run);
         * ``backlash_intervals`` (list of ``{start, end, duration}`` [s], see
           :func:`backlash_intervals`), ``time_in_backlash`` [s] (their sum),
           ``backlash_fraction`` = time_in_backlash / duration;
@@ -343,6 +359,7 @@ def metrics(result, *, settle_band: float = 0.02) -> dict:
             "rms": _rms_of(sT, n),
             "total_variation": finite_or_none(tv),
             "total_variation_per_s": finite_or_none(tv / dur) if dur > 0 else None,
+            "hf_rms": hf_rms(_actual_torque(result), result.scenario.simulation.output_rate),
         },
         "backlash_intervals": intervals,
         "time_in_backlash": t_bl,
