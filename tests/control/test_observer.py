@@ -14,6 +14,7 @@ import pytest
 from gearplay import simulate
 from gearplay.control.observer import observer_gains
 from gearplay.results.measures import metrics
+from gearplay.layout import OUT_PMODE, OUT_THL, OUT_THM, OUT_TORQUE, OUT_WM
 from gearplay.scenario.load import load_scenario
 
 
@@ -41,14 +42,14 @@ def test_observer_tracks_the_exact_state(test1):
     N = r.scenario.plant.gear_ratio
     late = r.t >= 5.0
     # angles to a few encoder counts, speeds to a few % of the peak
-    assert np.abs(S["theta_l_est"] - d[:, 3])[late].max() < 1e-3
-    contact = (d[:, 6] != 0) & late
-    assert np.abs(S["omega_m_est"] - d[:, 2])[contact].max() < 0.05 * np.abs(d[:, 2]).max()
+    assert np.abs(S["theta_l_est"] - d[:, OUT_THL])[late].max() < 1e-3
+    contact = (d[:, OUT_PMODE] != 0) & late
+    assert np.abs(S["omega_m_est"] - d[:, OUT_WM])[contact].max() < 0.05 * np.abs(d[:, OUT_WM]).max()
     # the flank: the observer agrees with the plant's mode nearly all the time
-    agree = (np.sign(S["mode_est"]) == np.sign(d[:, 6]))[late]
+    agree = (np.sign(S["mode_est"]) == np.sign(d[:, OUT_PMODE]))[late]
     assert agree.mean() > 0.97
     # and its gap estimate with the true gap
-    gap = d[:, 1] - N * d[:, 3]
+    gap = d[:, OUT_THM] - N * d[:, OUT_THL]
     assert np.abs((S["theta_m_est"] - N * S["theta_l_est"]) - gap)[late].max() < 0.02
 
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from gearplay import simulate
+from gearplay.layout import OUT_PMODE, OUT_THL, OUT_THM, OUT_TORQUE, OUT_WM
 from gearplay.scenario.load import load_scenario
 
 H = 1e-4  # 10 kHz
@@ -31,7 +32,7 @@ def test_without_a_chain_no_sensing_columns():
 def test_lag_is_the_exact_first_order_response(lagged):
     """T_m(t_(k+1)) = u_k + (T_m(t_k) - u_k) exp(-h / lag) at every sample (rows at the sample rate)."""
     tm = lagged.sensing["motor_torque"]
-    u = lagged.data[:, 5]  # torque: the command held over the interval that ends at the row
+    u = lagged.data[:, OUT_TORQUE]  # torque: the command held over the interval that ends at the row
     e = math.exp(-H / 5e-4)
     pred = u[1:] + (tm[:-1] - u[1:]) * e
     assert tm[0] == 0.0
@@ -42,12 +43,12 @@ def test_lag_is_the_exact_first_order_response(lagged):
 def test_lag_changes_the_motion_like_a_filtered_torque(lagged):
     """The motor sees the lagged torque: its speed differs from the instant actuator's run."""
     inst = _run()
-    assert np.abs(lagged.data[:, 2] - inst.data[:, 2]).max() > 1e-6
+    assert np.abs(lagged.data[:, OUT_WM] - inst.data[:, OUT_WM]).max() > 1e-6
 
 
 def test_rate_limit_bounds_the_command():
     r = _run(**{"actuator.rate_limit": 50.0})
-    du = np.diff(r.data[:, 5])
+    du = np.diff(r.data[:, OUT_TORQUE])
     assert np.abs(du).max() <= 50.0 * H * (1 + 1e-9)
     assert np.abs(du).max() >= 0.99 * 50.0 * H  # active on the first samples of the run
 
@@ -57,7 +58,7 @@ def test_readings_are_counter_values_of_the_delayed_angle():
     counts, d = 4096, 3
     r = _run(**{"sensors.motor_counts": counts, "sensors.load_counts": counts, "sensors.delay": d})
     q = 2 * math.pi / counts
-    th = r.data[:, 1]
+    th = r.data[:, OUT_THM]
     ym = r.sensing["theta_m_meas"]
     k = np.arange(d + 1, th.size)
     np.testing.assert_array_equal(ym[k], np.floor(th[k - 1 - d] / q) * q)
@@ -79,7 +80,7 @@ def test_noise_is_reproducible_by_seed():
     np.testing.assert_array_equal(a.sensing["theta_m_meas"], b.sensing["theta_m_meas"])
     assert not np.array_equal(a.sensing["theta_m_meas"], c.sensing["theta_m_meas"])
     # the noise is what was asked for: readings minus the (one sample old) angle
-    err = a.sensing["theta_m_meas"][2:] - a.data[1:-1, 1]
+    err = a.sensing["theta_m_meas"][2:] - a.data[1:-1, OUT_THM]
     assert 0.8e-4 < err.std() < 1.2e-4
 
 
@@ -94,8 +95,8 @@ def test_difference_estimator_speed():
     for k in range(1, y.size):
         w[k] = w[k - 1] + a * ((y[k] - y[k - 1]) / H - w[k - 1])
     np.testing.assert_allclose(we, w, rtol=1e-9, atol=1e-9)
-    err = np.abs(we - r.data[1:, 2])
-    assert np.median(err) < 0.01 * np.abs(r.data[:, 2]).max()
+    err = np.abs(we - r.data[1:, OUT_WM])
+    assert np.median(err) < 0.01 * np.abs(r.data[:, OUT_WM]).max()
 
 
 def test_chain_refuses_the_reference_engine():

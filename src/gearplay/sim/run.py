@@ -146,9 +146,9 @@ def run_compiled(scenario: Scenario, exact: bool = False, spec=None) -> Result:
     if status != STATUS_OK:
         raise SimulationError.from_status(status, fail, sim.max_events)
     # the events copied out: a view would keep the whole event buffer alive with the result
-    res = Result.from_arrays(scenario, OUT[:n], EV[: min(n_ev, EV.shape[0])].copy())
+    sensing = None
     if OUTS is not None and OUTS.shape[0]:
         from gearplay.layout import SENSE_NAMES
 
-        object.__setattr__(res, "sensing", {name: OUTS[:n, i].copy() for i, name in enumerate(SENSE_NAMES)})
-    return res
+        sensing = {name: OUTS[:n, i].copy() for i, name in enumerate(SENSE_NAMES)}
+    return Result.from_arrays(scenario, OUT[:n], EV[: min(n_ev, EV.shape[0])].copy(), sensing=sensing)
