@@ -59,3 +59,4 @@ def test_realistic_test1_targets(test1):
     assert m["load_tracking"]["rms_after_5s"] <= 2e-3
     assert m["load_tracking"]["max_abs_after_5s"] <= 1e-2
     assert m["max_impact_velocity"] <= 0.05
+    assert m["motor_torque"]["hf_rms"] <= 0.01  # no chattering through the quantised estimates
