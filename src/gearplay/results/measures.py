@@ -33,7 +33,6 @@ __all__ = ["metrics", "flatten_metrics", "backlash_intervals", "step_metrics", "
 
 TRANSIENT = 5.0  # [s] start of the "after 5 s" statistics
 
-
 STEP_KINDS = ("steps", "point-to-point")
 
 #: Per-step fields that :func:`flatten_metrics` keeps, as ``steps.<i>.<field>``.
@@ -309,8 +308,8 @@ def metrics(result, *, settle_band: float = 0.02) -> dict:
           ``hf_rms`` [N m]: the RMS of T_m after a zero-phase 4th-order
           Butterworth high-pass at 100 Hz (:func:`~gearplay.results.highpass.hf_rms`; T_m is the
           actual motor torque ``result.sensing["motor_torque"]`` when the
-          result has it, else the ``torque`` column; None below 200 Hz
-          output rate or for too short a run);
+          result has it, else the ``torque`` column; None at an output
+          rate <= 200 Hz or for too short a run);
         * ``backlash_intervals`` (list of ``{start, end, duration}`` [s], see
           :func:`backlash_intervals`), ``time_in_backlash`` [s] (their sum),
           ``backlash_fraction`` = time_in_backlash / duration;
