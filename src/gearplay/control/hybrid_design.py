@@ -199,6 +199,22 @@ def _check_disturbance_bounds(c, b) -> None:
             raise ValueError(f"{where}: hybrid-smc needs a load-torque bound > 0 (bound {name} = {fmt_num(val)})")
 
 
+#: With measured feedback the coast phase of a step profile is this many planned crossings long: the
+#: crossing's landing waits for the observer's contact, so it overruns its plan by a margin.
+COAST_MARGIN_SENSED = 1.3
+
+
+def _loop_rates(c, senses: bool, ws: float) -> tuple:
+    """(observer bandwidth, gap bandwidth K_b) [1/s]: the design keys or their defaults, ws = 2 pi f_s.
+
+    Exact state: ws / 50 and ws / 20. Measured feedback ([sensors]): the observer
+    (gearplay.control.observer) at ws / 500 and the landing at ws / 200, below the observer.
+    """
+    lobs = float(_opt(c, "observer_bandwidth") or (ws / 500.0 if senses else ws / 50.0))
+    kb = float(_opt(c, "gap_bandwidth") or (ws / 200.0 if senses else ws / 20.0))
+    return lobs, kb
+
+
 def design_hybrid(sc) -> HybridDesign:
     """The hybrid-smc gains of a scenario, from the nominal model, the bounds,
     the torque limit, the sample rate and the ``[controller.design]`` choices.
@@ -245,9 +261,7 @@ def design_hybrid(sc) -> HybridDesign:
     if not 0 < eta <= 1:
         raise ValueError(f"controller.design.torque_margin: must be in (0, 1], got {eta}")
 
-    # measured feedback ([sensors]): the observer (gearplay.control.observer) at ws / 500, the landing loop not faster
-    lobs = float(_opt(c, "observer_bandwidth") or (ws / 500.0 if sc.senses else ws / 50.0))
-    kb = float(_opt(c, "gap_bandwidth") or (min(ws / 20.0, lobs) if sc.senses else ws / 20.0))
+    lobs, kb = _loop_rates(c, sc.senses, ws)
     kg = kb / 4.0
     # worst-case input gains of the bounds (fall back to half the nominal one)
     bb_min = nom.b_b - b.db_b
@@ -266,7 +280,9 @@ def design_hybrid(sc) -> HybridDesign:
             f"controller.design.creep_speed: must be > 0 and <= landing_speed = {fmt_num(v_land)} rad/s (got {fmt_num(v_creep)})"
         )
     t_c = crossing_time(2 * beta, a_acc, a_b, v_creep, kg)
-    wb = float(_opt(c, "bandwidth") or (1.0 / t_c if t_c > 0 else ws / 200.0))
+    # with sensors the contact loop keeps the exact-state bandwidth (the slower landing lengthens the coast)
+    t_w = crossing_time(2 * beta, a_acc, a_b, v_creep, ws / 80.0) if sc.senses else t_c
+    wb = float(_opt(c, "bandwidth") or (1.0 / t_w if t_w > 0 else ws / 200.0))
     alpha = 1.0 - math.exp(-lobs * h)
     tl_max = b.d_b * nom.load_inertia  # |T_L| bound [N m]
     t_h = _opt(c, "flank_hysteresis")
@@ -308,7 +324,7 @@ def design_hybrid(sc) -> HybridDesign:
         preview=prev,
         a_ref=a_ref,
         crossing_time=t_c,
-        coast_time=t_c,
+        coast_time=t_c * (COAST_MARGIN_SENSED if sc.senses else 1.0),
         step_profile=bool(_opt(c, "step_profile")),
         coast_damping=nom.load_damping / nom.load_inertia,
         coast_friction=nom.load_coulomb / nom.load_inertia,

@@ -29,7 +29,8 @@ the gains place the three eigenvalues of (I - L C) A at exp(-omega_o h) (Ackerma
 Mode changes:
 
 * gap -> contact on sigma = sign(delta), delta = theta_m - N theta_l: with a load encoder when
-  sigma delta >= beta - tol (tol: one count of each encoder, motor side); without one
+  sigma delta >= beta, or sigma delta >= beta - tol (tol: one count of each encoder, motor side)
+  and the motor feels the mesh (sigma w_m < -w_thr, below); without one
   when the motor feels the mesh -- the sudden deceleration at engagement, sigma w_m < -w_thr
   (w_thr = 2 F_m,s + 0.1 % of the torque limit, above the motor's own friction) while the predicted
   gap is within the prediction's uncertainty m_u of the flank -- or when the predicted gap passes
@@ -268,7 +269,9 @@ def _correct(C, SN, ES, X, ym, yl, has_l):
     delta = X[B_THM] - N * X[B_THL]
     s = 1.0 if delta >= 0.0 else -1.0
     if has_l:
-        if s * delta >= beta - tol:
+        # at the flank by the estimate, or within its tolerance and the motor feels the mesh
+        # (a contact declared early would let the contact law push a free motor into the flank)
+        if s * delta >= beta or (s * delta >= beta - tol and s * X[B_WMD] < -ES[O_WTHR]):
             _to_contact(C, X, s)
         return
     # motor only: the mesh shows as a torque on the motor, -sigma T_e / N on flank sigma (the sudden
