@@ -494,3 +494,19 @@ def test_comparison_rows_come_from_gearplay_compare_or_say_why_not(monkeypatch):
     fake.compare = broken
     done, note = runs.run_comparison(1.0)
     assert done is None and note.startswith("not available in this build") and "no such controller" in note
+
+
+def test_realistic_section_rows_and_verdicts():
+    """The report's realistic section: hybrid-smc and pid on each realistic case, a verdict per target."""
+    from gearplay.apps.paper.realistic import CASES, TARGETS, run_realistic, target_rows
+
+    res = run_realistic(6.0)
+    assert set(res) == set(CASES) and all(set(v) == {"hybrid-smc", "pid"} for v in res.values())
+    rows = target_rows(res)
+    n = sum(len(t) for t in TARGETS.values()) + 4  # + the two 3x-below-pid rows of both Test 1 cases
+    assert len(rows) == n
+    assert {r[-1] for r in rows} <= {"met", "not met"}
+    # a verdict is the comparison it names
+    r0 = next(r for r in rows if r[0] == "realistic-test1" and r[1].startswith("rms after 5 s ["))
+    v = res["realistic-test1"]["hybrid-smc"]["load_tracking"]["rms_after_5s"]
+    assert v is not None and (r0[-1] == "met") == (v <= 2e-3)

@@ -71,6 +71,8 @@ def study_json(st: Study) -> dict:
     ch["corner_coefficients"] = corner_coefficients()
     ch["comparison"] = {"available": st.comparison is not None, "note": st.comparison_note,
                         "runs": {f"{t}/{k}": brief(m) for t, kinds in (st.comparison or {}).items() for k, (_, m) in kinds.items()}}
+    ch["realistic"] = None if st.realistic is None else {f"{c}/{k}": brief(m) for c, kinds in st.realistic.items()
+                                                          for k, m in kinds.items()}
     return out
 
 

@@ -190,6 +190,21 @@ def _files(doc: Document) -> None:
     ]))
 
 
+def _realistic(doc: Document, st: Study) -> None:
+    """And on a real drive? The realistic built-ins against their targets (docs/realism.md)."""
+    from gearplay.apps.paper.realistic import target_rows
+
+    doc.heading("And on a real drive? (realistic-test1 / realistic-test2)", 2)
+    if st.realistic is None:
+        doc.paragraph("Skipped (--quick).")
+        return
+    doc.paragraph("The paper's tests on the Table 2 drive with an elastic mesh (5000 N m/rad, damping ratio 0.05) and "
+                  "Coulomb / static friction, seen through 2^16 / 2^18-count encoders with one sample of delay and a 0.2 ms "
+                  "current loop, 10 kHz, |T_m| <= 0.4 N m: the controllers see only encoder angles (docs/realism.md). "
+                  "Targets are for hybrid-smc; pid is its default tuning.")
+    doc.table(["case", "target", "bound", "hybrid-smc", "pid", "hybrid-smc verdict"], target_rows(st.realistic))
+
+
 def build_report(st: Study, figures: dict, root: str) -> Document:
     """The report :class:`~gearplay.apps.paper.report.Document`; ``figures``: (test, variant) -> [(file, caption)]."""
     from gearplay import __version__
@@ -208,6 +223,7 @@ def build_report(st: Study, figures: dict, root: str) -> Document:
     _corners(doc, st)
     _chattering(doc, st)
     _sampled(doc, st)
+    _realistic(doc, st)
     _figures(doc, figures, root)
     _files(doc)
     return doc

@@ -108,6 +108,7 @@ class Study:
     corners: dict = field(default_factory=dict)  # (test, variant) -> [corner rows]
     comparison: dict | None = None  # test -> {kind: (Result, metrics)}
     comparison_note: str = ""
+    realistic: dict | None = None  # case -> {kind: metrics} (gearplay.apps.paper.realistic); None with --quick
     diag: dict = field(default_factory=dict)
     claims: list = field(default_factory=list)
     seconds: float = 0.0
@@ -129,6 +130,10 @@ def run_study(duration: float = PAPER_DURATION, quick: bool = False, log=print) 
         st.comparison, st.comparison_note = None, "skipped (--quick)"
     else:
         st.comparison, st.comparison_note = run_comparison(duration)
+        from gearplay.apps.paper.realistic import run_realistic
+
+        st.realistic = run_realistic(duration)
+        log("  realistic drive: realistic-test1/2 with hybrid-smc and pid")
     plant = paper_table2()
     for test in TESTS:
         for v in VARIANTS:

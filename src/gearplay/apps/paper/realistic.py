@@ -1,0 +1,85 @@
+"""The report's answer to "and on a real drive?": the realistic built-ins against issue 12's targets.
+
+``realistic-test1`` / ``realistic-test2`` are the paper's tests on the Table 2 drive with an elastic mesh
+and friction (``elastic-test1/2``) seen through 2^16 / 2^18-count encoders, one sample of delay and a
+0.2 ms current loop (docs/realism.md). hybrid-smc and pid run each of them, and the motor-encoder-only
+variant of Test 1; every target is a threshold on a :func:`gearplay.results.measures.metrics` value.
+"""
+
+from __future__ import annotations
+
+from gearplay.results.measures import metrics
+from gearplay.scenario.load import load_scenario
+
+__all__ = ["CASES", "TARGETS", "run_realistic", "target_rows"]
+
+#: case -> (built-in, overrides)
+CASES = {
+    "realistic-test1": ("realistic-test1", {}),
+    "realistic-test1, motor encoder only": ("realistic-test1", {"sensors.load_encoder": False}),
+    "realistic-test2": ("realistic-test2", {}),
+}
+KINDS = ("hybrid-smc", "pid")
+
+
+def _worst_step(m, key):
+    vals = [s.get(key) for s in m.get("steps", [])]
+    if not vals or any(v is None for v in vals):
+        return None
+    return max(abs(v) for v in vals)
+
+
+#: case -> [(label, getter(metrics), bound)] for hybrid-smc (issue 12)
+TARGETS = {
+    "realistic-test1": [
+        ("rms after 5 s [rad]", lambda m: m["load_tracking"]["rms_after_5s"], 2e-3),
+        ("max after 5 s [rad]", lambda m: m["load_tracking"]["max_abs_after_5s"], 1e-2),
+        ("max impact speed [rad/s]", lambda m: m["max_impact_velocity"], 0.05),
+        ("motor_torque.hf_rms [N m]", lambda m: m["motor_torque"]["hf_rms"], 0.01),
+    ],
+    "realistic-test1, motor encoder only": [
+        ("rms after 5 s [rad]", lambda m: m["load_tracking"]["rms_after_5s"], 5e-3),
+        ("max after 5 s [rad]", lambda m: m["load_tracking"]["max_abs_after_5s"], 2e-2),
+        ("max impact speed [rad/s]", lambda m: m["max_impact_velocity"], 0.1),
+    ],
+    "realistic-test2": [
+        ("worst settling (2 %) [s]", lambda m: _worst_step(m, "settling_time_2pct"), 3.5),
+        ("worst overshoot [%]", lambda m: _worst_step(m, "overshoot_pct"), 5.0),
+        ("worst steady-state error [rad]", lambda m: _worst_step(m, "steady_state_error"), 2e-3),
+    ],
+}
+
+
+def run_realistic(duration: float, simulate=None) -> dict:
+    """{case: {kind: metrics}} for :data:`CASES` x hybrid-smc, pid, each ``duration`` seconds."""
+    if simulate is None:
+        from gearplay import simulate
+    out: dict = {}
+    for case, (name, ov) in CASES.items():
+        for kind in KINDS:
+            sc = load_scenario(name, {**ov, "controller.kind": kind, "simulation.duration": duration})
+            out.setdefault(case, {})[kind] = metrics(simulate(sc))
+    return out
+
+
+def _fmt(v) -> str:
+    return "-" if v is None else f"{v:.3g}"
+
+
+def target_rows(results: dict) -> list:
+    """Rows (case, target, bound, hybrid-smc, pid, verdict) of the targets; also the 3x-better-than-pid rows."""
+    rows = []
+    for case, targets in TARGETS.items():
+        got = results.get(case)
+        if not got:
+            continue
+        for label, get, bound in targets:
+            h, p = get(got["hybrid-smc"]), get(got["pid"])
+            ok = h is not None and h <= bound
+            rows.append([case, label, f"<= {bound:g}", _fmt(h), _fmt(p), "met" if ok else "not met"])
+        if case.startswith("realistic-test1"):
+            for label, get in (("rms after 5 s, 3x below pid", targets[0][1]), ("max impact, 3x below pid", targets[2][1])):
+                h, p = get(got["hybrid-smc"]), get(got["pid"])
+                ok = h is not None and p is not None and 3.0 * h <= p
+                rows.append([case, label, "hybrid x 3 <= pid", _fmt(h), _fmt(p), "met" if ok else "not met"])
+    return rows
