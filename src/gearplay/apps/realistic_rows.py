@@ -1,4 +1,4 @@
-"""``gearplay bench`` rows of the realistic plant (issue 11): the cost of the elastic mesh and friction.
+"""``gearplay bench`` rows of the realistic plant (issue 11) and of the measurement chain (issue 12).
 
 Paper Test 1 on the Table 2 drive with hybrid-smc at 10 kHz, |T_m| <= 0.4 N m (built-in
 ``physical-test1``), run on the ideal plant (rigid teeth, viscous damping only: the closed-form
@@ -34,6 +34,9 @@ def _scenarios(duration: float) -> list:
     for label, keys in VARIANTS:
         plant = base.plant.replace(**{k: getattr(full, k) for k in keys})
         out.append((label, dataclasses.replace(base, plant=plant)))
+    # issue 12: the same drive seen through the measurement and actuation chain (target <= 2.5 x rigid)
+    out.append(("both + encoders, delay, current loop (realistic-test1)",
+                load_scenario("realistic-test1", {"simulation.duration": duration})))
     return out
 
 
@@ -68,7 +71,8 @@ def realistic_markdown(rep: dict) -> list:
         return []
     L = ["", "## The realistic plant (issue 11)", "",
          f"Paper Test 1, Table 2 drive, hybrid-smc at 10 kHz, |T_m| <= 0.4 N m, {rows[0]['duration']:g} s; min of the "
-         "repeats, alternating in one process; ratio to the rigid run (target: <= 2 with mesh + friction).", "",
+         "repeats, alternating in one process; ratio to the rigid run (targets: <= 2 with mesh + friction, "
+         "<= 2.5 through the chain of realistic-test1).", "",
          "| plant | wall / run [s] | ratio to rigid | events | rms after 5 s [rad] |", "|---|---|---|---|---|"]
     for r in rows:
         L.append(f"| {r['label']} | {r['wall']:.3f} | {r['ratio']:.2f} | {r['n_events']} | {r['rms_after_5s']:.3g} |")
