@@ -1,4 +1,5 @@
-"""``gearplay run`` / ``show`` with the plant keys of issue 11: bad input is one line, exit 2; show prints the mesh."""
+"""``gearplay run`` / ``show`` with the plant keys of issue 11 and the [sensors] / [actuator] keys of issue 12:
+bad input is one line naming the field, exit 2, nothing written; show prints the mesh."""
 
 from __future__ import annotations
 
@@ -29,6 +30,21 @@ BAD = [
     (["--set", "plant.stribeck_velocity=0.1"], "plant.stribeck_velocity: a Stribeck curve needs"),
     ([*ELASTIC, "--set", "plant.mesh_frequency=100"],
      "plant.mesh_frequency: give plant.mesh_stiffness or plant.mesh_frequency, not both"),
+    # issue 12: the measurement and actuation chain
+    (["--set", "sensors.motor_counts=3"], "sensors.motor_counts: must be 0 (the exact angle) or >= 4 counts per revolution (got 3)"),
+    (["--set", "sensors.load_counts=-8"], "sensors.load_counts: must be >= 0 (got -8)"),
+    (["--set", "sensors.motor_noise=-0.001"], "sensors.motor_noise: must be >= 0 (got -0.001)"),
+    (["--set", "sensors.load_noise=nan"], "sensors.load_noise: must be finite (got nan)"),
+    (["--set", "sensors.delay=1001"], "sensors.delay: must be <= 1000 (got 1001)"),
+    (["--set", "sensors.delay=1.5"], "sensors.delay: must be an integer (got 1.5)"),
+    (["--set", "actuator.lag=0"], "actuator.lag: must be > 0 (got 0)"),
+    (["--set", "actuator.lag=-1e-3"], "actuator.lag: must be > 0 (got -0.001)"),
+    (["--set", "actuator.rate_limit=0"], "actuator.rate_limit: must be > 0 (got 0)"),
+    (["--set", "sensors.gain=2"], "sensors.gain: unknown key"),
+    (["--set", "controller.sample_rate=0", "--set", "controller.kind=paper-smc", "--set", "sensors.delay=0"],
+     "sensors: measured (encoder) feedback needs sampled control, controller.sample_rate > 0"),
+    (["--set", "controller.sample_rate=0", "--set", "controller.kind=paper-smc", "--set", "actuator.lag=1e-3"],
+     "actuator: the current-loop lag and rate limit need sampled control"),
 ]
 
 
@@ -102,3 +118,11 @@ def test_show_prints_the_mesh_and_loads_back(capsys, tmp_path):
 def test_show_of_a_rigid_scenario_has_no_mesh_comments(capsys):
     assert main(["show", "physical-test1"]) == 0
     assert "f_n" not in capsys.readouterr().out
+
+
+def test_run_realistic_writes_the_sensing_columns(tmp_path):
+    out = tmp_path / "out"
+    assert main(["run", "realistic-test1", "--set", "simulation.duration=0.2", "--out", str(out), "--no-plot"]) == 0
+    header = (out / "trajectory.csv").read_text().splitlines()[0]
+    for name in ("theta_m_meas", "theta_l_est", "mode_est", "motor_torque"):
+        assert name in header

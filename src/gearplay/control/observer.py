@@ -95,9 +95,12 @@ from gearplay.layout import (
  O_FSL,  # nominal load breakaway friction [N m]
  # state at the base time (the reading's)
  B_THM, B_WM, B_WMD, B_THL, B_WL, B_WLD, B_WP, B_MODE, B_TM, B_OFF, B_TGAP, B_INIT, B_TLH, B_ARM,
+ *_SAVED,  # a copy of the base state B_THM .. B_ARM while the delay is bridged
  ) = ESL.block("hybrid-observer", "lm1 lm2 lm3 ll1 ll2 ll3 lp1 lp2 lp3 a_o tol w_thr mu0 mu_a eps f_cl f_sl "
-                                  "thm wm wmd thl wl wld wp mode tm off tgap init tlh arm")
-_N_BASE = B_TLH - B_THM + 1
+                                  "thm wm wmd thl wl wld wp mode tm off tgap init tlh arm "
+                                  + " ".join(f"saved{i}" for i in range(14)))
+_N_BASE = B_ARM - B_THM + 1
+B_SAVED = _SAVED[0]
 
 
 def observer_gains(J: float, h: float, omega_o: float) -> tuple:
@@ -321,19 +324,9 @@ def estimate(C, SN, ES, UH, k, t, ym, yl, XH):
     elif has_l:
         w = X[B_WL]
         X[B_TLH] = -X[B_WLD] - (ES[O_FCL] if w > 0.0 else (-ES[O_FCL] if w < 0.0 else 0.0))
-    # predict over the delay (a copy of the base state in XH's tail is not needed: keep it in locals)
-    thm = X[B_THM]
-    wm = X[B_WM]
-    wmd = X[B_WMD]
-    thl = X[B_THL]
-    wl = X[B_WL]
-    wld = X[B_WLD]
-    wp = X[B_WP]
-    mode = X[B_MODE]
-    tm = X[B_TM]
-    off = X[B_OFF]
-    tgap = X[B_TGAP]
-    arm = X[B_ARM]
+    # predict over the delay from a copy of the base state (restored below)
+    for i in range(_N_BASE):
+        X[B_SAVED + i] = X[B_THM + i]
     for i in range(d):
         kk = k - d + i
         _step(C, SN, ES, X, UH[kk % nu] if kk >= 0 else 0.0, has_l)
@@ -363,15 +356,5 @@ def estimate(C, SN, ES, UH, k, t, ym, yl, XH):
         XH[XH_TL] = -X[B_WLD]
         XH[XH_DM] = -X[B_WMD]
     # restore the base state
-    X[B_THM] = thm
-    X[B_WM] = wm
-    X[B_WMD] = wmd
-    X[B_THL] = thl
-    X[B_WL] = wl
-    X[B_WLD] = wld
-    X[B_WP] = wp
-    X[B_MODE] = mode
-    X[B_TM] = tm
-    X[B_OFF] = off
-    X[B_TGAP] = tgap
-    X[B_ARM] = arm
+    for i in range(_N_BASE):
+        X[B_THM + i] = X[B_SAVED + i]
