@@ -15,7 +15,9 @@ errors)::
 
 * **gap** (mode 0): the free motor (J_m, B_m, input T_bar; w_m) and the free load (J_l, B_l,
   no input; w_l), each corrected by its own encoder. Without a load encoder the load is
-  predicted open loop: w_l = -sign(omega_l) F_l - T_L_hat, stopping at zero speed;
+  predicted open loop: w_l = -sign(omega_l) F_l - T_L_hat, stopping at zero speed, T_L_hat the
+  slow part (filtered at omega_o / 50) of the pair's disturbance in contact, clamped to the bounds'
+  |T_L| bound;
 * **contact** on flank sigma (mode +-1): the rigid pair J = J_m + J_l / N^2, B = B_m + B_l / N^2,
   input T_bar, disturbance w_p (motor side), corrected by the motor encoder; the load is slaved,
   theta_l = (theta_m - sigma beta) / N - o, omega_l = omega_m / N, where o is the load-side
@@ -43,10 +45,10 @@ Delay: the estimate is kept at the time of the reading used (sample k - d) and p
 over the d samples since with the stored commands (mode changes by the gear torque included).
 
 Reporting: in the gap the controller is told a distance to the nearer flank that is smaller by
-the estimate's uncertainty m_u (m_u0 = 2 tol; without a load encoder + F_l t^2 / (2 J_l) ... the
-growth of the open-loop prediction's error with the time t since the gap opened), and never
-below eps = 2 v_max h: the landing law arrives at the creep speed before the uncertain flank and
-the contact law only takes over once the observer has seen the contact.
+m_u = 2 tol (two counts), and never below eps = 2 v_max h: the landing law arrives at the creep
+speed before the uncertain flank and the contact law only takes over once the observer has seen
+the contact. (A margin growing with the time in the gap, for the open-loop load of the motor-only
+case, was tried: it made the landings worse.)
 """
 
 from __future__ import annotations
@@ -89,18 +91,23 @@ from gearplay.layout import (
  O_TOL,  # gap tolerance [rad, motor side]
  O_WTHR,  # motor-side contact threshold [N m]
  O_MU0,  # reporting margin at the opening of the gap [rad, motor side]
- O_MUA,  # its growth without a load encoder [rad/s^2, motor side]
  O_EPS,  # smallest reported distance to a flank [rad]
  O_FCL,  # nominal load Coulomb friction [N m]
  O_FSL,  # nominal load breakaway friction [N m]
+ O_TLMAX,  # the bounds' |T_L| bound [N m]
+ O_ASLOW,  # filter coefficient of the external-torque estimate (motor only)
  # state at the base time (the reading's)
- B_THM, B_WM, B_WMD, B_THL, B_WL, B_WLD, B_WP, B_MODE, B_TM, B_OFF, B_TGAP, B_INIT, B_TLH, B_ARM,
- *_SAVED,  # a copy of the base state B_THM .. B_ARM while the delay is bridged
- ) = ESL.block("hybrid-observer", "lm1 lm2 lm3 ll1 ll2 ll3 lp1 lp2 lp3 a_o tol w_thr mu0 mu_a eps f_cl f_sl "
-                                  "thm wm wmd thl wl wld wp mode tm off tgap init tlh arm "
-                                  + " ".join(f"saved{i}" for i in range(14)))
-_N_BASE = B_ARM - B_THM + 1
+ B_THM, B_WM, B_WMD, B_THL, B_WL, B_WLD, B_WP, B_MODE, B_TM, B_OFF, B_INIT, B_TLH,
+ *_SAVED,  # a copy of the base state B_THM .. B_TLH while the delay is bridged
+ ) = ESL.block("hybrid-observer", "lm1 lm2 lm3 ll1 ll2 ll3 lp1 lp2 lp3 a_o tol w_thr mu0 eps f_cl f_sl tl_max a_slow "
+                                  "thm wm wmd thl wl wld wp mode tm off init tlh "
+                                  + " ".join(f"saved{i}" for i in range(12)))
+_N_BASE = B_TLH - B_THM + 1
 B_SAVED = _SAVED[0]
+
+
+#: The reporting margin at the opening of the gap, in gap tolerances (one count of each encoder)
+MU0_TOLS = 2.0
 
 
 def observer_gains(J: float, h: float, omega_o: float) -> tuple:
@@ -140,11 +147,12 @@ def pack(sc, SN, ES) -> None:
     noise = 3.0 * (se.motor_noise + (N * se.load_noise if se.load_encoder else 0.0))
     ES[O_TOL] = qm + (N * ql if se.load_encoder else 0.0) + noise + 1e-9 * max(1.0, nom.backlash)
     ES[O_WTHR] = 2.0 * nom.motor_breakaway + 1e-3 * d.torque
-    ES[O_MU0] = 2.0 * ES[O_TOL]
-    ES[O_MUA] = 0.0 if se.load_encoder else N * 0.5 * max(nom.load_coulomb, 1e-3 * d.torque) / nom.load_inertia
+    ES[O_MU0] = MU0_TOLS * ES[O_TOL]
     ES[O_EPS] = 2.0 * d.landing_speed * h
     ES[O_FCL] = nom.load_coulomb
     ES[O_FSL] = nom.load_breakaway
+    ES[O_TLMAX] = d.load_torque_bound
+    ES[O_ASLOW] = 1.0 - math.exp(-wo * h / 50.0)
 
 
 @njit
@@ -177,8 +185,6 @@ def _to_gap(C, X):
     X[B_WLD] = N * X[B_WP]
     X[B_WMD] = 0.0
     X[B_MODE] = 0.0
-    X[B_TGAP] = 0.0
-    X[B_ARM] = 0.0
 
 
 @njit
@@ -239,7 +245,6 @@ def _step(C, SN, ES, X, u, has_l):
         wl2 = 0.0  # stopped by friction
     X[B_THL] += h * 0.5 * (wl + wl2)
     X[B_WL] = wl2
-    X[B_TGAP] += h
 
 
 @njit
@@ -287,9 +292,9 @@ def _correct(C, SN, ES, X, ym, yl, has_l):
 
 @njit
 def _margin(ES, X):
-    """The uncertainty of the gap estimate [rad, motor side] (grows in the gap without a load encoder)."""
-    t = X[B_TGAP]
-    return ES[O_MU0] + 0.5 * ES[O_MUA] * t * t
+    """The reporting margin [rad, motor side]: two counts of the encoders (a margin growing with the time in
+    the gap, for the open-loop load of a motor-only observer, made the landings worse: docs/realism.md)."""
+    return ES[O_MU0]
 
 
 @njit
@@ -307,7 +312,6 @@ def estimate(C, SN, ES, UH, k, t, ym, yl, XH):
         X[B_THM] = ymc
         X[B_THL] = ylc if has_l else ymc / N
         X[B_INIT] = 1.0
-        X[B_ARM] = 1.0
         if has_l:
             delta = ymc - N * ylc
             s = 1.0 if delta >= 0.0 else -1.0
@@ -320,7 +324,14 @@ def estimate(C, SN, ES, UH, k, t, ym, yl, XH):
     # the external load torque T_L (the lumped disturbance less the nominal load friction)
     if X[B_MODE] != 0.0:
         w = X[B_WM]
-        X[B_TLH] = -N * X[B_WP] - (ES[O_FCL] if w > 0.0 else (-ES[O_FCL] if w < 0.0 else 0.0))
+        meas = -N * X[B_WP] - (ES[O_FCL] if w > 0.0 else (-ES[O_FCL] if w < 0.0 else 0.0))
+        if has_l:
+            X[B_TLH] = meas
+        else:
+            # motor only: the load is predicted open loop with this in the gap, so it is the slow part of
+            # the pair's disturbance (an impact's transient left out) within the bounds' |T_L| bound
+            tl = X[B_TLH] + ES[O_ASLOW] * (meas - X[B_TLH])
+            X[B_TLH] = max(-ES[O_TLMAX], min(ES[O_TLMAX], tl))
     elif has_l:
         w = X[B_WL]
         X[B_TLH] = -X[B_WLD] - (ES[O_FCL] if w > 0.0 else (-ES[O_FCL] if w < 0.0 else 0.0))
