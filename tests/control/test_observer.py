@@ -60,3 +60,22 @@ def test_realistic_test1_targets(test1):
     assert m["load_tracking"]["max_abs_after_5s"] <= 1e-2
     assert m["max_impact_velocity"] <= 0.05
     assert m["motor_torque"]["hf_rms"] <= 0.01  # no chattering through the quantised estimates
+
+
+def test_motor_encoder_only_targets():
+    """Issue 12's motor-encoder-only targets on realistic-test1 with sensors.load_encoder = false."""
+    r = simulate(load_scenario("realistic-test1", {"sensors.load_encoder": False}))
+    m = metrics(r)
+    assert m["load_tracking"]["rms_after_5s"] <= 5e-3
+    assert m["load_tracking"]["max_abs_after_5s"] <= 2e-2
+    assert m["max_impact_velocity"] <= 0.1
+    assert np.isnan(r.sensing["theta_l_meas"]).all()  # it never saw the load
+
+
+def test_realistic_test2_targets():
+    """Issue 12's Test 2 targets on realistic-test2: every step settles (2 %) in 3.5 s, overshoot 5 %, error 2e-3 rad."""
+    m = metrics(simulate(load_scenario("realistic-test2")))
+    for s in m["steps"]:
+        assert s["settling_time_2pct"] is not None and s["settling_time_2pct"] <= 3.5
+        assert s["overshoot_pct"] <= 5.0
+        assert abs(s["steady_state_error"]) <= 2e-3
