@@ -14,10 +14,10 @@ import argparse
 import sys
 
 from gearplay import simulate
+from gearplay.apps.paper.realistic import worst_step
 from gearplay.results.measures import metrics
 from gearplay.scenario.load import load_scenario
-
-CHAIN = {"sensors.motor_counts": 65536, "sensors.load_counts": 262144, "sensors.delay": 1, "actuator.lag": 2e-4}
+from gearplay.textio import fmt_num
 
 #: effect -> (built-in, overrides)
 EFFECTS = {
@@ -31,8 +31,8 @@ EFFECTS = {
 }
 
 
-def _fmt(v, spec=".3g"):
-    return "-" if v is None else format(v, spec)
+def _fmt(v):
+    return fmt_num(v, 3, none="-")
 
 
 def test1_rows(kinds, duration):
@@ -62,14 +62,9 @@ def test2_rows(kinds, duration):
             except Exception as exc:
                 yield f"| {name} | {kind} | stopped: {str(exc).splitlines()[0][:60]} | | | |"
                 continue
-            st = m.get("steps", [])
-
-            def worst(key):
-                vals = [s.get(key) for s in st]
-                return None if not vals or any(v is None for v in vals) else max(abs(v) for v in vals)
-
-            yield (f"| {name} | {kind} | {_fmt(worst('settling_time_2pct'))} | {_fmt(worst('overshoot_pct'))} | "
-                   f"{_fmt(worst('steady_state_error'))} | {_fmt(m['max_impact_velocity'])} |")
+            yield (f"| {name} | {kind} | {_fmt(worst_step(m, 'settling_time_2pct'))} | "
+                   f"{_fmt(worst_step(m, 'overshoot_pct'))} | {_fmt(worst_step(m, 'steady_state_error'))} | "
+                   f"{_fmt(m['max_impact_velocity'])} |")
 
 
 def main(argv=None) -> int:

@@ -210,13 +210,12 @@ SNL = ArrayLayout("SN", 16)
 SN_SIZE = SNL.size
 
 # XH: what an estimator gives the controller's kernels in place of x (a [sensors] run)
-XHL = ArrayLayout("XH", 8)
+XHL = ArrayLayout("XH", 7)
 (XH_THM, XH_WM, XH_THL, XH_WL,  # estimated state, as x
  XH_MODE,  # the estimator's contact flank +1 / -1, 0 in the gap (NaN: the estimator has no mode)
  XH_TL,  # load-side lumped disturbance estimate [N m] (T_L + load model errors)
  XH_DM,  # motor-side disturbance estimate [N m] (the torque the free motor needs beyond its model)
- XH_GAP,  # the gap estimate theta_m - N theta_l [rad, motor side] before any reporting margin
- ) = XHL.header("theta_m omega_m theta_l omega_l mode T_L d_m gap")
+ ) = XHL.header("theta_m omega_m theta_l omega_l mode T_L d_m")
 XH_SIZE = XHL.size
 
 # ES: an estimator's parameters and state (one block per estimator, from slot 0)

@@ -30,7 +30,7 @@ import importlib
 import math
 
 from gearplay._jit import njit
-from gearplay.layout import ESL, K_N, SN_H, SN_LOADENC, SN_QL, SN_QM, XH_DM, XH_GAP, XH_MODE, XH_THL, XH_THM, XH_TL, XH_WL, XH_WM
+from gearplay.layout import ESL, K_N, SN_H, SN_LOADENC, SN_QL, SN_QM, XH_DM, XH_MODE, XH_THL, XH_THM, XH_TL, XH_WL, XH_WM
 
 #: estimator name -> module holding its ``pack`` and ``estimate``
 ESTIMATORS = {"difference": "gearplay.control.estimators", "hybrid-observer": "gearplay.control.observer"}
@@ -95,4 +95,3 @@ def estimate(C, SN, ES, UH, k, t, ym, yl, XH):
     XH[XH_MODE] = math.nan
     XH[XH_TL] = 0.0
     XH[XH_DM] = 0.0
-    XH[XH_GAP] = XH[XH_THM] - N * XH[XH_THL]

@@ -75,7 +75,6 @@ from gearplay.layout import (
     SN_QL,
     SN_QM,
     XH_DM,
-    XH_GAP,
     XH_MODE,
     XH_THL,
     XH_THM,
@@ -167,7 +166,7 @@ def _torque(SN, T0, u):
 
 
 @njit
-def _gear_torque(C, X, tb, sig):
+def _gear_torque(C, X, tb):
     """The pair's gear torque [N m, load side] under the mean motor torque tb (contact model)."""
     N = C[K_N]
     J = C[K_JM] + C[K_JL] / (N * N)
@@ -211,7 +210,7 @@ def _step(C, SN, ES, X, u, has_l):
     X[B_TM] = t1
     sig = X[B_MODE]
     if sig != 0.0:
-        if sig * _gear_torque(C, X, tb, sig) < 0.0:
+        if sig * _gear_torque(C, X, tb) < 0.0:
             _to_gap(C, X)
     sig = X[B_MODE]
     if sig != 0.0:
@@ -286,15 +285,8 @@ def _correct(C, SN, ES, X, ym, yl, has_l):
     # deceleration at engagement), whatever the open-loop gap says; or the predicted gap passes a flank
     if abs(X[B_WMD]) > ES[O_WTHR]:
         _to_contact(C, X, -1.0 if X[B_WMD] > 0.0 else 1.0)
-    elif s * delta >= beta + _margin(ES, X):
+    elif s * delta >= beta + ES[O_MU0]:
         _to_contact(C, X, s)
-
-
-@njit
-def _margin(ES, X):
-    """The reporting margin [rad, motor side]: two counts of the encoders (a margin growing with the time in
-    the gap, for the open-loop load of a motor-only observer, made the landings worse: docs/realism.md)."""
-    return ES[O_MU0]
 
 
 @njit
@@ -348,18 +340,16 @@ def estimate(C, SN, ES, UH, k, t, ym, yl, XH):
     if sig != 0.0:
         o = X[B_OFF]
         if not has_l and C[K_KMESH] > 0.0:
-            tg = _gear_torque(C, X, X[B_TM], sig)
+            tg = _gear_torque(C, X, X[B_TM])
             o = sig * max(0.0, sig * tg) / C[K_KMESH]
         XH[XH_THL] = (X[B_THM] - sig * beta) / N - o
         XH[XH_WL] = X[B_WM] / N
         XH[XH_TL] = -N * X[B_WP]
         XH[XH_DM] = 0.0
-        XH[XH_GAP] = sig * beta
     else:
         delta = X[B_THM] - N * X[B_THL]
-        XH[XH_GAP] = delta
         s = 1.0 if delta >= 0.0 else -1.0
-        rep = min(s * delta + _margin(ES, X), beta - ES[O_EPS])
+        rep = min(s * delta + ES[O_MU0], beta - ES[O_EPS])
         if rep < s * delta:
             rep = s * delta
         XH[XH_THL] = (X[B_THM] - s * rep) / N

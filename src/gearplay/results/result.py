@@ -13,6 +13,7 @@ from gearplay.layout import (
     FAIL_X,
     OUT_NAMES,
     OUT_THM,
+    SENSE_NAMES,
     STATUS_EVENT_BUDGET,
     STATUS_STEP_BUDGET,
     X_SIZE,
@@ -41,16 +42,7 @@ UNITS = {
 }
 #: Optional measured and estimated signals of a run with sensors (:attr:`Result.sensing`), in the order of
 #: their extra columns in ``trajectory.csv`` (after :data:`COLUMNS`); units in :data:`UNITS`, docs/metrics.md.
-SENSING_COLUMNS = (
-    "theta_m_meas",
-    "theta_l_meas",
-    "theta_m_est",
-    "omega_m_est",
-    "theta_l_est",
-    "omega_l_est",
-    "mode_est",
-    "motor_torque",
-)
+SENSING_COLUMNS = SENSE_NAMES
 UNITS.update({
     "theta_m_meas": "rad (motor encoder reading the controller used at this row's sample: quantised, noisy, delayed)",
     "theta_l_meas": "rad (load encoder reading as theta_m_meas; NaN without a load encoder)",

@@ -9,7 +9,7 @@ nominal model, derived bounds) go into the comment block at the top of the file.
 from __future__ import annotations
 
 import math
-from dataclasses import fields
+from dataclasses import asdict, fields
 
 import tomli_w
 
@@ -136,10 +136,7 @@ def scenario_to_dict(sc: Scenario) -> dict:
         "uncertainty": unc,
     }
     if sc.sensors is not None:
-        se = sc.sensors
-        out["sensors"] = {"motor_counts": int(se.motor_counts), "load_counts": int(se.load_counts),
-                          "load_encoder": bool(se.load_encoder), "motor_noise": _f(se.motor_noise),
-                          "load_noise": _f(se.load_noise), "delay": int(se.delay)}
+        out["sensors"] = asdict(sc.sensors)
     if sc.actuator is not None:
         out["actuator"] = {k: _f(v) for k in ("lag", "rate_limit") if (v := getattr(sc.actuator, k)) is not None}
     return out

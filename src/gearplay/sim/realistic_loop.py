@@ -485,8 +485,7 @@ def _realistic_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max
         if lagged:
             x[4] = u + x[4] - un  # T_m is continuous: the lag's part takes up the command's jump
         u = un
-        if n_uh > 0:
-            UH[k % n_uh] = u
+        UH[k % n_uh] = u
         if pend_z >= 0:
             OUT[pend_z, OUT_TZOH] = u
             pend_z = -1

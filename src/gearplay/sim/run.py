@@ -148,7 +148,7 @@ def run_compiled(scenario: Scenario, exact: bool = False, spec=None) -> Result:
     # the events copied out: a view would keep the whole event buffer alive with the result
     sensing = None
     if OUTS is not None and OUTS.shape[0]:
-        from gearplay.layout import SENSE_NAMES
+        from gearplay.results.result import SENSING_COLUMNS
 
-        sensing = {name: OUTS[:n, i].copy() for i, name in enumerate(SENSE_NAMES)}
+        sensing = {name: OUTS[:n, i].copy() for i, name in enumerate(SENSING_COLUMNS)}
     return Result.from_arrays(scenario, OUT[:n], EV[: min(n_ev, EV.shape[0])].copy(), sensing=sensing)

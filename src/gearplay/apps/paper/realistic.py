@@ -10,8 +10,9 @@ from __future__ import annotations
 
 from gearplay.results.measures import metrics
 from gearplay.scenario.load import load_scenario
+from gearplay.textio import fmt_num
 
-__all__ = ["CASES", "TARGETS", "run_realistic", "target_rows"]
+__all__ = ["CASES", "TARGETS", "run_realistic", "target_rows", "worst_step"]
 
 #: case -> (built-in, overrides)
 CASES = {
@@ -22,7 +23,8 @@ CASES = {
 KINDS = ("hybrid-smc", "pid")
 
 
-def _worst_step(m, key):
+def worst_step(m, key):
+    """The largest |key| over the steps of metrics ``m``; None if a step lacks it (or there are no steps)."""
     vals = [s.get(key) for s in m.get("steps", [])]
     if not vals or any(v is None for v in vals):
         return None
@@ -43,9 +45,9 @@ TARGETS = {
         ("max impact speed [rad/s]", lambda m: m["max_impact_velocity"], 0.1),
     ],
     "realistic-test2": [
-        ("worst settling (2 %) [s]", lambda m: _worst_step(m, "settling_time_2pct"), 3.5),
-        ("worst overshoot [%]", lambda m: _worst_step(m, "overshoot_pct"), 5.0),
-        ("worst steady-state error [rad]", lambda m: _worst_step(m, "steady_state_error"), 2e-3),
+        ("worst settling (2 %) [s]", lambda m: worst_step(m, "settling_time_2pct"), 3.5),
+        ("worst overshoot [%]", lambda m: worst_step(m, "overshoot_pct"), 5.0),
+        ("worst steady-state error [rad]", lambda m: worst_step(m, "steady_state_error"), 2e-3),
     ],
 }
 
@@ -62,10 +64,6 @@ def run_realistic(duration: float, simulate=None) -> dict:
     return out
 
 
-def _fmt(v) -> str:
-    return "-" if v is None else f"{v:.3g}"
-
-
 def target_rows(results: dict) -> list:
     """Rows (case, target, bound, hybrid-smc, pid, verdict) of the targets; also the 3x-better-than-pid rows."""
     rows = []
@@ -76,10 +74,10 @@ def target_rows(results: dict) -> list:
         for label, get, bound in targets:
             h, p = get(got["hybrid-smc"]), get(got["pid"])
             ok = h is not None and h <= bound
-            rows.append([case, label, f"<= {bound:g}", _fmt(h), _fmt(p), "met" if ok else "not met"])
+            rows.append([case, label, f"<= {bound:g}", fmt_num(h, 3, none="-"), fmt_num(p, 3, none="-"), "met" if ok else "not met"])
         if case.startswith("realistic-test1"):
             for label, get in (("rms after 5 s, 3x below pid", targets[0][1]), ("max impact, 3x below pid", targets[2][1])):
                 h, p = get(got["hybrid-smc"]), get(got["pid"])
                 ok = h is not None and p is not None and 3.0 * h <= p
-                rows.append([case, label, "hybrid x 3 <= pid", _fmt(h), _fmt(p), "met" if ok else "not met"])
+                rows.append([case, label, "hybrid x 3 <= pid", fmt_num(h, 3, none="-"), fmt_num(p, 3, none="-"), "met" if ok else "not met"])
     return rows
