@@ -439,8 +439,10 @@ def _rate_limited(un, u, rate):
 
 def _realistic_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_events, fail, TAB, READY, ROT, TAU,
                     A, E, WK, g, xn, xa, xb, xs, scn, sa, sb, ss, G0, D0, G1, D1, kinds, sigmas, sc, DK,
-                    SN, ES, UH, YR, NS, XH, OUTS):
+                    SN, ES, UH, YR, NS, XH, OUTS, UIN):
     """The sampled loop on the realistic plant; see :func:`run_realistic`. Returns (status, n_out, n_ev).
+
+    ``UIN``: a torque input [N m] per sample added to the law's command before the limits (empty: none).
 
     The measurement and actuation chain (``SN``; :mod:`gearplay.sim.chain`): with ``SN_ON`` the
     kernels get the estimate ``XH`` of the spec's estimator, fed the readings of sample
@@ -466,6 +468,7 @@ def _realistic_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max
     n_uh = UH.shape[0]
     delay = int(SN[SN_DELAY])
     noisy = NS.shape[0] > 0
+    n_uin = UIN.shape[0]
     ym = math.nan
     yl = math.nan
     xc = x
@@ -481,6 +484,8 @@ def _realistic_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max
             _k_estimate(C, SN, ES, UH, k, tk, ym, yl, XH)
         cmode = _k_supervise(C, CS, tk, xc)
         ur, s, x1d, x3d = _k_law(C, CS, tk, xc, cmode, R, RT, RV)
+        if n_uin > 0:
+            ur += UIN[k]
         un = _rate_limited(saturate(C, ur), u, rate)
         if lagged:
             x[4] = u + x[4] - un  # T_m is continuous: the lag's part takes up the command's jump
@@ -571,7 +576,7 @@ def _write_chain(OUTS, j, ym, yl, XH, sensed, tm):
 
 
 def _run_realistic(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail, SN, ES, UH, YR, NS,
-                   OUTS):
+                   OUTS, UIN):
     x = np.zeros(5)  # the state and, in x[4], the actuator lag's part of the motor torque
     for i in range(4):
         x[i] = x0[i]
@@ -586,7 +591,7 @@ def _run_realistic(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max
     XH = np.zeros(XH_SIZE)
     return _realistic_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_events, fail, TAB, READY,
                            ROT, TAU, A, E, WK, z4[0], z4[1], z4[2], z4[3], z4[4], z2[0], z2[1], z2[2], z2[3],
-                           zg[0], zg[1], zg[2], zg[3], ki[0], ki[1], z2[4], DK, SN, ES, UH, YR, NS, XH, OUTS)
+                           zg[0], zg[1], zg[2], zg[3], ki[0], ki[1], z2[4], DK, SN, ES, UH, YR, NS, XH, OUTS, UIN)
 
 
 # called rarely (events, a new mode's tables) or from many places: ordinary calls, still without
@@ -612,14 +617,16 @@ def _entry(spec):
     return spec_copy(_run_realistic, spec, {"_realistic_core": core})
 
 
-def run_realistic(spec, P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail, chain):
+def run_realistic(spec, P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail, chain, uin=None):
     """Sampled-data closed loop on the realistic plant (arguments as :func:`gearplay.sim.sampled.run_sampled`).
 
     ``chain``: the packed measurement and actuation chain, (SN, ES, UH, YR, NS, OUTS) of
-    :func:`gearplay.sim.chain.pack_chain`.
+    :func:`gearplay.sim.chain.pack_chain`; ``uin``: a torque input per sample [N m] added to the
+    controller's command before the limits (None: none).
 
     Returns
     -------
     (status, n_out, n_events) : (int, int, int)
     """
-    return _entry(spec)(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail, *chain)
+    uin = np.zeros(0) if uin is None else np.ascontiguousarray(uin, dtype=np.float64)
+    return _entry(spec)(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail, *chain, uin)

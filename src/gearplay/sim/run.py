@@ -19,7 +19,7 @@ from gearplay.results.result import Result, SimulationError
 from gearplay.sim.packing import breakpoints_of, check_initial_state, packed
 
 
-def simulate(scenario: Scenario, *, engine: str | None = None, controller=None) -> Result:
+def simulate(scenario: Scenario, *, engine: str | None = None, controller=None, torque_input=None) -> Result:
     """Run one closed-loop simulation.
 
     Parameters
@@ -43,6 +43,12 @@ def simulate(scenario: Scenario, *, engine: str | None = None, controller=None) 
         * a plain-Python object with ``mode(t, x)`` and ``torque(t, x, mode)``
           (the :class:`~gearplay.control.packing.Controller` protocol) runs on
           the scipy engine.
+    torque_input : array_like, optional
+        A motor torque [N m] per control sample k (held over [t_k, t_k+1]), added to the
+        controller's command before the torque and rate limits: an excitation (multisine,
+        chirp) on top of a controller, or, with ``controller.kind = "none"``, the replay of a
+        logged torque. One value per control sample, ``ceil(duration * sample_rate)`` of them;
+        sampled control on the compiled engine only.
 
     Returns
     -------
@@ -61,6 +67,12 @@ def simulate(scenario: Scenario, *, engine: str | None = None, controller=None) 
 
     check_initial_state(scenario)
     eng = engine or scenario.simulation.engine
+    if torque_input is not None:
+        torque_input = checked_torque_input(scenario, torque_input)
+        if eng == "reference" or (controller is not None and not isinstance(controller, ControllerSpec)):
+            raise ValueError("torque_input: runs on the compiled sampled engine only (simulation.engine = \"compiled\", "
+                             "a controller kind or ControllerSpec)")
+        return run_compiled(scenario, spec=controller, torque_input=torque_input)
     if scenario.has_chain and (eng == "reference" or (controller is not None and not isinstance(controller, ControllerSpec))):
         raise ValueError("sensors / actuator: the measurement and actuation chain runs on the compiled sampled engine "
                          "only (simulation.engine = \"compiled\", a controller kind or ControllerSpec)")
@@ -94,12 +106,36 @@ def simulate(scenario: Scenario, *, engine: str | None = None, controller=None) 
     return run_compiled(scenario, spec=controller)
 
 
-def run_compiled(scenario: Scenario, exact: bool = False, spec=None) -> Result:
+def n_control_samples(scenario: Scenario) -> int:
+    """The number of control samples of a sampled run, ceil(duration / h) (h = 1 / sample_rate, as the loops count)."""
+    return int(np.ceil(scenario.simulation.duration / (1.0 / scenario.controller.sample_rate) - 1e-9))
+
+
+def checked_torque_input(scenario: Scenario, torque_input) -> np.ndarray:
+    """``torque_input`` as a float64 array, one finite value per control sample (ValueError naming it)."""
+    if not scenario.controller.sample_rate > 0:
+        raise ValueError("torque_input: needs sampled control, controller.sample_rate > 0")
+    try:
+        u = np.asarray(torque_input, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError("torque_input: must be an array of numbers") from None
+    n = n_control_samples(scenario)
+    if u.ndim != 1 or u.shape[0] != n:
+        raise ValueError(f"torque_input: must hold one torque per control sample, {n} values "
+                         f"(duration x sample_rate), got shape {u.shape}")
+    if not np.all(np.isfinite(u)):
+        raise ValueError(f"torque_input: must be finite (sample {int(np.argmin(np.isfinite(u)))} is not)")
+    return np.ascontiguousarray(u)
+
+
+def run_compiled(scenario: Scenario, exact: bool = False, spec=None, torque_input=None) -> Result:
     """The compiled engine of ``scenario``.
 
     ``exact``: a sampled run with every sample on the exact path (the check of
     the fast path); ``spec``: the controller (default the registry's spec of
-    ``controller.kind``).
+    ``controller.kind``); ``torque_input``: a checked torque per control sample
+    (:func:`checked_torque_input`), which runs on the loop of
+    :mod:`gearplay.sim.realistic_loop`.
     """
     from gearplay.control.registry import spec_of
     from gearplay.layout import EV_COLS, FAIL_SIZE, OUT_COLS, STATUS_OK
@@ -120,7 +156,7 @@ def run_compiled(scenario: Scenario, exact: bool = False, spec=None) -> Result:
     EV = np.empty((min(sim.max_events + 1, 1 << 20), EV_COLS))
     fail = np.zeros(FAIL_SIZE)
     rate = scenario.controller.sample_rate
-    realistic = not scenario.plant.is_ideal or scenario.has_chain
+    realistic = not scenario.plant.is_ideal or scenario.has_chain or torque_input is not None
     OUTS = None
     if rate > 0 and realistic:
         from gearplay.sim.chain import pack_chain
@@ -129,7 +165,7 @@ def run_compiled(scenario: Scenario, exact: bool = False, spec=None) -> Result:
         chain = pack_chain(scenario, spec, n_out, int(np.ceil(sim.duration * rate)) + 1)
         OUTS = chain[-1]
         status, n, n_ev = run_realistic(spec, P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / rate, out_dt, OUT, EV,
-                                        sim.max_events, fail, chain)
+                                        sim.max_events, fail, chain, torque_input)
     elif rate > 0:
         status, n, n_ev = run_sampled(spec, P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / rate, out_dt, OUT, EV,
                                       sim.max_events, fail, exact)
