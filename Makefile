@@ -25,7 +25,7 @@ test: install
 	$(BIN)/python -m pytest
 
 bench: install
-	$(BIN)/gearplay bench
+	$(BIN)/gearplay bench --out benchmarks/results.md
 
 clean:
 	rm -rf $(VENV) results build src/*.egg-info

@@ -1,6 +1,7 @@
 """``gearplay bench [--quick] [--out FILE]``: how fast, and how accurate, the engines are.
 
-One table, written as markdown (default ``benchmarks/results.md``) and printed:
+One table, printed as markdown (and written to ``--out FILE`` if given; ``make bench`` writes
+``benchmarks/results.md``):
 
 * our sampled-data engine (paper Test 1, 10 kHz) on its fast path and on the
   exact per-sample path alone (the algorithm before the fast path), against
@@ -52,7 +53,6 @@ from gearplay.textio import atomic_write_text
 
 __all__ = ["main", "run_bench", "to_markdown", "test1"]
 
-DEFAULT_OUT = os.path.join("benchmarks", "results.md")
 
 # python-control: compliant play (see module docstring), chosen by a probe on the rigid Test 1
 # (docs/performance.md): k = 1e5 N m/rad with zeta = 100 is the softest/least damped contact that
@@ -624,11 +624,28 @@ def to_markdown(rep: dict) -> str:
 def main(args) -> int:
     """``gearplay bench [--quick] [--out FILE]``."""
     quick = bool(getattr(args, "quick", False))
-    out = getattr(args, "out", None) or DEFAULT_OUT
+    out = getattr(args, "out", None)
+    if out is not None:
+        _check_out_file(out)  # before an hour of benchmarking, not after
     rep = run_bench(quick=quick, log=lambda s: print(s, file=sys.stderr, flush=True))
     md = to_markdown(rep)
     print(md)
-    os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
-    atomic_write_text(out, md)
-    print(f"wrote {out}", file=sys.stderr)
+    if out is not None:
+        atomic_write_text(out, md)
+        print(f"wrote {out}", file=sys.stderr)
     return 0
+
+
+def _check_out_file(out: str) -> None:
+    """``--out FILE``: not blank, not a folder, in an existing writable folder (CLIError otherwise)."""
+    from gearplay.apps.cli import CLIError
+
+    if not out.strip():
+        raise CLIError(f"--out: must be a file path, got {out!r}")
+    if os.path.isdir(out):
+        raise CLIError(f"--out {out}: is a directory, not a file")
+    parent = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(parent):
+        raise CLIError(f"--out {out}: folder {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise CLIError(f"--out {out}: folder {parent} is not writable")

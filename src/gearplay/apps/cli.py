@@ -49,10 +49,25 @@ def _overrides(items) -> dict:
     return parse_overrides(items)
 
 
+def path_arg(text: str) -> str:
+    """argparse ``type`` of every path argument: an empty or blank path is a usage error.
+
+    ``Path("")`` is the current folder: ``--out ''`` would write into (and replace files of)
+    whatever folder the command runs in.
+    """
+    if not isinstance(text, str) or not text.strip():
+        import argparse
+
+        raise argparse.ArgumentTypeError(f"must be a path, got {text!r}")
+    return text
+
+
 def check_out_dir(path_text: str):
-    """Validate ``--out DIR`` before anything runs: a directory or creatable."""
+    """Validate ``--out DIR`` before anything runs: a directory or creatable (not empty or blank)."""
     from pathlib import Path
 
+    if not isinstance(path_text, str) or not path_text.strip():
+        raise CLIError(f"--out: must be a path, got {path_text!r}")
     out = Path(path_text)
     if out.exists() and not out.is_dir():
         raise CLIError(f"--out {path_text}: exists and is not a directory")
@@ -280,37 +295,38 @@ def build_parser() -> argparse.ArgumentParser:
     sp.set_defaults(func=cmd_scenarios)
 
     sp = sub.add_parser("show", help="print a fully resolved scenario as TOML")
-    sp.add_argument("scenario", metavar="NAME|FILE", help="built-in scenario name or TOML file")
+    sp.add_argument("scenario", metavar="NAME|FILE", type=path_arg, help="built-in scenario name or TOML file")
     set_opt(sp)
     sp.set_defaults(func=cmd_show)
 
     sp = sub.add_parser("run", help="run one simulation and write its outputs")
-    sp.add_argument("scenario", metavar="NAME|FILE", help="built-in scenario name or TOML file")
+    sp.add_argument("scenario", metavar="NAME|FILE", type=path_arg, help="built-in scenario name or TOML file")
     set_opt(sp)
-    sp.add_argument("--out", required=True, metavar="DIR", help="output folder (created if needed)")
+    sp.add_argument("--out", required=True, metavar="DIR", type=path_arg, help="output folder (created if needed)")
     sp.add_argument("--no-plot", action="store_true", help="do not write summary.png")
     sp.set_defaults(func=cmd_run)
 
     sp = sub.add_parser("paper", help="reproduce the paper's figures and tables")
-    sp.add_argument("--out", required=True, metavar="DIR")
+    sp.add_argument("--out", required=True, metavar="DIR", type=path_arg)
     sp.add_argument("--duration", type=float, default=None, metavar="S", help="simulated time per test [s]")
     sp.add_argument("--quick", action="store_true", help="skip the 10 kHz, sign(.), corner and comparison runs")
     sp.set_defaults(func=_delegate("paper"))
 
     sp = sub.add_parser("compare", help="run one scenario with several controllers")
-    sp.add_argument("scenario", metavar="SCENARIO")
+    sp.add_argument("scenario", metavar="SCENARIO", type=path_arg)
     sp.add_argument("--controllers", required=True, metavar="A,B,C", help="comma-separated controller kinds")
     set_opt(sp)
-    sp.add_argument("--out", required=True, metavar="DIR")
+    sp.add_argument("--out", required=True, metavar="DIR", type=path_arg)
     sp.set_defaults(func=_delegate("compare"))
 
     sp = sub.add_parser("bench", help="benchmark the engines")
     sp.add_argument("--quick", action="store_true")
-    sp.add_argument("--out", default=None, metavar="FILE")
+    sp.add_argument("--out", default=None, metavar="FILE", type=path_arg,
+                    help="also write the markdown table to FILE (default: print only)")
     sp.set_defaults(func=_delegate("bench"))
 
     sp = sub.add_parser("study", help="robustness studies: Monte Carlo, corners, sweeps, Sobol', worst case (docs/studies.md)")
-    sp.add_argument("scenario", metavar="SCENARIO")
+    sp.add_argument("scenario", metavar="SCENARIO", type=path_arg)
     kind = sp.add_argument_group("study kind (default: Monte Carlo over [uncertainty])")
     kind.add_argument("--corners", action="store_true", help="all 2^k corners of the box, ranked")
     kind.add_argument("--force", action="store_true", help="allow --corners with more than 12 fields")
@@ -328,7 +344,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on a Dask distributed cluster")
     sp.add_argument("--quiet", action="store_true", help="no progress and no report")
     set_opt(sp)
-    sp.add_argument("--out", required=True, metavar="DIR")
+    sp.add_argument("--out", required=True, metavar="DIR", type=path_arg)
     sp.set_defaults(func=_delegate("study"))
 
     sp = sub.add_parser("compile", help="compile the engines ahead of their first run (numba cache)")

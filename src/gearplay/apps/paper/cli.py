@@ -48,7 +48,9 @@ def main(args) -> int:
         0 on success, 2 for bad input (one line on stderr, nothing written),
         1 when a simulation fails (nothing half-written is left).
     """
-    out = os.path.abspath(os.fspath(args.out))
+    from gearplay.apps.cli import check_out_dir
+
+    out = os.path.abspath(os.fspath(check_out_dir(args.out)))  # an empty --out is an error, not the cwd
     duration = PAPER_DURATION if getattr(args, "duration", None) is None else float(args.duration)
     quick = bool(getattr(args, "quick", False))
     if not (math.isfinite(duration) and duration > 0):
