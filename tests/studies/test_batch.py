@@ -69,7 +69,7 @@ def test_failed_runs_are_reported_per_run():
     assert out[0] == out[2] == metrics(simulate(ok))
     assert isinstance(out[1], RunError) and out[1].index == 1 and out[1].kind == "SimulationError" and out[1].diverged
     assert "event budget" in out[1].message
-    assert isinstance(out[3], RunError) and out[3].index == 3 and out[3].kind == "ValueError" and not out[3].diverged
+    assert isinstance(out[3], RunError) and out[3].index == 3 and out[3].kind == "ScenarioError" and not out[3].diverged
     assert failures(out) == [out[1], out[3]]
 
 

@@ -92,10 +92,10 @@ def test_cli_compare_reports_configuration_errors_without_writing(tmp_path, caps
 
 
 def test_a_controller_whose_run_stops_gets_a_failed_row(tmp_path):
-    # with no event budget, hybrid-smc stops at its first gap closure (t = 0.18 s);
+    # with a budget of one event, hybrid-smc stops at its first gap closure (t = 0.18 s);
     # paper-smc has not closed the gap within 1 s (its reaching is that slow)
     sc = short(duration=1.0)
-    sc = sc.replace(simulation=dataclasses.replace(sc.simulation, max_events=0))
+    sc = sc.replace(simulation=dataclasses.replace(sc.simulation, max_events=1))
     res = cmp.run_controllers(sc, ["paper-smc", "hybrid-smc"])
     assert isinstance(res["hybrid-smc"], Exception) and isinstance(res["paper-smc"], Result)
     cols, rows = cmp._rows(res, {"paper-smc": metrics(res["paper-smc"])})

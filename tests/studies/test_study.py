@@ -106,7 +106,7 @@ def test_invalid_draws_and_diverged_runs_are_counted_not_raised():
     bad = [i for i, p in enumerate(res.params) if p["restitution"] > 1.0]
     assert bad and len(bad) < 8
     assert [o.index for o in res.failures] == bad
-    assert all(isinstance(res.outcomes[i], RunError) and res.outcomes[i].kind == "ValueError" for i in bad)
+    assert all(isinstance(res.outcomes[i], RunError) and res.outcomes[i].kind in ("ValueError", "ScenarioError") for i in bad)
     s = res.summary
     assert s["refused"] == len(bad) and s["diverged"] == 0 and s["ok"] == 8 - len(bad)
     # an event budget the runs exceed: every draw diverges

@@ -46,11 +46,15 @@ def toml_dumps(data: dict) -> str:
     return tomli_w.dumps(data)
 
 
-def _f(x) -> float:
+def _to_float(x) -> float:
     return float(x)
 
 
-def _plant_dict(p: PlantParams) -> dict:
+def _as_is(x):
+    return x
+
+
+def _plant_dict(p: PlantParams, _f=_to_float) -> dict:
     """``[plant]``: every field, except the mesh keys of a non-elastic contact and an unset static friction."""
     plant = {"contact": p.contact}
     keys = ["backlash", "gear_ratio", "motor_inertia", "load_inertia", "motor_damping", "load_damping",
@@ -62,8 +66,11 @@ def _plant_dict(p: PlantParams) -> dict:
     return plant
 
 
-def scenario_to_dict(sc: Scenario) -> dict:
+def scenario_to_dict(sc: Scenario, *, coerce: bool = True) -> dict:
     """The fully resolved raw data of a scenario (loads back to an equal Scenario).
+
+    ``coerce=False`` leaves every value as the scenario holds it (no ``float()``), so that a
+    scenario built in code can be checked by the schema (:func:`gearplay.scenario.check.checked`).
 
     ``None`` fields (``torque_limit``, ``nominal``, ``bounds``,
     ``plant.motor_static`` / ``load_static``: breakaway = the Coulomb level)
@@ -72,7 +79,8 @@ def scenario_to_dict(sc: Scenario) -> dict:
     other contact models). The mesh is written as ``mesh_stiffness`` and
     ``mesh_damping`` (resolved), never in the alternative forms.
     """
-    plant = _plant_dict(sc.plant)
+    _f = _to_float if coerce else _as_is
+    plant = _plant_dict(sc.plant, _f)
     c = sc.controller
     ctrl: dict = {"kind": c.kind, "sample_rate": _f(c.sample_rate)}
     if c.torque_limit is not None:
@@ -115,11 +123,11 @@ def scenario_to_dict(sc: Scenario) -> dict:
         "engine": s.engine,
         "rtol": _f(s.rtol),
         "atol": _f(s.atol),
-        "max_events": int(s.max_events),
-        "seed": int(s.seed),
+        "max_events": int(s.max_events) if coerce else s.max_events,
+        "seed": int(s.seed) if coerce else s.seed,
     }
     u = sc.uncertainty
-    unc = {"draws": int(u.draws), "rel": {k: _f(v) for k, v in u.rel}}
+    unc = {"draws": int(u.draws) if coerce else u.draws, "rel": {k: _f(v) for k, v in u.rel}}
     for d in u.dists:
         sec, name = d.key.split(".", 1)
         spec = {"dist": d.dist}

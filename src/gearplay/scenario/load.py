@@ -55,6 +55,7 @@ from gearplay.model.config import (
     UncertaintyConfig,
 )
 from gearplay.model.params import CoefficientBounds
+from gearplay.scenario.check import mark_checked
 from gearplay.scenario.errors import ScenarioError, format_error, one_line, show
 from gearplay.scenario.overrides import apply_overrides, expand_bounds_string
 from gearplay.scenario.plant_keys import build_plant, drop_replaced_forms
@@ -249,7 +250,7 @@ def scenario_from_dict(data: dict, overrides: dict | None = None, *, name: str =
         more = f" (and {len(errs) - 1} more problem{'s' if len(errs) > 2 else ''})" if len(errs) > 1 else ""
         raise ScenarioError(one_line(format_error(errs[0], ScenarioModel) + more)) from None
     try:
-        return _build(model, name)
+        return mark_checked(_build(model, name))
     except ScenarioError:
         raise
     except ValueError as exc:  # dataclass validation (should be caught by the schema)

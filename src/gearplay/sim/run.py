@@ -61,10 +61,14 @@ def simulate(scenario: Scenario, *, engine: str | None = None, controller=None, 
         If the run exceeds its event budget or the state stops being finite
         (the message names the time and the state).
     ValueError
-        Naming the field, for a scenario the controller's design cannot handle.
+        Naming the field: a scenario built in code that the loader would refuse
+        (:func:`gearplay.scenario.check.checked`; a ``ScenarioError``), or one the
+        controller's design cannot handle.
     """
     from gearplay.control.spec import ControllerSpec
+    from gearplay.scenario.check import checked
 
+    scenario = checked(scenario)  # a scenario built in code gets the loader's checks (once)
     check_initial_state(scenario)
     eng = engine or scenario.simulation.engine
     if torque_input is not None:
