@@ -599,3 +599,23 @@ def test_resolved_toml_notes_are_comments_at_the_top():
     assert any("controller.torque_limit not set" in line for line in head)
     assert any("Table 4" in line for line in head)
     assert "#" not in text.split("\n\n", 1)[1]
+
+
+@pytest.mark.parametrize("text, where", [
+    ('"" = 1\n', '"": unknown key'),
+    ('[plant]\n"" = 1\n', 'plant."": unknown key'),
+    ('[plant]\n"a b" = 1\n', 'plant."a b": unknown key'),
+    ('[controller.design]\n"" = 1\n', 'controller.design."": unknown design key'),
+])
+def test_a_key_that_is_not_bare_is_shown_quoted(text, where):
+    """An empty or spaced key is named in the message, quoted as TOML writes it (issue 18)."""
+    from gearplay.scenario.load import scenario_from_dict
+    import tomllib
+
+    data = tomllib.loads(text)
+    base = {"backlash": 0.1, "gear_ratio": 4.0, "motor_inertia": 0.02, "load_inertia": 0.1, "motor_damping": 0.0,
+            "load_damping": 0.0}
+    data.setdefault("plant", {}).update(base)
+    with pytest.raises(ScenarioError) as exc:
+        scenario_from_dict(data)
+    assert str(exc.value).startswith(where), str(exc.value)

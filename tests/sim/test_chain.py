@@ -29,6 +29,12 @@ def test_without_a_chain_no_sensing_columns():
     assert getattr(r, "sensing", None) is None
 
 
+def test_an_actuator_alone_records_only_the_motor_torque(lagged):
+    """No [sensors]: nothing was measured or estimated, so the only sensing column is the actual torque."""
+    assert list(lagged.sensing) == ["motor_torque"]
+    assert np.isfinite(lagged.sensing["motor_torque"]).all()
+
+
 def test_lag_is_the_exact_first_order_response(lagged):
     """T_m(t_(k+1)) = u_k + (T_m(t_k) - u_k) exp(-h / lag) at every sample (rows at the sample rate)."""
     tm = lagged.sensing["motor_torque"]

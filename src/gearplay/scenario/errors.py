@@ -7,13 +7,15 @@ dotted field it concerns, e.g. ``plant.motor_inertia: must be > 0 (got -0.02)``;
 
 from __future__ import annotations
 
+import json
+import re
 import typing
 
 from pydantic import BaseModel
 
 from gearplay.textio import fmt_num
 
-__all__ = ["ScenarioError", "show", "dotted", "format_error", "one_line"]
+__all__ = ["ScenarioError", "show", "dotted", "key_text", "format_error", "one_line"]
 
 
 class ScenarioError(ValueError):
@@ -26,14 +28,24 @@ def show(v) -> str:
     return s if len(s) <= 60 else s[:57] + "..."
 
 
+_BARE = re.compile(r"^[A-Za-z0-9_-]+$")
+
+
+def key_text(key) -> str:
+    """A key as TOML writes it: bare if it can be (``plant``), else quoted (``""``, ``"a b"``)."""
+    key = str(key)
+    return key if _BARE.match(key) else json.dumps(key)
+
+
 def dotted(parts) -> str:
-    """A pydantic location as a dotted field name: ``("a", "b", 1)`` -> ``a.b[1]``."""
+    """A pydantic location as a dotted field name: ``("a", "b", 1)`` -> ``a.b[1]``; a key that is not
+    bare is quoted as in TOML (``plant.""``, ``controller.design."a b"``)."""
     out = ""
     for p in parts:
         if isinstance(p, int):
             out += f"[{p}]"
         else:
-            out += ("." if out else "") + str(p)
+            out += ("." if out else "") + key_text(p)
     return out or "<root>"
 
 

@@ -56,7 +56,7 @@ from gearplay.model.config import (
 )
 from gearplay.model.params import CoefficientBounds
 from gearplay.scenario.check import mark_checked
-from gearplay.scenario.errors import ScenarioError, format_error, one_line, show
+from gearplay.scenario.errors import ScenarioError, dotted, format_error, one_line, show
 from gearplay.scenario.overrides import apply_overrides, expand_bounds_string
 from gearplay.scenario.plant_keys import build_plant, drop_replaced_forms
 from gearplay.scenario.schema import MAX_CONTROL_SAMPLES, MAX_SAMPLES, MIN_SAMPLE_RATE, UNCERTAIN_SECTIONS, ReferenceModel, ScenarioModel
@@ -114,7 +114,7 @@ def _design_options(kind: str, design: dict) -> tuple:
     allowed = spec.key_types() if spec else {}
     out = []
     for key, value in design.items():
-        loc = f"controller.design.{key}"
+        loc = dotted(("controller", "design", key))
         if key not in allowed:
             names = ", ".join(sorted(allowed)) or "none"
             raise ScenarioError(f"{loc}: unknown design key for controller kind {kind!r} (allowed: {names})")

@@ -190,5 +190,7 @@ def run_compiled(scenario: Scenario, exact: bool = False, spec=None, torque_inpu
     if OUTS is not None and OUTS.shape[0]:
         from gearplay.results.result import SENSING_COLUMNS
 
-        sensing = {name: OUTS[:n, i].copy() for i, name in enumerate(SENSING_COLUMNS)}
+        # a run records the columns it has: without [sensors] (an [actuator] alone) the actual motor torque
+        names = SENSING_COLUMNS if scenario.senses else ("motor_torque",)
+        sensing = {name: OUTS[:n, i].copy() for i, name in enumerate(SENSING_COLUMNS) if name in names}
     return Result.from_arrays(scenario, OUT[:n], EV[: min(n_ev, EV.shape[0])].copy(), sensing=sensing)
