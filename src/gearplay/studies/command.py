@@ -95,8 +95,10 @@ def _check_metrics(nominal_flat: dict, metric: str, requirements) -> None:
 
 
 def _metric(o, sc) -> str:
-    if o["metric"]:
-        return o["metric"]
+    if o["metric"] is not None:
+        if not o["metric"].strip():
+            raise P.PlanError(f"--metric {o['metric']!r}: must be a metric name, e.g. {DEFAULT_METRIC}")
+        return o["metric"].strip()
     return DEFAULT_METRIC if sc.simulation.duration > 5.0 else FALLBACK_METRIC
 
 

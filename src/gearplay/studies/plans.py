@@ -129,7 +129,9 @@ def parse_require(text: str) -> Requirement:
 def _sweep_values(text: str, spec: str) -> list:
     import tomllib
 
-    if spec.count(":") == 2 and "," not in spec:
+    if ":" in spec and (spec.count(":") != 2 or "," in spec):
+        raise PlanError(f"--sweep {text!r}: a range is START:STOP:COUNT (three parts), e.g. plant.backlash=0.02:0.2:10")
+    if spec.count(":") == 2:
         a, b, n = spec.split(":")
         try:
             lo, hi, count = float(a), float(b), int(n)
