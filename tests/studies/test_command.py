@@ -3,6 +3,7 @@
 import json
 import os
 import shutil
+import time
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -217,3 +218,83 @@ def test_plain_progress_lines(capsys):
     with make_progress(4, quiet=True) as p:
         p.advance()
     assert capsys.readouterr().out == ""
+
+
+def _kill_a_worker_when_it_starts(times: int):
+    """A thread that SIGKILLs ``times`` worker processes of this process, one at a time, as they appear."""
+    import multiprocessing
+    import signal
+    import threading
+
+    before = {p.pid for p in multiprocessing.active_children()}
+    killed = []
+
+    def hunt():
+        deadline = time.time() + 60
+        while len(killed) < times and time.time() < deadline:
+            kids = [p for p in multiprocessing.active_children() if p.pid not in before and p.pid not in killed]
+            if kids:
+                time.sleep(0.3)  # let it take a chunk
+                os.kill(kids[0].pid, signal.SIGKILL)
+                killed.append(kids[0].pid)
+                time.sleep(1.0)
+            time.sleep(0.02)
+
+    t = threading.Thread(target=hunt, daemon=True)
+    t.start()
+    return t, killed
+
+
+def test_a_killed_worker_process_is_replaced_and_its_runs_rerun(tmp_path):
+    """SIGKILL of a --backend processes worker: the lost runs run again on a fresh worker, results unchanged."""
+    assert study(tmp_path, "--draws", "4", "--workers", "1", out="a") == 0
+    t, killed = _kill_a_worker_when_it_starts(1)
+    assert study(tmp_path, "--draws", "4", "--workers", "2", "--backend", "processes", out="k") == 0
+    t.join(5)
+    assert killed, "no worker process was killed"
+    assert table(tmp_path / "k") == table(tmp_path / "a") and summary(tmp_path / "k") == summary(tmp_path / "a")
+
+
+class _KillsItsWorker:
+    """A task whose unpickling ends the worker process that receives it."""
+
+    def __reduce__(self):
+        return (os._exit, (3,))
+
+
+def test_workers_killed_twice_end_the_study_with_one_line(capsys):
+    """Chunks lost twice: WorkerLost, a one-line error whose CLI exit status is 1 (no traceback)."""
+    from gearplay.apps.cli import _user_error
+    from gearplay.studies.executor import ProcessExecutor, WorkerLost
+
+    with pytest.raises(WorkerLost, match="died twice on runs 0..1") as exc:
+        with ProcessExecutor(1) as ex:
+            list(ex.imap([(0, _KillsItsWorker()), (1, _KillsItsWorker())]))
+    assert exc.value.exit_status == 1 and "\n" not in _user_error(exc.value)
+
+
+def test_a_folder_where_an_output_goes_is_refused_before_the_runs(tmp_path, capsys):
+    out = tmp_path / "out"
+    (out / "runs.parquet").mkdir(parents=True)
+    t0 = time.perf_counter()
+    assert study(tmp_path, "--draws", "50") == 2
+    assert time.perf_counter() - t0 < 30  # 50 runs were not done first
+    err = capsys.readouterr().err
+    assert "runs.parquet is a folder" in err and err.count("\n") == 1
+    assert sorted(os.listdir(out)) == ["runs.parquet"]  # no journal either
+
+
+def test_the_temporary_folder_of_a_killed_study_is_cleaned_up(tmp_path):
+    """A SIGKILL while the outputs are written leaves .<out>.<pid>.XXXX.tmp/: the next command removes it."""
+    import subprocess
+    import sys
+
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    pid = int(dead.stdout)  # a process that has ended
+    stale = tmp_path / f".out.{pid}.abcd1234.tmp"
+    stale.mkdir()
+    (stale / "runs.parquet").write_text("half written")
+    live = tmp_path / f".out.{os.getpid()}.efgh5678.tmp"  # a writer that is still running: left alone
+    live.mkdir()
+    assert study(tmp_path, "--draws", "2") == 0
+    assert not stale.exists() and live.exists()

@@ -26,7 +26,7 @@ import sys
 
 from gearplay.textio import atomic_write_text, fmt_num, json_dumps
 
-__all__ = ["main", "build_parser", "CLIError", "check_out_dir", "write_outputs"]
+__all__ = ["main", "build_parser", "CLIError", "check_out_dir", "clean_stale_tmp", "write_outputs"]
 
 RUN_FILES = ("trajectory.csv", "events.csv", "metrics.json", "scenario.toml", "summary.png")
 
@@ -62,8 +62,14 @@ def path_arg(text: str) -> str:
     return text
 
 
-def check_out_dir(path_text: str):
-    """Validate ``--out DIR`` before anything runs: a directory or creatable (not empty or blank)."""
+def check_out_dir(path_text: str, files=()):
+    """Validate ``--out DIR`` before anything runs: a directory or creatable (not empty or blank).
+
+    ``files``: the names (or glob patterns) the command will write into DIR; a folder of that
+    name in DIR is refused now, not after the work. Temporary folders left next to DIR (or in it)
+    by a killed earlier command are removed (:func:`clean_stale_tmp`).
+    """
+    import fnmatch
     from pathlib import Path
 
     if not isinstance(path_text, str) or not path_text.strip():
@@ -71,6 +77,12 @@ def check_out_dir(path_text: str):
     out = Path(path_text)
     if out.exists() and not out.is_dir():
         raise CLIError(f"--out {path_text}: exists and is not a directory")
+    if out.is_dir():
+        for entry in sorted(os.listdir(out)):
+            if any(fnmatch.fnmatchcase(entry, f) for f in files) and (out / entry).is_dir() \
+                    and not (out / entry).is_symlink():
+                raise CLIError(f"--out {path_text}: {out / entry} is a folder; this command writes a file of that name")
+    clean_stale_tmp(out)
     anc = out.absolute()
     while not (anc.exists() or anc.is_symlink()):
         anc = anc.parent
@@ -79,6 +91,51 @@ def check_out_dir(path_text: str):
     if not os.access(anc, os.W_OK | os.X_OK):
         raise CLIError(f"--out {path_text}: {anc} is not writable")
     return out
+
+
+def _tmp_prefix(name: str) -> str:
+    """Prefix of :func:`write_outputs`' temporary folder, with the writing process's pid."""
+    return f".{name}.{os.getpid()}."
+
+
+def clean_stale_tmp(out) -> int:
+    """Remove the temporary folders of :func:`write_outputs` whose process is gone (killed while writing).
+
+    They are ``.<name>.<pid>.XXXX.tmp`` next to ``out`` and ``.gearplay-<pid>-XXXX.tmp`` in it; one of a
+    running process is left alone. Returns how many were removed.
+    """
+    import re
+    import shutil
+    from pathlib import Path
+
+    out = Path(out).absolute()
+    pats = [(out.parent, re.compile(rf"^\.{re.escape(out.name)}\.(\d+)\.[^/]*\.tmp$")),
+            (out, re.compile(r"^\.gearplay-(\d+)-[^/]*\.tmp$"))]
+    removed = 0
+    for folder, pat in pats:
+        try:
+            names = os.listdir(folder)
+        except OSError:
+            continue
+        for n in names:
+            m = pat.match(n)
+            if m is None or _alive(int(m.group(1))) or not (folder / n).is_dir():
+                continue
+            shutil.rmtree(folder / n, ignore_errors=True)
+            removed += 1
+    return removed
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True  # exists, not ours
+    return True
 
 
 def write_outputs(out, writer) -> list[str]:
@@ -107,11 +164,11 @@ def write_outputs(out, writer) -> list[str]:
         for d in reversed(created):
             d.mkdir()
         try:
-            tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
+            tmp = Path(tempfile.mkdtemp(prefix=_tmp_prefix(out.name), suffix=".tmp", dir=out.parent))
         except PermissionError:
             if not out.is_dir():
                 raise
-            tmp = Path(tempfile.mkdtemp(prefix=".gearplay-", suffix=".tmp", dir=out))
+            tmp = Path(tempfile.mkdtemp(prefix=f".gearplay-{os.getpid()}-", suffix=".tmp", dir=out))
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it 0700; it may become DIR
@@ -200,7 +257,7 @@ def _metrics_fn():
 
 def cmd_run(args) -> int:
     overrides = _overrides(args.set)
-    out = check_out_dir(args.out)
+    out = check_out_dir(args.out, RUN_FILES)
     from gearplay.scenario import load_scenario, scenario_to_toml
     from gearplay.sim.run import simulate
 
@@ -358,7 +415,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _user_error(exc: BaseException) -> str | None:
     """The one-line message for an input/environment error, else None."""
-    if isinstance(exc, (CLIError, ValueError)):
+    if isinstance(exc, (CLIError, ValueError)) or hasattr(exc, "exit_status"):
         msg = str(exc)
     elif "gearplay.results.result" in sys.modules and isinstance(exc, sys.modules["gearplay.results.result"].SimulationError):
         msg = str(exc)
@@ -473,7 +530,7 @@ def main(argv=None) -> int:
                 if msg is None:
                     raise
                 print(f"gearplay: {msg}", file=sys.stderr)
-                return 2
+                return int(getattr(exc, "exit_status", 2))
             if _interrupt.hit:  # the interrupt was swallowed on the way (see _Interrupt)
                 raise KeyboardInterrupt
             return rc

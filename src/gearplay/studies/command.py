@@ -29,6 +29,9 @@ from gearplay.textio import fmt_num
 __all__ = ["main", "DEFAULT_METRIC", "FALLBACK_METRIC"]
 
 DEFAULT_METRIC = "load_tracking.rms_after_5s"
+#: What a study writes into --out (names and patterns; checked before the runs).
+STUDY_FILES = ("runs.parquet", "draws.csv", "summary.json", "study.html", "*.png")
+
 #: The default metric of runs shorter than 5 s (which have no "after 5 s" statistics).
 FALLBACK_METRIC = "load_tracking.rms"
 
@@ -172,7 +175,7 @@ def main(args) -> int:
     o = _opts(args)
     requirements = [P.parse_require(t) for t in o["require"]]
     overrides = getattr(args, "overrides", None) or parse_overrides(o["set"])
-    out = check_out_dir(args.out)
+    out = check_out_dir(args.out, STUDY_FILES)
     sc = load_scenario(args.scenario, overrides or None)
     metric = _metric(o, sc)
     plan = _plan(sc, o, metric)

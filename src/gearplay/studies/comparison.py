@@ -216,7 +216,7 @@ def main(args) -> int:
 
     kinds = _kinds(args.controllers or "")
     overrides = parse_overrides(args.set or [])
-    out = check_out_dir(args.out)
+    out = check_out_dir(args.out, ("comparison.md", "comparison.csv", "overlay.png"))
     sc = load_scenario(args.scenario, overrides)
     # configuration errors surface before anything runs
     from gearplay.control.packing import pack_controller

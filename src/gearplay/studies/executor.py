@@ -34,11 +34,17 @@ from gearplay.results.measures import flatten_metrics
 from gearplay.studies.batch import RunError, _ignore_sigint, _run_one
 
 __all__ = ["run_row", "run_rows", "refused_row", "ThreadExecutor", "ProcessExecutor", "DaskExecutor", "make_executor",
-           "SchedulerError"]
+           "SchedulerError", "WorkerLost"]
 
 
 class SchedulerError(ValueError):
     """The Dask scheduler cannot be reached or used (one line)."""
+
+
+class WorkerLost(RuntimeError):
+    """Worker processes died on the same runs twice: the study stops (one line, exit status 1)."""
+
+    exit_status = 1
 
 
 def _status(err: RunError) -> str:
@@ -161,26 +167,55 @@ class ProcessExecutor:
         self.pool.shutdown(wait=exc_type is None, cancel_futures=exc_type is not None)
         return False
 
+    def _restart(self):
+        """A fresh pool after a worker died (the broken pool's other workers are ended)."""
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        self.pool.shutdown(wait=False, cancel_futures=True)
+        for p in set(multiprocessing.active_children()) - self._before:
+            p.terminate()
+        self.pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=self._ctx, initializer=_ignore_sigint)
+
     def imap(self, tasks):
+        """Rows as chunks finish. A worker that dies (killed, out of memory) breaks the pool and loses the chunks
+        in flight: they are run again, once, on a fresh pool; chunks lost a second time end the study
+        (:class:`WorkerLost`), the rows that finished having been yielded."""
         from concurrent.futures import FIRST_COMPLETED, wait
         from concurrent.futures.process import BrokenProcessPool
 
         chunks = _chunks(tasks, self.chunk)
-        pending = set()
+        pending: dict = {}  # future -> (chunk, times lost before)
+        again: list = []  # lost chunks to run again
         try:
             while True:
                 while len(pending) < 2 * self.workers:
-                    c = next(chunks, None)
+                    c, lost = again.pop(0) if again else (next(chunks, None), 0)
                     if c is None:
                         break
-                    pending.add(self.pool.submit(run_rows, c))
+                    pending[self.pool.submit(run_rows, c)] = (c, lost)
                 if not pending:
                     return
-                done, pending = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
+                done, _ = wait(pending, timeout=0.25, return_when=FIRST_COMPLETED)
+                broken = False
                 for f in done:
-                    yield from f.result()
-        except BrokenProcessPool:
-            raise RuntimeError("a worker process died; the runs that finished are kept: rerun with --resume") from None
+                    c, lost = pending.pop(f)
+                    try:
+                        rows = f.result()
+                    except BrokenProcessPool:
+                        broken = True
+                        again.append((c, lost + 1))
+                        continue
+                    yield from rows
+                if broken:
+                    again += [(c, lost + 1) for c, lost in pending.values()]
+                    pending.clear()
+                    twice = [c for c, lost in again if lost > 1]
+                    if twice:
+                        runs = sorted(i for c in twice for i, _ in c)
+                        raise WorkerLost(f"worker processes died twice on runs {runs[0]}..{runs[-1]}; the runs that "
+                                         "finished are kept: rerun with --resume (or --backend threads)")
+                    self._restart()
         finally:
             for f in pending:
                 f.cancel()
