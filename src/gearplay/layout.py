@@ -258,7 +258,9 @@ FAIL_X = 1
 FAIL_SIZE = 1 + X_SIZE
 
 # status codes returned by the engines
-STATUS_OK, STATUS_EVENT_BUDGET, STATUS_NONFINITE, STATUS_STEP_BUDGET = 0, 1, 2, 3
+STATUS_OK, STATUS_EVENT_BUDGET, STATUS_NONFINITE, STATUS_STEP_BUDGET, STATUS_STALLED = 0, 1, 2, 3, 4
+#: resets (handled events, recorded or not) within one control sample before a run is stopped as stalled
+RESETS_PER_SAMPLE = 1000
 
 # plant modes (OUT_PMODE) and controller modes (OUT_CMODE)
 FREE = 0  # backlash; +1 / -1: contact on the +beta / -beta flank

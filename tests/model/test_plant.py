@@ -13,7 +13,15 @@ import math
 
 import numpy as np
 import pytest
-from scipy.linalg import expm
+import mpmath
+
+
+def expm(M):
+    """exp(M) to 30 digits (mpmath), rounded to float: a reference whose own error is far below the 1e-12
+    the tests ask for (scipy's expm is accurate to ~1e-12 relative only, and its last digits depend on the CPU)."""
+    with mpmath.workdps(30):
+        E = mpmath.expm(mpmath.matrix(np.asarray(M, dtype=float).tolist()))
+        return np.array([[float(E[i, j]) for j in range(E.cols)] for i in range(E.rows)])
 
 from gearplay.model.config import DisturbanceConfig
 from gearplay.model.params import PlantParams, paper_table2

@@ -65,7 +65,9 @@ compressive mesh (sigma y >= 0)::
 
 When no y exists (:func:`pair_break_g` > 0) the pair slips on together if
 that motion keeps the mesh compressive, else the teeth separate and each body
-is resolved on its own (:func:`resolve_pair`). Slipping in contact, the gear
+is resolved on its own (:func:`resolve_pair`). Without play (beta = 0, rigid
+or paper contact) the teeth cannot separate: leaving flank sigma is arriving
+on flank -sigma (a ``flank-change`` event), where the pair is resolved again. Slipping in contact, the gear
 torque carries the load's friction: T_g = J_l a / N + B_l omega_l + T_L + f_l,
 and the ``rigid`` exit rule (sigma T_g crossing zero) uses it. In ``paper``
 contact the pair does not stick: it leaves contact when sigma omega_m reaches
@@ -269,6 +271,20 @@ def pair_break_g(P, TL, u, sigma):
 
 
 @njit
+def _pair_holds(P, TL, x, u, sigma):
+    """(holds, dp): the pair at rest on flank sigma stays there, stuck (dp = 0) or slipping together in
+    direction dp; see :func:`resolve_pair`."""
+    if pair_break_g(P, TL, u, sigma) <= 0.0:
+        return True, 0
+    net = u - TL / P[P_N]
+    s = _sgn(net)
+    if s != 0 and abs(net) > P[P_FSM] + P[P_FSL] / P[P_N]:
+        if sigma * pair_gear_torque(P, TL, x, u, s) >= 0.0 and s * pair_accel(P, TL, x, u, s) > 0.0:
+            return True, s
+    return False, 0
+
+
+@njit
 def resolve_pair(P, TL, x, u, sigma):
     """(mode, dm, dl) of the pair on flank sigma at zero speed (rigid contact).
 
@@ -278,24 +294,34 @@ def resolve_pair(P, TL, x, u, sigma):
     (sigma T_g >= 0); else the teeth separate and each body is resolved on its
     own (:func:`resolve_bodies`), provided they do not push into each other;
     if they would, the pair slips together in the direction of its net torque.
+
+    Without play (beta = 0) there is no gap to separate into: teeth that leave
+    flank sigma are on flank -sigma at once, and the pair is resolved there
+    (the returned mode is then -sigma, a flank change). One of the two flanks
+    always holds the pair or carries it slipping together: without the sign
+    condition the admissible gear torques are empty only when |u - T_L/N|
+    exceeds F_s,m + F_s,l/N, and then the pair slips in the direction of its
+    net torque on the flank its gear torque presses.
     """
     N = P[P_N]
     x[1] = 0.0
     x[3] = 0.0
     x[2] = (x[0] - sigma * P[P_BETA]) / N
-    if pair_break_g(P, TL, u, sigma) <= 0.0:
-        return sigma, 0, 0
-    net = u - TL / N
-    s = _sgn(net)
-    if s != 0 and abs(net) > P[P_FSM] + P[P_FSL] / N:
-        if sigma * pair_gear_torque(P, TL, x, u, s) >= 0.0 and s * pair_accel(P, TL, x, u, s) > 0.0:
-            return sigma, s, s
+    held, dp = _pair_holds(P, TL, x, u, sigma)
+    if held:
+        return sigma, dp, dp
+    no_gap = P[P_BETA] == 0.0 and P[P_CONTACT] != CONTACT_ELASTIC
+    if no_gap:
+        held, dp = _pair_holds(P, TL, x, u, -sigma)
+        if held:
+            return -sigma, dp, dp
+    s = _sgn(u - TL / N)
     dm, dl = resolve_bodies(P, TL, x, u, FREE, 0, 0)
     am, al = accelerations(P, TL, x, u, FREE, dm, dl)
-    if P[P_CONTACT] != CONTACT_PAPER and sigma * (am - N * al) > 0.0:
+    if no_gap or (P[P_CONTACT] != CONTACT_PAPER and sigma * (am - N * al) > 0.0):
         # no gear torque holds the pair, yet apart the bodies would push into each other: they
         # break away together in the direction of the net torque (the pair's static friction is
-        # exceeded, the load's alone would not be)
+        # exceeded, the load's alone would not be); without play they cannot part at all
         x[1] = 0.0
         x[3] = 0.0
         if s != 0:

@@ -14,7 +14,9 @@ from gearplay.layout import (
     OUT_NAMES,
     OUT_THM,
     SENSE_NAMES,
+    RESETS_PER_SAMPLE,
     STATUS_EVENT_BUDGET,
+    STATUS_STALLED,
     STATUS_STEP_BUDGET,
     X_SIZE,
 )
@@ -95,6 +97,9 @@ class SimulationError(RuntimeError):
             why = f"event budget of {max_events} exceeded"
         elif status == STATUS_STEP_BUDGET:
             why = "step budget exceeded (step size collapsed)"
+        elif status == STATUS_STALLED:
+            why = (f"the mode rules made no progress (more than {RESETS_PER_SAMPLE} resets within one control "
+                   "sample: a Zeno cycle)")
         else:
             why = "state became non-finite"
         return cls(f"simulation stopped at t = {t:.9g} s: {why}; state (theta_m, omega_m, theta_l, omega_l) = ({x})")

@@ -79,7 +79,7 @@ class _Model(BaseModel):
 
 
 # -- physical ranges (SI; docs/scenario.md lists every key with its unit, default and range) --------------
-INERTIA = {"ge": 1e-9, "le": 1e6}  # [kg m^2]: a micro motor's rotor .. a ship's propeller shaft
+INERTIA = {"ge": 1e-9, "le": 1e9}  # [kg m^2]: a micro motor's rotor .. a ship's propeller shaft, and an ideal speed source
 DAMPING = {"ge": 0.0, "le": 1e6}  # [N m s/rad]
 BACKLASH = {"ge": 0.0, "le": 10.0}  # [rad] half-play, motor side
 GEAR_RATIO = {"ge": 1e-3, "le": 1e4}  # [-]

@@ -67,6 +67,8 @@ from gearplay.layout import (
     STATUS_EVENT_BUDGET,
     STATUS_NONFINITE,
     STATUS_OK,
+    STATUS_STALLED,
+    RESETS_PER_SAMPLE,
     XH_MODE,
     XH_SIZE,
     XH_THL,
@@ -105,7 +107,6 @@ PIECE_LEVEL = 3  # the exact walk's pieces: h / 8
 GRAZE_EXTRA = 4  # a suspected graze is re-walked in pieces 2^-4 of the piece
 N_ACTIVE = 4
 TRIG_ANCHOR = 256  # sin/cos(W t) recomputed directly every this many samples
-REPEAT_LIMIT = 1000  # resets at one instant without progress before the run stops (event budget)
 
 
 @njit
@@ -287,10 +288,14 @@ def _pair_after(P, D, t, x, u, sigma, dp, EV, n_ev):
     """Resolve the pair on flank sigma at zero speed, recording what happens."""
     TL, _ = load_torque(D, t)
     mode, dm, dl = resolve_pair(P, TL, x, u, sigma)
+    if mode == -sigma:  # no play: the pair left flank sigma for flank -sigma (model.realistic.resolve_pair)
+        n_ev = _record(EV, n_ev, t, _i64(EVT_FLIP), mode, 0.0, 0.0, _bool(False))
+        return mode, dm, dl, _stick_record(EV, n_ev, t, 2, u - TL / P[P_N], dp, dm)
     if mode == FREE:
         n_ev = _record(EV, n_ev, t, _i64(EVT_SEPARATION), sigma, 0.0, 0.0, _bool(False))
-        if dm != 0 or dl != 0:
-            n_ev = _record(EV, n_ev, t, _i64(EVT_SLIP), 2, u - TL / P[P_N], 0.0, _bool(False))
+        tm, tl = applied_torques(P, TL, x, u, FREE)  # the teeth parted: each body that moves broke away
+        n_ev = _stick_record(EV, n_ev, t, 1, tm, 0, dm)
+        n_ev = _stick_record(EV, n_ev, t, -1, tl, 0, dl)
         return mode, dm, dl, n_ev
     n_ev = _stick_record(EV, n_ev, t, 2, u - TL / P[P_N], dp, dm)
     return mode, dm, dl, n_ev
@@ -373,9 +378,14 @@ def _initial(P, D, t, x, u):
         x[3] = x[1] / N
         sg = 1 if contact_gear_torque(P, D, t, x, u) >= 0.0 else -1
         if fr and x[1] == 0.0:
-            m, dm, dl = resolve_pair(P, TL, x, u, sg)
-            return (m if m != FREE else sg), dm, dl
+            return resolve_pair(P, TL, x, u, sg)  # never FREE without play
         return sg, dm, dm
+    for sg in (1, -1):  # on a flank at zero relative speed: the teeth are in contact already
+        tol = 8e-16 * (abs(x[0]) + N * abs(x[2]) + P[P_BETA])
+        if sg * (x[0] - N * x[2]) - P[P_BETA] >= -tol and x[1] - N * x[3] == 0.0:
+            x[2] = (x[0] - sg * P[P_BETA]) / N
+            x[3] = x[1] / N
+            return enter_contact(P, TL, x, u, sg)
     if fr:
         dm, dl = resolve_bodies(P, TL, x, u, FREE, dm, dl)
     return FREE, dm, dl
@@ -504,8 +514,7 @@ def _realistic_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max
             sc[1] = math.cos(W * tk)
         last = FULL if t_end - tk >= h * (1.0 - 1e-9) else _i64(round((t_end - tk) / h * FULL))  # the grid's rounding
         pos = _i64(0)
-        last_pos = _i64(-1)
-        repeats = 0
+        resets = 0
         fast_ok = 0 < k < n_samples - 1
         while True:
             target = last
@@ -534,14 +543,10 @@ def _realistic_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max
                     if G0[i] > G0[best]:
                         best = i
                 mode, dm, dl, n_ev = _handle(kinds[best], sigmas[best], P, D, te, x, u + x[4], mode, dm, dl, EV, n_ev)
-                if pos == last_pos:
-                    repeats += 1  # resets that leave the run where it was: a rule without progress
-                else:
-                    repeats = 0
-                    last_pos = pos
-                if n_ev > max_events or repeats > REPEAT_LIMIT:
+                resets += 1  # recorded or not: a rule that keeps resetting without progress stalls the run
+                if n_ev > max_events or resets > RESETS_PER_SAMPLE:
                     _fail(fail, te, x)
-                    return STATUS_EVENT_BUDGET, j, n_ev
+                    return (STATUS_EVENT_BUDGET if n_ev > max_events else STATUS_STALLED), j, n_ev
                 continue
             if is_row:
                 tr = t_row if t_row < t_end else t_end

@@ -242,19 +242,29 @@ class _RRun(_Run):
         pl = self.pl
         N = pl.N
         x[:] = pl.on_flank([x[0], 0.0], s)
-        if pl.pair_gap(t, u, s) <= 0.0:
-            return s, 0, 0
         net = u - pl.TL(t) / N
         p = _sgn(net)
-        if p != 0 and abs(net) > pl.Fsm + pl.Fsl / N:
-            if s * pl.pair_tg(t, 0.0, u, p) >= 0.0 and p * pl.pair_acc(t, 0.0, u, p) > 0.0:
-                return s, p, p
+
+        def holds(f):  # stuck on flank f, or slipping together in direction p with a compressive mesh
+            if pl.pair_gap(t, u, f) <= 0.0:
+                return 0
+            if p != 0 and abs(net) > pl.Fsm + pl.Fsl / N:
+                if f * pl.pair_tg(t, 0.0, u, p) >= 0.0 and p * pl.pair_acc(t, 0.0, u, p) > 0.0:
+                    return p
+            return None
+
+        d = holds(s)
+        if d is not None:
+            return s, d, d
+        no_gap = pl.beta == 0.0  # no play: leaving flank s is arriving on flank -s
+        if no_gap and (d := holds(-s)) is not None:
+            return -s, d, d
         tm, tl = pl.applied(t, x, u, 0)
         dm = _resolve(tm, pl.Fsm, 0.0, 0, pl.fr_m)
         dl = _resolve(tl, pl.Fsl, 0.0, 0, pl.fr_l)
         am, al = pl.body_acc(t, x, u, 0, dm, dl)
-        if not pl.paper and s * (am - N * al) > 0.0:  # free, they would push into each other
-            return s, 0, 0
+        if no_gap or (not pl.paper and s * (am - N * al) > 0.0):  # free, they would push into each other
+            return s, p, p
         return 0, dm, dl
 
     def _pair_event(self, t, x, u, s):
@@ -262,10 +272,14 @@ class _RRun(_Run):
         before = self.dm
         mode, dm, dl = self._pair_rest(t, x, u, s)
         torque = u - self.pl.TL(t) / self.pl.N
-        if mode == 0:
+        if mode == -s:  # no play: the pair left flank s for flank -s
+            self._record(t, EVT_FLIP, mode)
+            self._stick_slip(t, 2, torque, before, dm)
+        elif mode == 0:
             self._record(t, EVT_SEPARATION, s)
-            if dm != 0 or dl != 0:
-                self._record(t, EVT_SLIP, 2, torque)
+            tm, tl = self.pl.applied(t, x, u, 0)  # the teeth parted: each body that moves broke away
+            self._stick_slip(t, 1, tm, 0, dm)
+            self._stick_slip(t, -1, tl, 0, dl)
         else:
             self._stick_slip(t, 2, torque, before, dm)
         self.mode, self.dm, self.dl = mode, dm, dl
@@ -371,11 +385,23 @@ class _RRun(_Run):
             tg = pl.Jl * (u - pl.B * x[1] - pl.TL(t) / pl.N) / (pl.J * pl.N) + pl.Bl * x[3] + pl.TL(t)
             s = 1 if tg >= 0.0 else -1
             if pl.fr and x[1] == 0.0:
-                mode, self.dm, self.dl = self._pair_rest(t, x, u, s)
-                self.mode = mode if mode != 0 else s
+                self.mode, self.dm, self.dl = self._pair_rest(t, x, u, s)  # never free without play
             else:
                 self.mode, self.dl = s, self.dm
             return
+        for s in (1, -1):  # on a flank at zero relative speed: the teeth are in contact already
+            tol = 8e-16 * (abs(x[0]) + pl.N * abs(x[2]) + pl.beta)
+            if s * (x[0] - pl.N * x[2]) - pl.beta >= -tol and x[1] - pl.N * x[3] == 0.0:
+                self.x = x = pl.on_flank(x, s)
+                w = x[1]
+                if w == 0.0 and pl.fr:
+                    self.mode, self.dm, self.dl = self._pair_rest(t, x, u, s)
+                    return
+                p = _sgn(w) or s
+                if (pl.paper and s * w > 0.0) or s * pl.pair_tg(t, w, u, p) >= 0.0:
+                    self.mode, self.dm, self.dl = s, p, p
+                    return
+                break
         self.mode = 0
         if pl.fr:
             self._resolve_bodies(t, x, u, 0, record=False)
