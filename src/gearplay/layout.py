@@ -258,7 +258,7 @@ FAIL_X = 1
 FAIL_SIZE = 1 + X_SIZE
 
 # status codes returned by the engines
-STATUS_OK, STATUS_EVENT_BUDGET, STATUS_NONFINITE, STATUS_STEP_BUDGET, STATUS_STALLED = 0, 1, 2, 3, 4
+STATUS_OK, STATUS_EVENT_BUDGET, STATUS_NONFINITE, STATUS_STEP_BUDGET, STATUS_STALLED, STATUS_ESTIMATE = 0, 1, 2, 3, 4, 5
 #: resets (handled events, recorded or not) within one control sample before a run is stopped as stalled
 RESETS_PER_SAMPLE = 1000
 

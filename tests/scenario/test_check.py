@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 import gearplay
 from gearplay.model.config import ActuatorConfig, SensorsConfig
-from gearplay.scenario.check import checked
+from gearplay.scenario.load import checked
 from gearplay.scenario.errors import ScenarioError
 
 BASE = gearplay.load_scenario("physical-test1", {"simulation.duration": 0.05})

@@ -125,6 +125,29 @@ def observer_gains(J: float, h: float, omega_o: float) -> tuple:
     return float(L[0]), float(L[1]), float(L[2])
 
 
+#: Largest h B / J of a model the observer can run: its per-sample model advances the speed by the
+#: explicit step omega+ = (1 - h B / J) omega + ..., which must stay well inside the unit circle.
+MAX_DAMPING_STEP = 0.5
+
+
+def check_damping(nom, h: float) -> None:
+    """ValueError naming the field if a body's damping is too strong for the observer's sampled model.
+
+    The free motor, the free load and the pair are each advanced per sample by the explicit model
+    above; h B / J >= 2 makes it unstable (the estimate grows without bound), so anything above
+    :data:`MAX_DAMPING_STEP` is refused with the sample rate that would do.
+    """
+    N = nom.gear_ratio
+    J = nom.motor_inertia + nom.load_inertia / N ** 2
+    B = nom.motor_damping + nom.load_damping / N ** 2
+    for key, b, j in (("motor_damping", nom.motor_damping, nom.motor_inertia),
+                      ("load_damping", nom.load_damping, nom.load_inertia), ("motor_damping", B, J)):
+        if h * b / j > MAX_DAMPING_STEP:
+            raise ValueError(f"controller.nominal.{key}: the hybrid observer ([sensors]) cannot run a body with "
+                             f"h B / J = {h * b / j:.3g} > {MAX_DAMPING_STEP} (its per-sample model is explicit); "
+                             f"controller.sample_rate >= {b / j / MAX_DAMPING_STEP:.4g} Hz would do")
+
+
 def pack(sc, SN, ES) -> None:
     """The observer's gains and thresholds from the nominal model, the encoders and the design keys."""
     from gearplay.control.hybrid_design import design_hybrid
@@ -134,6 +157,7 @@ def pack(sc, SN, ES) -> None:
     h = 1.0 / sc.controller.sample_rate
     N = nom.gear_ratio
     J = nom.motor_inertia + nom.load_inertia / N ** 2
+    check_damping(nom, h)
     wo = d.observer_bandwidth
     ES[:] = 0.0
     ES[O_LM1], ES[O_LM2], ES[O_LM3] = observer_gains(nom.motor_inertia, h, wo)

@@ -15,6 +15,7 @@ from gearplay.layout import (
     OUT_THM,
     SENSE_NAMES,
     RESETS_PER_SAMPLE,
+    STATUS_ESTIMATE,
     STATUS_EVENT_BUDGET,
     STATUS_STALLED,
     STATUS_STEP_BUDGET,
@@ -97,6 +98,9 @@ class SimulationError(RuntimeError):
             why = f"event budget of {max_events} exceeded"
         elif status == STATUS_STEP_BUDGET:
             why = "step budget exceeded (step size collapsed)"
+        elif status == STATUS_ESTIMATE:
+            why = ("the controller's estimate became non-finite (its estimator cannot follow this drive: "
+                   "controller.kind, [sensors]); the plant's state is finite")
         elif status == STATUS_STALLED:
             why = (f"the mode rules made no progress (more than {RESETS_PER_SAMPLE} resets within one control "
                    "sample: a Zeno cycle)")

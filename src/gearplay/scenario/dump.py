@@ -70,7 +70,7 @@ def scenario_to_dict(sc: Scenario, *, coerce: bool = True) -> dict:
     """The fully resolved raw data of a scenario (loads back to an equal Scenario).
 
     ``coerce=False`` leaves every value as the scenario holds it (no ``float()``), so that a
-    scenario built in code can be checked by the schema (:func:`gearplay.scenario.check.checked`).
+    scenario built in code can be checked by the schema (:func:`gearplay.scenario.load.checked`).
 
     ``None`` fields (``torque_limit``, ``nominal``, ``bounds``,
     ``plant.motor_static`` / ``load_static``: breakaway = the Coulomb level)

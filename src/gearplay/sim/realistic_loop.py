@@ -68,6 +68,7 @@ from gearplay.layout import (
     STATUS_NONFINITE,
     STATUS_OK,
     STATUS_STALLED,
+    STATUS_ESTIMATE,
     RESETS_PER_SAMPLE,
     XH_MODE,
     XH_SIZE,
@@ -492,6 +493,9 @@ def _realistic_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max
         if sensed:
             ym, yl = _measure(SN, x, NS, k, noisy, YR, delay)
             _k_estimate(C, SN, ES, UH, k, tk, ym, yl, XH)
+            if not finite(XH):  # the estimator failed, not the plant
+                _fail(fail, tk, x)
+                return STATUS_ESTIMATE, j, n_ev
         cmode = _k_supervise(C, CS, tk, xc)
         ur, s, x1d, x3d = _k_law(C, CS, tk, xc, cmode, R, RT, RV)
         if n_uin > 0:

@@ -62,11 +62,11 @@ def simulate(scenario: Scenario, *, engine: str | None = None, controller=None, 
         (the message names the time and the state).
     ValueError
         Naming the field: a scenario built in code that the loader would refuse
-        (:func:`gearplay.scenario.check.checked`; a ``ScenarioError``), or one the
+        (:func:`gearplay.scenario.load.checked`; a ``ScenarioError``), or one the
         controller's design cannot handle.
     """
     from gearplay.control.spec import ControllerSpec
-    from gearplay.scenario.check import checked
+    from gearplay.scenario.load import checked
 
     scenario = checked(scenario)  # a scenario built in code gets the loader's checks (once)
     check_initial_state(scenario)

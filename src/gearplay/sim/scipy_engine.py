@@ -118,29 +118,10 @@ from gearplay.model.reference import breakpoints
 from gearplay.results.result import Result, SimulationError
 
 # event codes and output layout (the Result format; see gearplay.results.result)
-from gearplay.layout import (
-    EV_COLS,
-    EVT_CONTACT,
-    EVT_FLIP,
-    EVT_IMPACT,
-    EVT_SEPARATION,
-    OUT_CMODE,
-    OUT_COLS,
-    OUT_PMODE,
-    OUT_S,
-    OUT_T,
-    OUT_THM,
-    OUT_TL,
-    OUT_TORQUE,
-    OUT_TZOH,
-    OUT_X1D,
-    OUT_X3D,
-    STATUS_EVENT_BUDGET,
-    STATUS_NONFINITE,
-    STATUS_STEP_BUDGET,
-    X_SIZE,
-)
-from gearplay.sim.scipy_parts import _TOL_SPEED, _TOL_TORQUE, _PackedController, _Plant, _UserController, _indicator
+from gearplay.layout import (EV_COLS, EVT_CONTACT, EVT_FLIP, EVT_IMPACT, EVT_SEPARATION, OUT_CMODE, OUT_COLS, OUT_PMODE,
+                             OUT_S, OUT_T, OUT_THM, OUT_TL, OUT_TORQUE, OUT_TZOH, OUT_X1D, OUT_X3D, STATUS_EVENT_BUDGET,
+                             STATUS_NONFINITE, STATUS_STEP_BUDGET, X_SIZE)
+from gearplay.sim.scipy_parts import _TOL_SPEED, _TOL_TORQUE, _PackedController, _Plant, _UserController, _indicator, budgeted
 
 __all__ = ["simulate_reference", "METHOD", "RTOL", "ATOL"]
 
@@ -186,6 +167,10 @@ class _Run:
         self._t_last = math.nan
 
     # -- bookkeeping -----------------------------------------------------------
+    def _budgeted(self, rhs, t0):
+        """``rhs`` under the work budget (:func:`gearplay.sim.scipy_parts.budgeted`)."""
+        return budgeted(rhs, t0, lambda t: self._fail(STATUS_STEP_BUDGET, t, self.x))
+
     def _fail(self, status, t, x):
         raise SimulationError.from_status(status, np.array([t, *x[:4]]), self.max_events)
 
@@ -371,9 +356,9 @@ class _Run:
             tolb = 1e-12 * (1.0 + tb)
             want = continuous or (self.j < self.n_out and t + tolb < self.j * self.out_dt < tb - tolb)
             kw = dict(method=self.method, rtol=self.rtol, atol=self.atol, events=fns, first_step=h0)
-            sol = solve_ivp(rhs, (t, tb), y0, dense_output=want, **kw)
+            sol = solve_ivp(self._budgeted(rhs, t), (t, tb), y0, dense_output=want, **kw)
             if sol.status == 1 and not want:  # same integration again, now with the interpolant
-                sol = solve_ivp(rhs, (t, tb), y0, dense_output=True, **kw)
+                sol = solve_ivp(self._budgeted(rhs, t), (t, tb), y0, dense_output=True, **kw)
             if sol.status == -1:
                 self._fail(STATUS_STEP_BUDGET, t, self.x)
             if sol.sol is not None and len(sol.sol.ts) >= 2:

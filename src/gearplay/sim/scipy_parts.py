@@ -21,6 +21,28 @@ _TOL_SPEED = 1e-13  # rad/s
 _TOL_TORQUE = 1e-15  # N m, relative to 1 + |T_m|
 
 
+#: The reference solvers' work budget (:func:`budgeted`): evaluations allowed at once, and the least
+#: simulated time [s] per further evaluation (legitimate runs need ~1e-5 s or more per evaluation).
+WORK_FLOOR = 50_000
+WORK_RATE = 1e-8
+
+
+def budgeted(rhs, t0, fail):
+    """``rhs`` under a work budget: after :data:`WORK_FLOOR` evaluations in one integration from ``t0`` the
+    solver must have advanced at least :data:`WORK_RATE` s of simulated time per evaluation on average, else
+    ``fail(t)`` is called (it raises): a plant too stiff for an explicit reference solver would otherwise
+    never return. Deterministic (evaluations, not wall time)."""
+    count = [0]
+
+    def f(t, y):
+        count[0] += 1
+        if count[0] > WORK_FLOOR and count[0] > WORK_FLOOR + (t - t0) / WORK_RATE:
+            fail(t)
+        return rhs(t, y)
+
+    return f
+
+
 # ----------------------------------------------------------------------------
 # the plant, written again from the plant.py docstring equations
 # ----------------------------------------------------------------------------

@@ -599,7 +599,7 @@ class _RRun(_Run):
         max_step = _STUCK_DT if (continuous and self._all_stuck()) else np.inf
         kw = dict(method=self.method, rtol=self.rtol, atol=self.atol, events=fns or None, first_step=h0,
                   max_step=max_step, dense_output=True)
-        sol = solve_ivp(rhs, (t, tb), y0, **kw)
+        sol = solve_ivp(self._budgeted(rhs, t), (t, tb), y0, **kw)
         if sol.status == -1:
             self._fail(STATUS_STEP_BUDGET, t, self.x)
         if continuous and len(sol.sol.ts) >= 2 and not self._all_stuck():
