@@ -10,6 +10,7 @@ Subcommands::
     gearplay bench [--quick] [--out FILE]
     gearplay study SCENARIO [--corners|--sweep K=..|--sobol N|--worst-case] [--draws N] [--require ..] --out DIR
     gearplay compile [--engines E,..|all] [--controllers K,..|all] [--workers W]
+    gearplay analyze SCENARIO --out DIR [--controller KIND] [--band F1:F2] [--set k=v ...]
 
 Bad input (an invalid scenario or ``--set``, a failed simulation, an unusable
 ``--out``) is reported as one line ``gearplay: <message>`` on stderr with exit
@@ -230,6 +231,7 @@ _COMMANDS = {
     "bench": "gearplay.apps.bench",
     "study": "gearplay.studies.command",
     "precompile": "gearplay.apps.precompile",
+    "analyze": "gearplay.apps.analyze",
 }
 
 
@@ -337,6 +339,15 @@ def build_parser() -> argparse.ArgumentParser:
                     help="controller kinds or all (default: paper-smc,hybrid-smc)")
     sp.add_argument("--workers", type=int, default=None, metavar="W", help="parallel compiles (default: cores)")
     sp.set_defaults(func=_delegate("precompile"))
+
+    sp = sub.add_parser("analyze", help="frequency domain: plant per mode, measured FRF, loop margins, limit cycles (docs/analysis.md)")
+    sp.add_argument("scenario", metavar="SCENARIO")
+    sp.add_argument("--controller", default=None, metavar="KIND",
+                    help="the loop's controller kind (default: the scenario's if linear, else pid; none: plant only)")
+    sp.add_argument("--band", default=None, metavar="F1:F2", help="the FRF's band [Hz] (default from the plant and the loop)")
+    set_opt(sp)
+    sp.add_argument("--out", required=True, metavar="DIR")
+    sp.set_defaults(func=_delegate("analyze"))
     return p
 
 
