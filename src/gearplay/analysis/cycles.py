@@ -99,12 +99,12 @@ def measure_cycle(res) -> dict:
 
 
 def simulate_hold(sc, x0, period_s: float | None):
-    """Run :func:`hold_scenario` from ``x0`` for ~40 predicted periods (10 ... 120 s) and measure it."""
+    """Run :func:`hold_scenario` from ``x0`` for ~25 predicted periods (10 ... 60 s) and measure it."""
     import gearplay
     from gearplay.sim.run import n_control_samples
 
     T = period_s if period_s and math.isfinite(period_s) else 2.0
-    duration = min(max(40.0 * T, 10.0), 120.0)
+    duration = min(max(25.0 * T, 10.0), 60.0)
     rate = min(sc.controller.sample_rate, max(1000.0, 400.0 / T))
     hs = hold_scenario(sc, duration, rate, x0)
     # torque_input = 0: the realistic loop for every plant (one compiled loop for pid)

@@ -29,7 +29,8 @@ def _finish(fig, path, title):
 
 
 def _db(z):
-    return 20 * np.log10(np.abs(z))
+    with np.errstate(divide="ignore"):
+        return 20 * np.log10(np.abs(z))
 
 
 def bode_figure(an: dict, path=None, title=None):
@@ -42,8 +43,9 @@ def bode_figure(an: dict, path=None, title=None):
         f = frs[0].freqs
         am.semilogx(f, _db(frs[0].predicted[nm]), "k-", lw=1.2, label="contact model")
         ap.semilogx(f, np.degrees(np.unwrap(np.angle(frs[0].predicted[nm]))), "k-", lw=1.2)
-        am.semilogx(f, _db(frs[0].gap[nm]), "k--", lw=0.9, label="gap model")
-        ap.semilogx(f, np.degrees(np.unwrap(np.angle(frs[0].gap[nm]))), "k--", lw=0.9)
+        if np.all(np.abs(frs[0].gap[nm]) > 0):  # (the load is not driven in the gap: no gap model)
+            am.semilogx(f, _db(frs[0].gap[nm]), "k--", lw=0.9, label="gap model")
+            ap.semilogx(f, np.degrees(np.unwrap(np.angle(frs[0].gap[nm]))), "k--", lw=0.9)
         for fr, mk, col in zip(frs, ("o", "s"), ("tab:blue", "tab:red")):
             lab = f"measured, {fr.amplitude:.3g} N m ({100 * fr.contact_fraction:.0f} % in contact)"
             am.semilogx(fr.freqs, _db(fr.H[nm]), mk, ms=3.5, color=col, mfc="none", label=lab)
@@ -78,7 +80,10 @@ def loop_figure(an: dict, path=None, title=None):
     a1.set_ylabel("dB")
     a1.set_ylim(max(-80, a1.get_ylim()[0]), None)
     a1.legend(fontsize=8)
-    a2.semilogx(f, np.degrees(np.unwrap(np.angle(r["L"]))), label="phase of L")
+    ph = np.degrees(np.unwrap(np.angle(r["L"])))
+    if m["gain_crossover_hz"]:  # the branch with the phase at the crossover in (-360, 0]
+        ph = ph - 360.0 * math.ceil(np.interp(m["gain_crossover_hz"], f, ph) / 360.0)
+    a2.semilogx(f, ph, label="phase of L")
     a2.axhline(-180, color="0.5", lw=0.6)
     if m["gain_crossover_hz"]:
         for a in (a1, a2):

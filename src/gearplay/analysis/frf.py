@@ -309,7 +309,7 @@ def measure_frf(sc, amplitude: float, ms: Multisine, omega0: float, preload: flo
     return FRF(amplitude, ms.freqs, H, coh, pred, gap, op, float(np.mean(np.concatenate(modes))))
 
 
-def frf_pair(sc, band, realizations: int = 3, periods: int = 3, factor: float = 4.0) -> list:
+def frf_pair(sc, band, realizations: int = 3, periods: int = 3, factor: float = 10.0) -> list:
     """The FRF at the contact amplitude and at ``factor`` times it (crossing the gap), one operating point.
 
     The speed omega_0 is chosen for the larger amplitude; both amplitudes are capped so that

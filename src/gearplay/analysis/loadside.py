@@ -41,6 +41,7 @@ Cameron & Griffin 1989).
 
 from __future__ import annotations
 
+import cmath
 import math
 from dataclasses import dataclass
 
@@ -102,8 +103,11 @@ class _Motor:
         self.k = 2 * np.arange(self.M.size) + 1
         self.w = float(w)
         self.kw = self.k * self.w
+        self._terms = [[(complex(m * (1j * kw) ** d), complex(0.0, kw)) for m, kw in zip(self.M, self.kw)] for d in range(3)]
 
     def __call__(self, t, d=0):
+        if isinstance(t, float):  # the scalar path of the root finders: plain complex arithmetic
+            return sum((c * cmath.exp(jkw * t)).real for c, jkw in self._terms[d])
         e = np.exp(1j * np.multiply.outer(np.asarray(t, dtype=float), self.kw))
         return ((e * ((1j * self.kw) ** d * self.M)).sum(axis=-1)).real
 
@@ -147,12 +151,15 @@ class _Walker:
     def __init__(self, side: LoadSide, motor: _Motor, stick: float):
         self.side, self.m, self.stick = side, motor, stick
         self.h = 2.0 * math.pi / motor.w / N_GRID
+        self.xtol = 1e-13 * self.h * N_GRID  # [s]: 1e-13 of the period
         self.segments = []  # (kind, t0, t1, data)
 
     def force(self, t):
+        """The gear torque on a riding load [N m, motor side]."""
         s = self.side
         mp = self.m(t, 1)
-        return s.inertia * self.m(t, 2) + s.damping * mp + s.coulomb * np.sign(mp)
+        sg = float((mp > 0) - (mp < 0)) if isinstance(mp, float) else np.sign(mp)
+        return s.inertia * self.m(t, 2) + s.damping * mp + s.coulomb * sg
 
     def _grid_after(self, t0, t_end):
         tg = t0 + self.h * np.arange(1, int((t_end - t0) / self.h) + 1)
@@ -168,14 +175,15 @@ class _Walker:
         if i < 0:
             self.segments.append(("ride", t0, t_end, sig))
             return t_end
-        a = t0 if i == 0 else tg[i - 1]
-        t1 = brentq(lambda t: 1.0 if sig * self.force(t) >= 0.0 else -1.0, a, tg[i], xtol=1e-15 * max(1.0, abs(t0)))
+        a = float(t0 if i == 0 else tg[i - 1])
+        fa = sig * self.force(a)
+        t1 = a if fa < 0.0 else brentq(lambda t: sig * self.force(t), a, float(tg[i]), xtol=self.xtol)
         self.segments.append(("ride", t0, t1, sig))
         return t1
 
     def _gap(self, t, t0, y0, v0, sig):
         yy, _ = _free(np.array([t]), t0, y0, v0, self.side)
-        return float(self.m(t) - yy[0]) - sig * self.side.beta
+        return float(self.m(float(t)) - yy[0]) - sig * self.side.beta
 
     def fly(self, t0, y0, v0, t_end):
         """Free flight from (t0, y0, v0): (t_hit, flank, y'_hit) of the first flank contact, or (t_end, 0, 0)."""
@@ -200,7 +208,7 @@ class _Walker:
         if sig * self._gap(tg[i], *args) <= 0.0 or sig * self._gap(left, *args) >= 0.0:
             th = float(tg[i])  # on the flank to rounding at the grid point
         else:
-            th = brentq(self._gap, left, tg[i], args=args, xtol=1e-15 * max(1.0, abs(t0)) + 1e-300)
+            th = brentq(self._gap, float(left), float(tg[i]), args=args, xtol=self.xtol)
         _, vv = _free(np.array([th]), t0, y0, v0, self.side)
         self.segments.append(("free", t0, th, (y0, v0)))
         return th, sig, float(vv[0])

@@ -194,8 +194,10 @@ def modal_table(plant) -> ModalTable:
     n = plant.gear_ratio
     R = plant.load_inertia / (n * n * plant.motor_inertia)
     sys = contact_model(plant)
-    wn, zeta, poles = sys.damp()
-    pl = tuple({"re": float(p.real), "im": float(p.imag), "wn_hz": float(w / (2 * math.pi)), "zeta": float(z)}
+    with np.errstate(divide="ignore", invalid="ignore"):  # (a pole at 0 has no damping ratio)
+        wn, zeta, poles = sys.damp()
+    pl = tuple({"re": float(p.real), "im": float(p.imag), "wn_hz": float(w / (2 * math.pi)),
+                "zeta": float(z) if np.isfinite(z) else None}
                for p, w, z in zip(poles, wn, zeta))
     if plant.contact != "elastic":
         return ModalTable(plant.contact, R, None, None, None, None, None, None, pl)

@@ -5,7 +5,8 @@ The pieces (each usable alone, :mod:`gearplay.analysis`):
 1. the plant per mode (:mod:`~gearplay.analysis.plant`): named python-control systems and the
    contact mode's resonance table;
 2. the measured frequency response (:mod:`~gearplay.analysis.frf`) at an amplitude that keeps the
-   teeth in contact and at four times it (crossing the gap), against the linear models;
+   teeth in contact and at ten times it (crossing the gap; capped by the torque limit), against the
+   linear models;
 3. the loop of a linear controller (:mod:`~gearplay.analysis.loop`): margins, bandwidth, Ms;
 4. limit cycles (:mod:`~gearplay.analysis.limitcycles`): the describing functions' predictions
    and the simulation check.
@@ -117,7 +118,8 @@ def _ss_dict(sys) -> dict:
 
 def _cplx(z) -> dict:
     z = np.asarray(z)
-    return {"magnitude_db": (20 * np.log10(np.abs(z))).tolist(), "phase_deg": np.degrees(np.angle(z)).tolist()}
+    with np.errstate(divide="ignore"):
+        return {"magnitude_db": (20 * np.log10(np.abs(z))).tolist(), "phase_deg": np.degrees(np.angle(z)).tolist()}
 
 
 def _frf_dict(f) -> dict:
