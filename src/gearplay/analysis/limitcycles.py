@@ -163,7 +163,8 @@ def limit_cycles(sc, loop=None, harmonics: int = 6, check: bool = True) -> dict:
     for b in classical:
         stables = [c for c in b.crossings if c.stable]
         if not stables:
-            rows.append(_row(b.name, None, kick, base))
+            tustin = [_tustin_note(sc, 1.0, 0.0)] if b.name.startswith("backlash") and not sc.plant.load_coulomb > 0 else []
+            rows.append(_row(b.name, None, kick, base + tustin))
         for c in stables:
             rho, notes = _classical_flags(sc, b, c)
             pred = {"frequency_hz": c.frequency_hz, **b.amplitudes(c.omega, c.amplitude)}

@@ -12,8 +12,9 @@ Three stages:
    G_ls(omega) = -(J_m s^2 + B_m s + K_m) / (K_y + J' s^2) (the "Nyquist curve" of this
    formulation), refined by Newton on the exact element.
 2. **Continuation** in lambda from 0 to 1 of the load's damping and both Coulomb levels (the
-   element's B', F' and the motor's F_m times lambda); a cycle that friction removes loses its
-   solution on the way (reported with the lambda where Newton failed). Stability by Loeb's
+   element's B', F' and the motor's F_m times lambda) and of the torque limit (T_lim / lambda); a
+   cycle that friction removes loses its solution on the way (reported with the lambda where
+   Newton failed). Stability by Loeb's
    criterion (:func:`gearplay.analysis.balance.loeb_stable`) on the full first-harmonic Delta.
 3. **More harmonics**: the balance with the odd harmonics 1, 3, ..., 2H - 1 of theta_m solved by
    ``scipy.optimize.least_squares`` from the first-harmonic solution (the amplitude and frequency
@@ -75,9 +76,10 @@ def nyquist_curve(side: LoadSide, gains, w):
 
 def _continue(side_full: LoadSide, gains, w: float, A: float, steps, w_lo: float, w_hi: float):
     """Track a crossing from the undamped, frictionless element to ``side_full`` (lambda in ``steps``)."""
+    lim = side_full.torque_limit
     for lam in steps:
         side = replace(side_full, damping=lam * side_full.damping, coulomb=lam * side_full.coulomb,
-                       motor_coulomb=lam * side_full.motor_coulomb)
+                       motor_coulomb=lam * side_full.motor_coulomb, torque_limit=None if lim is None else lim / lam)
         r = refine(lambda ww, aa, side=side: delta1(side, gains, ww, aa) / _scale(side, gains, ww, aa), w, A)
         if r is None or r[2] > 1e-6 or not (w_lo <= r[0] <= w_hi) or not response(side, [complex(r[1])], r[0]).contact:
             return None, lam
@@ -96,7 +98,7 @@ def first_harmonic(sc, loop, w_grid=None) -> dict:
         state at the cycle's phase 0); ``removed``: the crossings friction removes, with their
         ``lambda``; ``locus`` (A, N_y) and ``w_grid`` for the figure.
     """
-    side = LoadSide.of_plant(sc.plant)
+    side = LoadSide.of_plant(sc.plant, torque_limit=sc.controller.torque_limit)
     gains = loop.gains
     if w_grid is None:
         w_grid = np.logspace(-2, math.log10(0.999 * math.pi / loop.h), 4000)
@@ -104,7 +106,7 @@ def first_harmonic(sc, loop, w_grid=None) -> dict:
     g = nyquist_curve(side, gains, w_grid)
     order = np.argsort(A)  # the locus in increasing A
     A, ny = A[order], ny[order]
-    s0 = replace(side, damping=0.0, coulomb=0.0, motor_coulomb=0.0)
+    s0 = replace(side, damping=0.0, coulomb=0.0, motor_coulomb=0.0, torque_limit=None)
     starts = []
     for fi, fj in curve_intersections(g, ny):
         i, j = int(fi), int(fj)
@@ -115,7 +117,7 @@ def first_harmonic(sc, loop, w_grid=None) -> dict:
                 and not any(abs(r[0] / w - 1) < 1e-6 for w, _ in starts)
                 and response(s0, [complex(r[1])], r[0]).contact):
             starts.append((r[0], r[1]))
-    friction = side.coulomb > 0 or side.motor_coulomb > 0
+    friction = side.coulomb > 0 or side.motor_coulomb > 0 or side.torque_limit is not None
     steps = (0.25, 0.5, 0.75, 1.0) if friction else (1.0,)
     crossings, removed = [], []
     for w0, a0 in starts:
@@ -178,7 +180,7 @@ def multi_harmonic(sc, loop, crossing: Crossing, harmonics: int = 4) -> dict | N
         ``harmonics`` (how many), ``trend`` (frequency [Hz] and theta_l per number of harmonics);
         None if not even two harmonics converged.
     """
-    side = LoadSide.of_plant(sc.plant)
+    side = LoadSide.of_plant(sc.plant, torque_limit=sc.controller.torque_limit)
     gains = loop.gains
     w, M = crossing.omega, np.array([complex(crossing.amplitude)])
     trend = [{"harmonics": 1, "frequency_hz": w / (2 * math.pi), "theta_l": crossing.extra.get("theta_l")}]

@@ -28,10 +28,13 @@ The gear torque on the load over the period is f = J' y'' + B' y' + F' sign(y') 
 momentum balance), so its harmonics follow from those of y and of sign(y'):
 F_k = (J' (j k w)^2 + B' j k w) Y_k + F' S_k, impulses included.
 
-The motor's equation, harmonic k (odd: half-wave symmetric cycles), with the pid
-u = -(K_y y + K_m theta_m) of :meth:`gearplay.analysis.loop.PidLoop.gains`::
+The motor's equation, harmonic k (odd: half-wave symmetric cycles), with the pid's command
+v = -(K_y y + K_m theta_m) of :meth:`gearplay.analysis.loop.PidLoop.gains`, V_k = -(K_y Y_k + K_m M_k),
+and the applied torque u = sat(v) at the torque limit (U_k = V_k while |v(t)| stays below it; else
+the harmonics of the clipped v(t) synthesised from its V_k: the saturation's describing function
+for one harmonic; the conditional integration of pid's anti-windup is not represented)::
 
-    R_k = (J_m s_k^2 + B_m s_k + K_m(s_k)) M_k + K_y(s_k) Y_k + F_k + F_m C_k = 0,   s_k = j k w
+    R_k = (J_m s_k^2 + B_m s_k) M_k - U_k + F_k + F_m C_k = 0,   s_k = j k w
 
 with C_k the harmonics of sign(theta_m'(t)) (the motor's Coulomb friction F_m). One harmonic
 (M_1 = A) is the describing-function balance; more harmonics (``harmonics`` > 1) solve the
@@ -66,6 +69,8 @@ class LoadSide:
         e of an impact between the two bodies, in [0, 1].
     motor_inertia, motor_damping, motor_coulomb : float
         J_m, B_m, F_m of the motor (for :func:`residuals`).
+    torque_limit : float or None
+        The controller's torque limit [N m] (None: unlimited), for :func:`residuals`.
     """
 
     beta: float
@@ -76,6 +81,7 @@ class LoadSide:
     motor_inertia: float
     motor_damping: float
     motor_coulomb: float
+    torque_limit: float | None = None
 
     @property
     def relative_restitution(self) -> float:
@@ -83,16 +89,16 @@ class LoadSide:
         return max(0.0, (1.0 + self.restitution) * self.motor_inertia / (self.motor_inertia + self.inertia) - 1.0)
 
     @classmethod
-    def of_plant(cls, plant, friction: float = 1.0) -> "LoadSide":
-        """The element of a :class:`~gearplay.model.params.PlantParams`; ``friction`` scales both Coulomb levels."""
+    def of_plant(cls, plant, torque_limit: float | None = None) -> "LoadSide":
+        """The element of a :class:`~gearplay.model.params.PlantParams` (and the controller's torque limit [N m])."""
         n = plant.gear_ratio
         e = plant.restitution
         if plant.contact == "elastic":
             from gearplay.model.mesh import mesh_properties
 
             e = mesh_properties(plant).restitution
-        return cls(plant.backlash, plant.load_inertia / n**2, plant.load_damping / n**2, friction * plant.load_coulomb / n,
-                   float(e), plant.motor_inertia, plant.motor_damping, friction * plant.motor_coulomb)
+        return cls(plant.backlash, plant.load_inertia / n**2, plant.load_damping / n**2, plant.load_coulomb / n,
+                   float(e), plant.motor_inertia, plant.motor_damping, plant.motor_coulomb, torque_limit)
 
 
 class _Motor:
@@ -431,5 +437,17 @@ def residuals(side: LoadSide, gains, M, w: float, resp: Response | None = None) 
     k = 2 * np.arange(M.size) + 1
     s = 1j * k * w
     Ky, Km = gains(k * w)
-    return ((side.motor_inertia * s * s + side.motor_damping * s + Km) * M + Ky * resp.Y + resp.F
-            + side.motor_coulomb * resp.C)
+    V = -(Ky * resp.Y + Km * M)
+    U = V if side.torque_limit is None else _saturated(V, side.torque_limit)
+    return (side.motor_inertia * s * s + side.motor_damping * s) * M - U + resp.F + side.motor_coulomb * resp.C
+
+
+def _saturated(V, limit: float):
+    """The odd harmonics of clip(v(t), -limit, limit), v(t) = Re sum V_i e^{j (2i+1) theta} (V itself if |v| <= limit)."""
+    H = V.size
+    spec = np.zeros(N_GRID // 2 + 1, dtype=complex)
+    spec[1:2 * H:2] = V * (N_GRID / 2.0)
+    v = np.fft.irfft(spec, n=N_GRID)
+    if np.max(np.abs(v)) <= limit:
+        return V
+    return _harm(np.clip(v, -limit, limit), H)
