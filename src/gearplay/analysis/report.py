@@ -97,17 +97,50 @@ def analyze(sc, controller: str | None = None, band=None, harmonics: int = 6, ch
     else:
         band = default_band(sc, (out["margins"] or {}).get("bandwidth_hz"))
     out["band"] = band
-    out["frf"] = frf_pair(sc, band)
-    timing["frf"] = time.perf_counter() - t1
-    if kind:
-        from gearplay.analysis.limitcycles import limit_cycles
+    child = _prewarm(kind) if kind and check else None  # the controller's loop compiles beside the FRF's
+    try:
+        out["frf"] = frf_pair(sc, band)
+        timing["frf"] = time.perf_counter() - t1
+        if kind:
+            from gearplay.analysis.limitcycles import limit_cycles
 
-        t2 = time.perf_counter()
-        out["cycles"] = limit_cycles(loop_sc, out["loop"], harmonics=harmonics, check=check)
-        timing["limit_cycles"] = time.perf_counter() - t2
+            t2 = time.perf_counter()
+            if child is not None:
+                child.wait()
+            out["cycles"] = limit_cycles(loop_sc, out["loop"], harmonics=harmonics, check=check)
+            timing["limit_cycles"] = time.perf_counter() - t2
+    finally:
+        if child is not None and child.poll() is None:
+            child.kill()
+            child.wait()
     timing["total"] = time.perf_counter() - t0
     out["timing"] = timing
     return out
+
+
+def warm_loop(kind: str) -> None:
+    """Run a 1 ms simulation of ``kind`` with a torque input: compiles (or loads) its loop of the realistic engine."""
+    import gearplay
+    from gearplay.sim.run import n_control_samples
+
+    sc = gearplay.load_scenario("physical-test1", {"controller.kind": kind, "simulation.duration": 1e-3})
+    gearplay.simulate(sc, torque_input=np.zeros(n_control_samples(sc)))
+
+
+def _prewarm(kind: str):
+    """A child process running :func:`warm_loop` (numba compiles the limit-cycle runs' loop on the other core
+    while this process runs the FRF on the ``none`` loop); None where it cannot start."""
+    import os
+    import subprocess
+    import sys
+
+    if os.environ.get("GEARPLAY_NOJIT"):
+        return None
+    code = f"from gearplay.analysis.report import warm_loop; warm_loop({kind!r})"
+    try:
+        return subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    except OSError:
+        return None
 
 
 def _ss_dict(sys) -> dict:
