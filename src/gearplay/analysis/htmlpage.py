@@ -23,7 +23,10 @@ def _n(v, d=4):
 
 def modal_rows(an) -> list:
     mt = an["modal"]
-    return [("contact", mt.contact), ("inertia ratio J_l / (N^2 J_m)", _n(mt.inertia_ratio)),
+    head = [("contact", mt.contact), ("inertia ratio J_l / (N^2 J_m)", _n(mt.inertia_ratio))]
+    if mt.resonance_hz is None:  # a rigid pair: no resonance; its poles
+        return head + [("poles [1/s]", ", ".join(_n(complex(q["re"], q["im"]).real, 4) for q in mt.poles))]
+    return [*head,
             ("resonance [Hz] (model / closed form sqrt(k/mu_l) / 2 pi)", f"{_n(mt.resonance_hz, 10)} / {_n(mt.resonance_closed_hz, 10)}"),
             ("resonance damping ratio", _n(mt.resonance_zeta)),
             ("anti-resonance [Hz] (model / sqrt(k/J_l) / 2 pi)", f"{_n(mt.antiresonance_hz, 10)} / {_n(mt.antiresonance_closed_hz, 10)}"),
