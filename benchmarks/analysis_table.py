@@ -74,10 +74,10 @@ def main() -> int:
             over = {**base, key: f}
             r, dt = _run(name, over)
             times.append(dt)
-            if r["kick"]["cycle"]:
+            if r["observed"]["cycle"]:
                 rows += _rows(_label(name, over) + " (raised until it hunts)", r)
                 break
-            print(f"<!-- {_label(name, over)}: no hunting ({r['kick']['why']}) -->", file=sys.stderr)
+            print(f"<!-- {_label(name, over)}: no hunting ({r['observed']['why']}) -->", file=sys.stderr)
     print("| " + " | ".join(head) + " |")
     print("| " + " | ".join("---" for _ in head) + " |")
     for row in rows:

@@ -1,8 +1,8 @@
 """Limit cycles of the pid drive: predicted by harmonic balance, checked by simulation, side by side.
 
 The check runs the scenario's pid on the compiled engine (``gearplay.simulate``, the realistic
-loop) holding a constant position (reference 0, no load torque), started from the predicted
-cycle's state (theta_m and its speed from the motor's harmonics at phase 0, the load from the
+loop) holding a constant position (reference 0 without the step profile, no load torque), started
+from the predicted cycle's state (theta_m and its speed from the motor's harmonics at phase 0, the load from the
 element's orbit; the integrator at 0) or, with no prediction, from a kick (the load displaced by
 half the play). It measures over the last half of the run:
 
@@ -29,12 +29,16 @@ THD_POOR = 0.1
 
 
 def hold_scenario(sc, duration: float, output_rate: float, x0):
-    """The scenario holding a constant position: pid, reference 0, no load torque, state ``x0``."""
+    """The scenario holding a constant position: reference 0 (not shaped: ``step_profile = false``), no load
+    torque, state ``x0``."""
+    opts = dict(sc.controller.options)
+    opts["step_profile"] = False
+    ctrl = dataclasses.replace(sc.controller, options=tuple(sorted(opts.items())))
     ref = dataclasses.replace(sc.reference, kind="steps", times=(0.0,), values=(0.0,))
     dist = dataclasses.replace(sc.disturbance, kind="none")
     sim = dataclasses.replace(sc.simulation, duration=float(duration), output_rate=float(output_rate),
                               initial_state=tuple(float(v) for v in x0))
-    return sc.replace(reference=ref, disturbance=dist, simulation=sim)
+    return sc.replace(controller=ctrl, reference=ref, disturbance=dist, simulation=sim)
 
 
 def _fundamental(t, y, f):

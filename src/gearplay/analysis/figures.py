@@ -157,9 +157,9 @@ def cycle_figure(an: dict, path=None, title=None):
     """The simulated cycle (the last few periods of the run) against the predicted fundamental."""
     cy = an["cycles"]
     runs = cy["runs"]
-    key = "started0" if "started0" in runs and cy["started"][0].get("cycle") else "kick"
+    key = next((f"started{i}" for i, st in enumerate(cy["started"]) if st.get("cycle")), "kick")
     res = runs[key]
-    meas = cy["started"][0] if key == "started0" else cy["kick"]
+    meas = cy["observed"]
     fig, (a1, a2) = _figure(2, height_per_row=2.2)
     t = res.t
     T = 1.0 / meas["frequency_hz"] if meas.get("cycle") else (t[-1] - t[0]) / 10

@@ -7,7 +7,8 @@
 * the load-side describing function (:mod:`gearplay.analysis.loadbalance`), first harmonic and
   with more harmonics,
 * the simulation check (:mod:`gearplay.analysis.cycles`): one run from a kick, and one run
-  started on each load-side prediction,
+  started on each load-side prediction; the drive's cycle ("observed") is that of a started run
+  that keeps cycling, else the kick's (a cycle and rest may coexist),
 
 and compares, per prediction, the load's fundamental amplitude and the frequency with the
 simulated cycle: **match** when the amplitude is within 20 % and the frequency within 10 %, or
@@ -131,7 +132,8 @@ def limit_cycles(sc, loop=None, harmonics: int = 6, check: bool = True) -> dict:
     dict
         ``classical`` (list of Balance), ``loadside`` (the first-harmonic result),
         ``multi`` (per load-side crossing, the multi-harmonic result), ``kick`` (the kick run's
-        measurement), ``started`` (per load-side crossing, the run started on it), ``rows``
+        measurement), ``started`` (per load-side crossing, the run started on it), ``observed``
+        (the drive's cycle: a started run's if it cycles, else the kick's), ``rows``
         (the comparison table), ``runs`` (the Results, for the figures).
     """
     from gearplay.analysis.classical import classical_balances
@@ -158,24 +160,28 @@ def limit_cycles(sc, loop=None, harmonics: int = 6, check: bool = True) -> dict:
         m, r = simulate_hold(sc, x0, 1.0 / c.frequency_hz)
         out["started"].append(m)
         out["runs"][f"started{i}"] = r
+    # the drive's cycle: a run started on a prediction that keeps cycling, else the kick's (a cycle and rest can
+    # coexist: the kick may come to rest where a cycle exists)
+    observed = next((st for st in out["started"] if st.get("cycle")), kick)
+    out["observed"] = observed
     base = _plant_notes(sc)
     rows = out["rows"]
     for b in classical:
         stables = [c for c in b.crossings if c.stable]
         if not stables:
             tustin = [_tustin_note(sc, 1.0, 0.0)] if b.name.startswith("backlash") and not sc.plant.load_coulomb > 0 else []
-            rows.append(_row(b.name, None, kick, base + tustin))
+            rows.append(_row(b.name, None, observed, base + tustin))
         for c in stables:
             rho, notes = _classical_flags(sc, b, c)
             pred = {"frequency_hz": c.frequency_hz, **b.amplitudes(c.omega, c.amplitude)}
-            rows.append(_row(b.name, pred, kick, base + notes, rho, True))
+            rows.append(_row(b.name, pred, observed, base + notes, rho, True))
     side = LoadSide.of_plant(sc.plant)
     bounce = ([f"a bouncing mesh (e* = {side.relative_restitution:.2g} > 0): the orbit hinges on the motor's speed at each impact"]
               if side.relative_restitution > 0 else [])
     if not ls["crossings"]:
-        rows.append(_row("load side (1 harmonic)", None, kick, base + bounce))
+        rows.append(_row("load side (1 harmonic)", None, observed, base + bounce))
     for c, mh, st in zip(ls["crossings"], multi, out["started"]):
-        sim = st if st.get("cycle") or not kick.get("cycle") else kick
+        sim = st if st.get("cycle") else observed
         thd = [f"theta_m's distortion in the simulation {sim['thd_theta_m']:.2g} > {THD_POOR}"] if sim.get("cycle") and (sim.get("thd_theta_m") or 0) > THD_POOR else []
         rho = mh["harmonic_ratio"] if mh else None
         pred1 = {"frequency_hz": c.frequency_hz, "theta_l": c.extra["theta_l"], "theta_m": c.amplitude}

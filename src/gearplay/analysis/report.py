@@ -172,7 +172,8 @@ def _cycles_dict(cy) -> dict:
     multi = [None if m is None else {k: v for k, v in m.items() if k not in ("M", "omega")} | {
         "M_abs": np.abs(m["M"]).tolist()} for m in cy["multi"]]
     return {"classical": cl, "loadside": {"crossings": [c.as_dict() for c in ls["crossings"]], "removed": ls["removed"]},
-            "multi_harmonic": multi, "kick": cy["kick"], "started": cy["started"], "table": cy["rows"]}
+            "multi_harmonic": multi, "kick": cy["kick"], "started": cy["started"], "observed": cy.get("observed"),
+            "table": cy["rows"]}
 
 
 def analysis_json(an: dict) -> dict:
