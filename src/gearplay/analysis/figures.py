@@ -173,11 +173,13 @@ def cycle_figure(an: dict, path=None, title=None):
         y = res.theta_l[sel] - np.mean(res.theta_l[sel])
         up = np.nonzero((y[:-1] < 0) & (y[1:] >= 0))[0]
         t0 = t[sel][up[0]] if up.size else t[sel][0]
-        for f, al, am, lab, st in ((c.frequency_hz, c.extra["theta_l"], c.amplitude, "1 harmonic", "--"),
-                                   *(((mh["frequency_hz"], mh["theta_l"], mh["theta_m"], f"{mh['harmonics']} harmonics", ":"),) if mh else ())):
-            ph = 2 * math.pi * f * (t[sel] - t0)
+        preds = [(c.frequency_hz, c.extra["theta_l"], c.amplitude, c.extra["load_phase"], "1 harmonic", "--")]
+        if mh:
+            preds.append((mh["frequency_hz"], mh["theta_l"], mh["theta_m"], mh["load_phase"], f"{mh['harmonics']} harmonics", ":"))
+        for f, al, am, phi, lab, st in preds:
+            ph = 2 * math.pi * f * (t[sel] - t0)  # theta_l's phase; theta_m leads it by -load_phase
             a1.plot(t[sel], np.mean(res.theta_l[sel]) + al * np.sin(ph), st, lw=1.3, label=f"predicted fundamental, {lab}: {f:.3g} Hz, {al:.3g} rad")
-            a2.plot(t[sel], np.mean(res.theta_m[sel]) + am * np.sin(ph), st, lw=1.3, label=f"predicted, {lab}: {am:.3g} rad")
+            a2.plot(t[sel], np.mean(res.theta_m[sel]) + am * np.sin(ph - phi), st, lw=1.3, label=f"predicted, {lab}: {am:.3g} rad")
     cap = (f"simulated: {meas['frequency_hz']:.3g} Hz, fundamental {meas['theta_l']:.3g} rad" if meas.get("cycle")
            else f"simulated: no cycle ({meas.get('why')})")
     a1.set_title(cap, fontsize=9)

@@ -94,8 +94,8 @@ def first_harmonic(sc, loop, w_grid=None) -> dict:
     -------
     dict
         ``crossings``: list of :class:`~gearplay.analysis.balance.Crossing` (input theta_m [rad];
-        ``extra``: ``theta_l`` [rad], the load's fundamental amplitude, ``y0``, ``v0``: the load's
-        state at the cycle's phase 0); ``removed``: the crossings friction removes, with their
+        ``extra``: ``theta_l`` [rad], the load's fundamental amplitude, ``load_phase`` [rad] its
+        phase against theta_m's, ``y0``, ``v0``: the load's state at the cycle's phase 0); ``removed``: the crossings friction removes, with their
         ``lambda``; ``locus`` (A, N_y) and ``w_grid`` for the figure.
     """
     side = LoadSide.of_plant(sc.plant, torque_limit=sc.controller.torque_limit)
@@ -130,7 +130,7 @@ def first_harmonic(sc, loop, w_grid=None) -> dict:
         resp = response(side, [complex(a)], w)
         res = abs(delta1(side, gains, w, a)) / _scale(side, gains, w, a)
         extra = {"theta_l": float(abs(resp.Y[0]) / sc.plant.gear_ratio), "theta_m": float(a),
-                 "y0": resp.y0, "v0": resp.v0}
+                 "load_phase": float(np.angle(resp.Y[0])), "y0": resp.y0, "v0": resp.v0}
         crossings.append(Crossing(a, w, stable, res, "theta_m [rad]", extra))
     return {"crossings": sorted(crossings, key=lambda c: c.omega), "removed": removed,
             "locus": (A, ny), "w_grid": w_grid, "curve": g}
@@ -193,6 +193,7 @@ def multi_harmonic(sc, loop, crossing: Crossing, harmonics: int = 4) -> dict | N
         resp = response(side, M, w)
         best = {"frequency_hz": w / (2 * math.pi), "omega": w, "M": M, "theta_m": float(abs(M[0])),
                 "theta_l": float(abs(resp.Y[0]) / sc.plant.gear_ratio), "harmonic_ratio": float(abs(M[1]) / abs(M[0])),
+                "load_phase": float(np.angle(resp.Y[0] / M[0])),
                 "y0": resp.y0, "v0": resp.v0, "cost": cost, "harmonics": H}
         trend.append({"harmonics": H, "frequency_hz": best["frequency_hz"], "theta_l": best["theta_l"]})
     if best is not None:

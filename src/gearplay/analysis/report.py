@@ -34,7 +34,8 @@ def _loop_kind(sc, controller):
     if controller is None:
         if sc.controller.kind in LINEAR_KINDS:
             return sc.controller.kind, None
-        return "pid", (f"the scenario's controller.kind = {sc.controller.kind} has no linear form: "
+        why = "is open loop" if sc.controller.kind == "none" else "has no linear form"
+        return "pid", (f"the scenario's controller.kind = {sc.controller.kind} {why}: "
                        f"the loop and the limit cycles are those of pid (its default design)")
     if controller == "none":
         return None, "controller none: the plant only (no loop, no limit cycles)"
