@@ -99,3 +99,43 @@ def free_plant_scenario(
 def free_plant_factory():
     """:func:`free_plant_scenario` as a fixture."""
     return free_plant_scenario
+
+
+def propagate(plant, disturbance, x, t0, u, mode, tau, dm=1, dl=1, aux=0):
+    """The exact state after tau [s] of mode (mode, dm, dl, aux) from x at t0 under held torque u [N m]:
+    one step of the contact model's propagator (:func:`gearplay.sim.propagator.fill_block`), no composition."""
+    import math
+
+    import numpy as np
+
+    from gearplay.layout import D_PHASE, D_W
+    from gearplay.model.contact import contact_of
+    from gearplay.model.disturbance import pack_disturbance
+    from gearplay.model.plant import pack_plant
+    from gearplay.sim.propagator import fill_block, new_work
+
+    table = contact_of(plant.contact).table()
+    P = pack_plant(plant)
+    D = pack_disturbance(disturbance)
+    A, E, WK = new_work()
+    lm = table.linear_mode(P, mode, dm, dl, aux)
+    kind = table.mode_matrix(P, lm, A, E[:4], E[4:])
+    x5 = np.r_[np.asarray(x, dtype=float), 0.0]
+    g = np.zeros(4)
+    table.forcing(P, D, x5, u, mode, dm, dl, lm, g)
+    B = np.zeros((4, 11))
+    fill_block(P, D, kind, A, E[:4], E[4:], 0.0, tau, B, WK)
+    return B[:, :4] @ x5[:4] + B[:, 4:8] @ g + B[:, 8] * math.sin(D[D_W] * t0) + B[:, 9] * math.cos(D[D_W] * t0)
+
+
+def accelerations_at(plant, disturbance, t, x, u, mode, dm=1, dl=1):
+    """(omega_m', omega_l') of the contact model's mode at (t, x) under torque u [N m]."""
+    import numpy as np
+
+    from gearplay.model.contact import contact_of
+    from gearplay.model.disturbance import load_torque, pack_disturbance
+    from gearplay.model.plant import pack_plant
+
+    table = contact_of(plant.contact).table()
+    TL, _ = load_torque(pack_disturbance(disturbance), t)
+    return table.accelerations(pack_plant(plant), TL, np.r_[np.asarray(x, dtype=float), 0.0], u, mode, dm, dl)

@@ -36,13 +36,18 @@ def test_tag_follows_the_sources(tmp_path, monkeypatch):
 def test_cached_functions_are_named_with_the_tag():
     from gearplay.control.paper_smc import law
     from gearplay.control.registry import CONTROLLERS
-    from gearplay.sim import continuous
-    from gearplay.sim import sampled as engine
+    from gearplay.model.contact import CONTACTS
+    from gearplay.sim.codegen import contact_bundle
+    from gearplay.sim.dopri5 import dopri5_entry
+    from gearplay.sim.driver import driver_entry
 
     assert law.py_func.__qualname__.endswith("_" + _jit.TAG)
-    # the per-spec copies of the loops: one cache entry per built-in controller
-    for fn in (engine._entry(CONTROLLERS["pid"]), continuous._entry(CONTROLLERS["pid"])):
-        assert fn.py_func.__qualname__.endswith("_pid_" + _jit.TAG), fn.py_func.__qualname__
+    # the copies of the loops: one cache entry per (built-in controller, contact model), the contact model's
+    # out-of-line parts one per contact model
+    for fn in (driver_entry(CONTROLLERS["pid"], CONTACTS["rigid"]), dopri5_entry(CONTROLLERS["pid"], CONTACTS["rigid"])):
+        assert fn.py_func.__qualname__.endswith("_pid_rigid_" + _jit.TAG), fn.py_func.__qualname__
+        assert fn._cache.__class__.__name__ != "NullCache"
+    assert contact_bundle(CONTACTS["elastic"])["_c_advance"].py_func.__qualname__.endswith("_elastic_" + _jit.TAG)
 
 
 @pytest.mark.skipif(not _jit.JIT, reason="numba disabled")
@@ -70,16 +75,20 @@ def test_spec_kernels_clone_only_their_controller():
 
 
 @pytest.mark.skipif(not _jit.JIT, reason="numba disabled")
-def test_a_user_spec_loop_is_not_cached_on_disk():
+def test_a_user_spec_loop_is_cached_on_disk_under_a_hash_of_its_sources():
     from gearplay.control.spec import ControllerSpec
     from gearplay.control import open_loop
-    from gearplay.sim import sampled as engine
+    from gearplay.model.contact import CONTACTS
+    from gearplay.sim.codegen import spec_slug
+    from gearplay.sim.driver import driver_entry
 
     spec = ControllerSpec("my-zero", supervise=open_loop.supervise, law=open_loop.law,
                           post_sample=open_loop.post_sample, pack=open_loop.pack)
-    loop = engine._entry(spec)
-    assert type(loop._cache).__name__ == "NullCache"
-    assert engine._entry(spec) is loop  # built once per spec
+    loop = driver_entry(spec, CONTACTS["rigid"])
+    assert type(loop._cache).__name__ != "NullCache"
+    slug = spec_slug(spec)  # the name and a hash of the kernels' source files: an edit of the user's file, a new entry
+    assert slug.startswith("my_zero_u") and slug in loop.py_func.__qualname__
+    assert driver_entry(spec, CONTACTS["rigid"]) is loop  # built once per spec
 
 
 @pytest.mark.skipif(not _jit.JIT, reason="numba disabled")

@@ -253,6 +253,35 @@ EVT_IMPACT, EVT_CONTACT, EVT_SEPARATION, EVT_FLIP, EVT_STICK, EVT_SLIP = 1, 2, 3
 EVENT_NAMES = {EVT_IMPACT: "impact", EVT_CONTACT: "contact", EVT_SEPARATION: "separation", EVT_FLIP: "flank-change",
                EVT_STICK: "stick", EVT_SLIP: "slip"}
 
+# ----------------------------------------------------------------------------------
+# the plant's mode state and its one event vocabulary (gearplay.model.modes, gearplay.model.contact)
+# ----------------------------------------------------------------------------------
+# A mode state is four ints (mode, dm, dl, aux): mode FREE (in the gap) or +1 / -1 (in contact with, or
+# engaged on, that flank); dm, dl the motor's / load's friction direction (+1 / -1 slipping, 0 stuck; a
+# rigid pair's direction in both); aux a contact model's own flag (paper rule: 1 = leaves on speed).
+# Event functions g (an event is g crossing from <= 0 to > 0), by kind:
+(EK_CLOSE,  # the gap closes on flank sigma (rigid / paper: an impact)
+ EK_ENGAGE,  # elastic: the mesh engages on flank sigma
+ EK_RELEASE,  # elastic: the engaged mesh releases
+ EK_RIGID_EXIT,  # a pair's gear torque turns against its flank (teeth cannot pull)
+ EK_PAPER_EXIT,  # paper rule: the pair's motor speed turns against its flank (section 3.3)
+ EK_STOP_M,  # a slipping motor's speed crosses zero
+ EK_STOP_L,  # a slipping load's speed crosses zero
+ EK_STOP_PAIR,  # a slipping pair's speed crosses zero
+ EK_BREAK_M,  # a stuck motor: |T_app| - F_s crosses zero
+ EK_BREAK_L,  # a stuck load
+ EK_BREAK_PAIR,  # a stuck pair: no admissible gear torque any more
+ ) = range(11)
+N_EK = 11
+N_ACTIVE = 4  # at most this many event functions are watched at once
+# how a linear mode is propagated (gearplay.sim.propagator): two free axes, the slaved pair, coupled (expm)
+LK_AXES, LK_PAIR, LK_COUPLED = 0, 1, 2
+
+# ST: what a run did (Result.stats)
+ST_NAMES = ("samples", "fast_samples", "steps", "rejected_steps", "events", "bisections", "rhs_evaluations")
+(ST_SAMPLES, ST_FAST, ST_STEPS, ST_REJECTED, ST_EVENTS, ST_BISECTIONS, ST_RHS) = range(len(ST_NAMES))
+ST_SIZE = len(ST_NAMES)
+
 FAIL_T = 0  # fail[FAIL_T]: time [s]; fail[FAIL_X + i]: state component i
 FAIL_X = 1
 FAIL_SIZE = 1 + X_SIZE

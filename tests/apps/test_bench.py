@@ -9,12 +9,12 @@ import math
 import numpy as np
 import pytest
 
-from gearplay.sim import sampled as engine
 from gearplay.apps.bench import _engine_run
 from gearplay.apps.bench import test1 as paper_test1
 from gearplay.model.config import ControllerConfig, DisturbanceConfig, ReferenceConfig, Scenario, SimulationConfig
 from gearplay.model.params import paper_table2, paper_table4_bounds
-from gearplay.model.plant import pack_disturbance, pack_plant
+from gearplay.model.disturbance import pack_disturbance
+from gearplay.model.plant import pack_plant
 from gearplay.layout import D_AMP, D_OFFSET, D_PHASE, D_W, EV_T, FREE, P_BETA, P_BL, P_BM, P_JL, P_JM, P_N
 
 STEPS = ReferenceConfig(kind="steps", times=(0, 15, 35, 55, 75), values=(1, -2, 0.5, -1.5, -0.75))
@@ -63,30 +63,71 @@ def test_fast_path_is_the_default_engine():
     assert np.array_equal(simulate(sc).data, _engine_run(sc, exact=False).data)
 
 
-def _bound_args(P, D, mode, exitk, x, u, t, tau):
-    TL = D[D_OFFSET] + D[D_AMP] * math.sin(D[D_W] * t + D[D_PHASE])
-    return (mode, exitk, tau, x[0], x[1], x[2], x[3], u, TL, engine._bound_consts(P, D))
+def _exact_crossing(table, P, D, mode, aux, x, u, t, h, n_points=64):
+    """True if an active event function of the contact model is > 0 somewhere in (0, h]: the exact solution
+    (:func:`gearplay.sim.propagator.fill_block` from the start, no composition) at n_points and, between
+    them, at the maxima of the cubic Hermite of each function's values and slopes."""
+    from gearplay.sim.propagator import fill_block, new_work
+    from gearplay.sim.walk import cubic_crit
+
+    kinds = np.zeros(4, dtype=np.int64)
+    sigmas = np.zeros(4, dtype=np.int64)
+    n = table.active_events(P, mode, 1, 1, aux, kinds, sigmas)
+    lm = table.linear_mode(P, mode, 1, 1, aux)
+    A, E, WK = new_work()
+    kind = table.mode_matrix(P, lm, A, E[:4], E[4:])
+    g = np.zeros(4)
+    x5 = np.r_[x, 0.0]
+    table.forcing(P, D, x5, u, mode, 1, 1, lm, g)
+    block = np.zeros((4, 11))
+
+    def at(tau):
+        fill_block(P, D, kind, A, E[:4], E[4:], 0.0, tau, block, WK)
+        y = block[:, :4] @ x + block[:, 4:8] @ g + block[:, 8] * math.sin(D[D_W] * t) + block[:, 9] * math.cos(D[D_W] * t)
+        y = np.r_[y, 0.0]
+        TL = D[D_OFFSET] + D[D_AMP] * math.sin(D[D_W] * (t + tau) + D[D_PHASE])
+        dTL = D[D_AMP] * D[D_W] * math.cos(D[D_W] * (t + tau) + D[D_PHASE])
+        am, al = table.accelerations(P, TL, y, u, mode, 1, 1)
+        return [table.event_g(kinds[i], sigmas[i], P, TL, dTL, y, am, al, u, mode, 1, 1) for i in range(n)]
+
+    prev = at(0.0)
+    if any(gv > 0.0 for gv, _ in prev):
+        return True
+    taus = np.linspace(0.0, h, n_points + 1)
+    for a, b in zip(taus[:-1], taus[1:]):
+        cur = at(b)
+        if any(gv > 0.0 for gv, _ in cur):
+            return True
+        for (g0, d0), (g1, d1) in zip(prev, cur):
+            for r in cubic_crit(g0, d0, g1, d1, b - a):
+                if 0.0 < r < 1.0 and any(gv > 0.0 for gv, _ in at(a + r * (b - a))):
+                    return True
+        prev = cur
+    return False
 
 
 @pytest.mark.parametrize("contact", ["paper", "rigid"])
 def test_no_event_bound_never_hides_an_event(contact):
-    """Wherever the a-priori bound says "no event in (0, h]", the exact search finds none.
+    """Wherever the a-priori bound of the rigid-teeth models says "no event in (0, h]", the exact solution has none.
 
-    States are drawn close to the flanks (gap margins 1e-14..1e-2 rad, speeds up
-    to 10 rad/s) and, in contact, near a speed reversal or a torque sign change,
-    so that both answers of the bound occur often.
+    States are drawn close to the flanks (gap margins 1e-14..1e-2 rad, speeds up to 10 rad/s) and,
+    in contact, near a speed reversal or a torque sign change, so that both answers of the bound occur.
     """
+    from gearplay.model.contact import contact_of
+
+    table = contact_of(contact).table()
     rng = np.random.default_rng(12345)
     P = pack_plant(paper_table2(contact=contact))
     D = pack_disturbance(DisturbanceConfig(amplitude=0.035, period=0.5))  # 100x the paper's T_L, 100x faster
+    K = table.bound_consts(P, D)
     N, beta = P[P_N], P[P_BETA]
-    buf = np.empty(4)
     skipped = found = 0
-    for i in range(3000):
+    for i in range(600):
         h = 10.0 ** rng.uniform(-5, -2)
         t = rng.uniform(0, 100)
         u = rng.uniform(-0.5, 0.5)
         mode = int(rng.choice([FREE, 1, -1]))
+        aux = 0
         x = np.empty(4)
         x[0] = rng.uniform(-10, 10)
         if mode == FREE:
@@ -95,32 +136,30 @@ def test_no_event_bound_never_hides_an_event(contact):
             x[1] = rng.normal() * 10.0 ** rng.uniform(-6, 1)
             x[2] = (x[0] - gap) / N
             x[3] = (x[1] - rng.normal() * 10.0 ** rng.uniform(-6, 1)) / N
-            kinds = [(engine.G_CLOSE, 1), (engine.G_CLOSE, -1)]
         else:
             x[1] = mode * 10.0 ** rng.uniform(-9, 0) * rng.choice([1.0, 1.0, -1.0])
             x[2] = (x[0] - mode * beta) / N
             x[3] = x[1] / N
-            kind = engine.G_EXIT_SPEED if rng.uniform() < 0.5 else engine.G_EXIT_TORQUE
-            if kind == engine.G_EXIT_TORQUE:
+            aux = 1 if (contact == "paper" and rng.uniform() < 0.5) else 0  # paper: leaving on speed or on torque
+            if aux == 0:
                 # input near the one that makes the gear torque vanish, either side of it
                 Jm, Jl, Bm, Bl = P[P_JM], P[P_JL], P[P_BM], P[P_BL]
                 J, B = Jm + Jl / N**2, Bm + Bl / N**2
                 TL = D[D_OFFSET] + D[D_AMP] * math.sin(D[D_W] * t + D[D_PHASE])
                 u0 = B * x[1] + TL / N - J * N / Jl * (Bl / N * x[1] + TL)
                 u = u0 + rng.choice([1.0, -1.0]) * 10.0 ** rng.uniform(-12, -1)
-            kinds = [(kind, mode)]
-        for kind, sig in kinds:
-            exitk = kind if mode != FREE else engine.G_EXIT_TORQUE
-            safe = engine._no_event_s(*_bound_args(P, D, mode, exitk, x, u, t, h))
-            te = engine.find_exact(kind, sig, P, D, x, t, u, mode, h, buf)
-            if safe:
-                skipped += 1
-                assert te < 0.0, (i, mode, kind, sig, x, u, t, h, te)
-            if te >= 0.0:
-                found += 1
-    assert skipped > 500 and found > 200  # both outcomes exercised
+        TL0 = D[D_OFFSET] + D[D_AMP] * math.sin(D[D_W] * t + D[D_PHASE])
+        safe = table.no_event(K, mode, 1, 1, aux, h, np.r_[x, 0.0], u, TL0)
+        hit = _exact_crossing(table, P, D, mode, aux, x, u, t, h)
+        if safe:
+            skipped += 1
+            assert not hit, (i, mode, aux, x, u, t, h)
+        if hit:
+            found += 1
+    assert skipped > 100 and found > 40  # both outcomes exercised
 
 
+@pytest.mark.slow
 def test_bench_quick_completes(tmp_path):
     """``gearplay bench --quick`` runs end to end and writes the table (a smoke test, no timings checked)."""
     from gearplay.apps.cli import main

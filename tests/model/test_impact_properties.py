@@ -30,7 +30,8 @@ from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from gearplay.model.params import PlantParams
-from gearplay.model.plant import angular_momentum, impact, kinetic_energy, pack_plant
+from gearplay.model.modes import impact
+from gearplay.model.plant import angular_momentum, kinetic_energy, pack_plant
 
 EPS = np.finfo(float).eps
 TINY = 1e-290  # J: energies of speeds ~1e-150 rad/s are subnormal, where relative rounding bounds fail

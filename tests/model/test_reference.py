@@ -44,17 +44,20 @@ def test_reversal_on_a_sample_time_takes_the_next_direction():
 
 def test_sampled_engine_leaves_the_memo_empty():
     from gearplay.apps.bench import test1
-    from gearplay.sim.sampled import run_sampled
     from gearplay.control.registry import spec_of
     from gearplay.layout import EV_COLS, FAIL_SIZE, OUT_COLS, OUT_T, OUT_X3D
+    from gearplay.model.contact import contact_of
+    from gearplay.sim.chain import pack_chain
+    from gearplay.sim.driver import run_driver
     from gearplay.sim.packing import packed as _packed
 
     sc = test1(0.05, 10000.0)
+    spec = spec_of(sc.controller.kind)
     P, D, R, RT, RV, C, CS, x0 = _packed(sc)
     OUT = np.zeros((51, OUT_COLS))
     EV = np.zeros((100, EV_COLS))
-    status, n, _ = run_sampled(spec_of(sc.controller.kind), P, D, R, RT, RV, C, CS, x0, 0.05, 1e-4, 1e-3, OUT, EV, 99,
-                               np.zeros(FAIL_SIZE))
+    status, n, _, _ = run_driver(spec, contact_of(sc.plant.contact), P, D, R, RT, RV, C, CS, x0, 0.05, 1e-4, 1e-3, OUT,
+                                 EV, 99, np.zeros(FAIL_SIZE), pack_chain(sc, spec, 51, 501))
     assert status == 0 and n == 51
     assert math.isnan(R[R_TMEMO])
     # the rows' x3d (from the rotated sine) agree with the direct reference to rounding

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from gearplay.sim.sampled import REF_TABLE, rotation_table
+from gearplay.model.trig import REF_TABLE, rotation_table
 from gearplay.model.trig import sincos, sincos_kernel
 
 

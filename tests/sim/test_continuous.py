@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from gearplay.sim.continuous import _stage_sines
-from gearplay.model.plant import load_torque
+from gearplay.sim.dopri5 import _stage_sines
+from gearplay.model.disturbance import load_torque
 from gearplay.model.reference import SINE
 from gearplay.layout import D_AMP, D_PHASE, D_W, R_AMP, R_CMEMO, R_KIND, R_PHASE, R_SIZE, R_SMEMO, R_TMEMO, R_W
 

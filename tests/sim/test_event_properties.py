@@ -39,14 +39,9 @@ from scipy.optimize import brentq
 import gearplay
 from gearplay.model.config import ControllerConfig, DisturbanceConfig, ReferenceConfig, Scenario, SimulationConfig
 from gearplay.model.params import PlantParams, paper_table2
-from gearplay.model.plant import (
-    FREE,
-    angular_momentum,
-    kinetic_energy,
-    pack_disturbance,
-    pack_plant,
-    state_at,
-)
+from conftest import accelerations_at, propagate
+from gearplay.layout import FREE
+from gearplay.model.plant import angular_momentum, kinetic_energy
 from gearplay.results.result import COLUMNS
 
 EPS = np.finfo(float).eps
@@ -136,17 +131,20 @@ def _check_times(res, duration=DURATION):
 def _state_at_event(res, t_ev, after=0.0):
     """(row index, mode, state at t_ev + after, domega_m/dt) from the last output row strictly before t_ev.
 
-    The closed form of the row's mode with T_m = 0 (:func:`state_at`): valid when no event lies
+    The exact solution of the row's mode with T_m = 0 (conftest.propagate): valid when no event lies
     between that row and t_ev (the caller checks); ``after`` > 0 extrapolates the same mode.
     """
     sc = res.scenario
-    P, D = pack_plant(sc.plant), pack_disturbance(sc.disturbance)
     k = int(np.searchsorted(res.data[:, I_T], t_ev, side="left")) - 1
     row = res.data[k]
-    out = np.empty(4)
     tau = t_ev - row[I_T] + after
-    wdm, _ = state_at(P, D, np.ascontiguousarray(row[STATE]), row[I_T], 0.0, int(row[I_MODE]), tau, out)
-    return k, int(row[I_MODE]), out, wdm
+    mode = int(row[I_MODE])
+    out = propagate(sc.plant, sc.disturbance, row[STATE], row[I_T], 0.0, mode, tau)
+    if mode != FREE:  # the load on the flank, as the rigid pair holds it
+        out[2] = (out[0] - mode * sc.plant.backlash) / sc.plant.gear_ratio
+        out[3] = out[1] / sc.plant.gear_ratio
+    wdm, _ = accelerations_at(sc.plant, sc.disturbance, row[I_T] + tau, out, 0.0, mode)
+    return k, mode, out, wdm
 
 
 def _time_tol(res, t, v) -> float:

@@ -237,14 +237,18 @@ def test_engines_agree_closed_loop_hybrid_smc():
     _assert_same_events(a, b, 1e-6)
 
 
-def test_continuous_control_of_a_realistic_plant_runs_on_the_scipy_engine():
-    """sample_rate = 0 (T_m = 0 here, so the same physics as the sampled run); engine='reference' too."""
+def test_continuous_control_of_a_realistic_plant_runs_on_the_compiled_dopri5():
+    """sample_rate = 0 (T_m = 0 here, so the same physics as the sampled run) on the compiled DOPRI5 stepper,
+    which the scipy engine checks; engine='reference' runs the scipy engine."""
     p = _elastic(mesh_damping=2.0, **FRICTION)
     sc_s = free_plant_scenario(p, (0.0, 2.0, 0.0, 0.0), duration=1.0, sample_rate=1000.0)
-    sc_c = free_plant_scenario(p, (0.0, 2.0, 0.0, 0.0), duration=1.0, sample_rate=0.0)
+    sc_c = free_plant_scenario(p, (0.0, 2.0, 0.0, 0.0), duration=1.0, sample_rate=0.0, rtol=1e-12, atol=1e-14)
     a, c = simulate(sc_s), simulate(sc_c)
+    assert c.engine == "dopri5" and a.engine == "driver"
     _assert_same_events(a, c, 1e-9)
     assert np.max(np.abs(a.x - c.x)) < 1e-8
+    q = simulate(sc_c, engine="reference")
+    _assert_same_events(c, q, 1e-8)
     ref = simulate(sc_s, engine="reference")
     assert np.array_equal(ref.data, simulate_realistic_reference(sc_s).data)
     with pytest.raises(ValueError, match="controller.sample_rate"):

@@ -17,7 +17,7 @@ import pytest
 
 from gearplay.model.config import ControllerConfig, DisturbanceConfig, ReferenceConfig, Scenario, SimulationConfig
 from gearplay.model.params import paper_table2, paper_table4_bounds
-from gearplay.model.plant import angular_momentum, kinetic_energy, pack_disturbance, pack_plant, state_at
+from gearplay.model.plant import angular_momentum, kinetic_energy
 from gearplay.layout import FREE
 from gearplay.results.result import SimulationError
 from gearplay.sim.run import simulate
@@ -143,10 +143,9 @@ def _state_just_before(sc, t_event, eps=1e-7):
     early = simulate(sc.replace(simulation=dataclasses.replace(sc.simulation, duration=t_stop, output_rate=1.0 / t_stop)))
     assert early.t[-1] == pytest.approx(t_stop, rel=1e-12)
     assert early.plant_mode[-1] == FREE
-    x = early.x[-1].copy()
-    out = np.empty(4)
-    state_at(pack_plant(sc.plant), pack_disturbance(sc.disturbance), x, t_stop, early.torque[-1], FREE, eps, out)
-    return out
+    from conftest import propagate
+
+    return propagate(sc.plant, sc.disturbance, early.x[-1], t_stop, early.torque[-1], FREE, eps)
 
 
 LITERAL = ControllerConfig(reading="literal", bounds=paper_table4_bounds())
@@ -270,19 +269,18 @@ def test_direct_drive_beta_zero(contact):
 
 @pytest.mark.parametrize("contact", ["rigid", "paper"])
 def test_contact_survives_a_reversal_while_the_load_pushes(contact):
-    """Start on +beta at zero relative speed, T_m = 0, a load torque T_L = 0.2 N m pressing the load
-    back onto the motor's flank: the drive coasts to a stop and reverses *in contact*. For the paper
-    model the speed rule ends the contact at omega_m = 0, but the free bodies would push through the
-    wall, so the contact must go on (exit on torque) with no event recorded."""
+    """Start on +beta at zero relative speed (in contact from the start), T_m = 0, a load torque T_L =
+    0.2 N m pressing the load back onto the motor's flank: the drive coasts to a stop and reverses *in
+    contact*. For the paper model the speed rule ends the contact at omega_m = 0, but the free bodies
+    would push through the wall, so the contact must go on (exit on torque) with no event recorded."""
     plant = paper_table2(contact=contact)
     N, beta, J, B = plant.gear_ratio, plant.backlash, plant.J, plant.B
     w0, TL = 1.0, 0.2
     sc = _sc(plant, duration=2.0, x0=(beta, w0, 0.0, w0 / N), output_rate=100.0,
              disturbance=DisturbanceConfig(kind="constant", amplitude=TL, offset=0.0))
     res = simulate(sc)
-    assert [e["type"] for e in res.events] == ["impact", "contact"]
-    assert res.events[0]["time"] < 1e-7 and abs(res.events[0]["relative_velocity"]) < 1e-6
-    assert np.all(res.plant_mode[1:] == 1)
+    assert res.events == []  # it starts in contact (on the flank at zero relative speed): no event at all
+    assert np.all(res.plant_mode == 1)
     assert res.omega_m[0] > 0 > res.omega_m[-1]  # it did reverse
     # the rigid body of eq 6: J w' = -B w - T_L/N
     c = TL / N
@@ -309,7 +307,7 @@ def _check_bounce_sequence_prefix(imps, e, d2, v0, t0, n, t_tol=1e-9, v_rel=1e-5
         assert ev["relative_velocity"] == pytest.approx(v0 * e**k, rel=v_rel)
 
 
-def _check_bounce_sequence(res, e, d2, v0, t0, k_star, t_tol=2e-10, v_rel=1e-6):
+def _check_bounce_sequence(res, e, d2, v0, t0, k_star, t_tol=2e-10, v_rel=2e-6):
     imps = _events(res, "impact")
     assert len(imps) == k_star + 1
     assert all(ev["bounced"] for ev in imps[:-1]) and not imps[-1]["bounced"]
@@ -331,7 +329,8 @@ def test_sticking_bounds_the_bounces():
 
     stick_velocity = 1e-3 rad/s: the last bounce is 4e-9 rad high, far above the
     rounding of the gap, so the count is an exact prediction, and the times
-    and speeds match the analytic sequence to 2e-10 s / 1e-6 over the 82 impacts.
+    and speeds match the analytic sequence to 2e-10 s / 2e-6 over the 82 impacts (the last, at 1e-3
+    rad/s, to 1.2e-6: the state at an impact is composed of up to 62 dyadic steps, each rounded).
     """
     e, vstick = 0.9, 1e-3
     plant, d, d2, v0, t0 = _bouncing_ball(e, vstick)
@@ -346,16 +345,18 @@ def test_sticking_with_the_default_stick_velocity_finishes():
 
     By then the drive has turned ~12 rad, so the last bounces (v < 1e-5 rad/s,
     heights v^2/(2 delta'') < 1e-12 rad, a few hundred ulp of the gap) are
-    rounding-limited: the count exceeds the ideal 147 + 1 (measured: 182), but
-    it must stop, on time. (Before the impact was located at the unguarded
-    flank crossing the guard fed energy back and it never stopped.)
+    rounding-limited: near v ~ 1e-6 rad/s a bounce is ~1 ulp of the gap high, so the
+    count of the tail is arbitrary (measured: 313 against the ideal 147 + 1; 182 with
+    the earlier closed-form engine), but it must stop, on time (the Zeno time to 1e-5 s).
+    (Before the impact was located at the unguarded flank crossing the guard fed energy
+    back and it never stopped.)
     """
     e = 0.9
     plant, d, d2, v0, t0 = _bouncing_ball(e, 1e-6)
     k_star = next(k for k in range(10000) if v0 * e**k < 1e-6)
     res = simulate(_sc(plant, duration=1.0, disturbance=d, output_rate=100.0, max_events=10 * k_star))
     imps = _events(res, "impact")
-    assert k_star + 1 <= len(imps) <= k_star + 50
+    assert k_star + 1 <= len(imps) <= 3 * k_star
     assert res.events[-1]["type"] == "contact"
     assert res.events[-1]["time"] == pytest.approx(t0 + 2 * v0 * e / (d2 * (1 - e)), abs=1e-5)
     # above the rounding-limited tail the sequence is the analytic one
@@ -428,11 +429,13 @@ def test_engines_write_every_output_cell(rate, orate, test):
     The buffer is prefilled with NaN here; output times off the sample grid (333 Hz at
     10 kHz) and Test 2's level steps take the exact paths. Guards the np.empty in simulate().
     """
-    from gearplay.sim.continuous import run_continuous
-    from gearplay.sim.sampled import run_sampled
     from gearplay.control.registry import spec_of
     from gearplay.layout import EV_COLS, FAIL_SIZE, OUT_COLS
     from gearplay.apps.paper.scenarios import scenario as paper_scenario
+    from gearplay.model.contact import contact_of
+    from gearplay.sim.chain import pack_chain
+    from gearplay.sim.dopri5 import run_dopri5
+    from gearplay.sim.driver import run_driver
     from gearplay.sim.packing import breakpoints_of as _breakpoints, packed as _packed
 
     sc = paper_scenario(f"test{test}", "paper-literal", duration=14.0 if test == "1" else 16.0)  # a reversal / a level step
@@ -445,12 +448,14 @@ def test_engines_write_every_output_cell(rate, orate, test):
     EV = np.full((sim.max_events + 1, EV_COLS), np.nan)
     fail = np.zeros(FAIL_SIZE)
     spec = spec_of(sc.controller.kind)
+    contact = contact_of(sc.plant.contact)
     if rate > 0:
-        status, n, n_ev = run_sampled(spec, P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / rate, 1.0 / orate, OUT, EV,
-                                      sim.max_events, fail)
+        chain = pack_chain(sc, spec, n_out, int(np.ceil(sim.duration * rate)) + 1)
+        status, n, n_ev, _ = run_driver(spec, contact, P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / rate, 1.0 / orate,
+                                        OUT, EV, sim.max_events, fail, chain)
     else:
-        status, n, n_ev = run_continuous(spec, P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / orate, OUT, EV,
-                                         sim.max_events, fail, _breakpoints(sc), sim.rtol, sim.atol)
+        status, n, n_ev, _ = run_dopri5(spec, contact, P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / orate, OUT, EV,
+                                        sim.max_events, fail, _breakpoints(sc), sim.rtol, sim.atol)
     assert status == 0 and n == n_out and n_ev > 0
     assert np.isfinite(OUT[:n]).all(), np.argwhere(~np.isfinite(OUT[:n]))[:5]
     assert np.isfinite(EV[:n_ev]).all() and np.isnan(EV[n_ev]).all()

@@ -376,7 +376,7 @@ def test_reference_free_flight_bounces(e):
 @pytest.mark.parametrize("rate", [1000.0, 0.0])
 def test_reference_reversal_in_contact(contact, rate):
     """Coasting to a stop and reversing on +beta while a load torque presses the flank (the paper
-    model's speed rule hands over to the torque rule): the same single impact + contact in both."""
+    model's speed rule hands over to the torque rule): the same run, without an event, in both."""
     plant = paper_table2(contact=contact)
     sc = Scenario(
         "reversal",
@@ -387,14 +387,10 @@ def test_reference_reversal_in_contact(contact, rate):
     )
     a = simulate(sc)
     b = simulate_reference(sc)
-    assert [e["type"] for e in b.events] == ["impact", "contact"]
-    assert b.omega_m[-1] < 0 and np.all(b.plant_mode[1:] == 1)
-    # the true contact time is 0 (the run starts on the flank at zero relative speed). The
-    # reference and the continuous loop meet it at their rounding guard (~8e-9 s, 1e-11 s apart);
-    # the sampled loop moves a guarded closure back to the unguarded flank crossing (~1.6e-9 s)
-    assert b.events[0]["time"] < 1e-8 and a.events[0]["time"] < 1e-8
-    # (so the reported speeds of that zero-speed touch are 3.9e-8 and 7.8e-9 rad/s; truth: 0)
-    assert_same_run(a, b, t_tol=1e-8 if rate > 0 else 1e-10, rtol=1e-9, atol=1e-11, v_atol=5e-8 if rate > 0 else 1e-8)
+    # the run starts on the flank at zero relative speed: in contact at once, no event in either
+    assert a.events == [] and b.events == []
+    assert b.omega_m[-1] < 0 and np.all(b.plant_mode == 1) and np.all(a.plant_mode == 1)
+    assert_same_run(a, b, t_tol=1e-10, rtol=1e-9, atol=1e-11, v_atol=1e-8)
 
 
 @pytest.mark.parametrize("kind", ["hybrid-smc", "pid"])

@@ -26,6 +26,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from gearplay._jit import njit
 
 _TWO_OVER_PI = 6.36619772367581382433e-01
@@ -83,3 +85,28 @@ def sincos(x):
     if q == 2:
         return -s, -c
     return -c, s
+
+
+REF_TABLE = 256  # sines of a grid: from an anchor every REF_TABLE points and a table (rotation_table)
+
+
+@njit
+def rotation_table(W, h):
+    """sin and cos (columns 0, 1) of W b h for b < REF_TABLE [W in rad/s, h in s].
+
+    With an anchor sincos(W m h + phase) every REF_TABLE points of a grid t = k h,
+    one rotation by row k - m gives sin/cos(W k h + phase) without evaluating them:
+    within the rounding of the argument (3e-15 for arguments up to 10 rad).
+    """
+    tab = np.zeros((REF_TABLE, 2))
+    for b in range(REF_TABLE):
+        sb, cb = sincos(W * (b * h))
+        tab[b, 0] = sb
+        tab[b, 1] = cb
+    return tab
+
+
+@njit
+def rotate(sa, ca, tab, b):
+    """sin/cos(a + W b h) from (sa, ca) = sin/cos(a) and row b of :func:`rotation_table`."""
+    return sa * tab[b, 1] + ca * tab[b, 0], ca * tab[b, 1] - sa * tab[b, 0]

@@ -149,6 +149,13 @@ class Result:
         it has), each a float array of shape (n,), one value per row;
         units in :data:`UNITS`. Every present name is an attribute too
         (``result.theta_l_est``).
+    engine : str
+        What ran: ``"driver"`` (the compiled sampled-data driver), ``"dopri5"`` (the compiled
+        continuous-time stepper), ``"scipy"`` / ``"scipy-realistic"`` (the reference engines).
+    stats : dict
+        What it did: ``wall_s`` and, for the compiled engines, the counters of
+        :data:`gearplay.layout.ST_NAMES` (samples, fast_samples -- taken in one step of the cached
+        Phi(h) --, steps, rejected_steps, events located, bisections, rhs_evaluations).
 
     Notes
     -----
@@ -161,6 +168,8 @@ class Result:
     data: np.ndarray  # (n, 13)
     events_raw: np.ndarray = field(repr=False)  # (m, 6)
     sensing: dict | None = field(default=None, repr=False)  # name -> (n,)
+    engine: str = ""
+    stats: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self):
         if self.sensing is None:
@@ -180,10 +189,12 @@ class Result:
         object.__setattr__(self, "sensing", {k: clean[k] for k in SENSING_COLUMNS if k in clean} or None)
 
     @classmethod
-    def from_arrays(cls, scenario: Scenario, out: np.ndarray, ev: np.ndarray, sensing: dict | None = None) -> "Result":
-        """A Result of an engine's output rows ``out`` (n, 13), events ``ev`` (m, 6) (made C-contiguous) and
-        optional sensing columns (``{name: (n,) array}``, names from :data:`SENSING_COLUMNS`)."""
-        return cls(scenario, np.ascontiguousarray(out), np.ascontiguousarray(ev), sensing)
+    def from_arrays(cls, scenario: Scenario, out: np.ndarray, ev: np.ndarray, sensing: dict | None = None,
+                    engine: str = "", stats: dict | None = None) -> "Result":
+        """A Result of an engine's output rows ``out`` (n, 13), events ``ev`` (m, 6) (made C-contiguous),
+        optional sensing columns (``{name: (n,) array}``, names from :data:`SENSING_COLUMNS`), the
+        engine's name and its statistics."""
+        return cls(scenario, np.ascontiguousarray(out), np.ascontiguousarray(ev), sensing, engine, dict(stats or {}))
 
     def __getattr__(self, name):
         if name in COLUMNS:

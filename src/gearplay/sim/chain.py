@@ -22,6 +22,7 @@ import math
 
 import numpy as np
 
+from gearplay._jit import njit
 from gearplay.layout import (
     ES_SIZE,
     SENSE_COLS,
@@ -36,6 +37,19 @@ from gearplay.layout import (
     SN_QM,
     SN_RATE,
     SN_SIZE,
+    SO_MODE,
+    SO_THL,
+    SO_THM,
+    SO_TM,
+    SO_WL,
+    SO_WM,
+    SO_YL,
+    SO_YM,
+    XH_MODE,
+    XH_THL,
+    XH_THM,
+    XH_WL,
+    XH_WM,
 )
 
 
@@ -100,3 +114,50 @@ def pack_chain(sc, spec, n_out: int, n_samples: int) -> tuple:
     YR = np.zeros((delay + 1, 2))
     OUTS = np.zeros((n_out if sc.has_chain else 0, SENSE_COLS))
     return SN, ES, UH, YR, NS, OUTS
+
+
+# ----------------------------------------------------------------------------
+# the chain's kernels (called by the sampled driver, gearplay.sim.driver)
+# ----------------------------------------------------------------------------
+@njit
+def read(theta, noise, q):
+    """An encoder reading: floor((theta + noise) / q) q (q = 0: the angle itself)."""
+    v = theta + noise
+    if q > 0.0:
+        return math.floor(v / q) * q
+    return v
+
+
+@njit
+def measure(SN, x, NS, k, noisy, YR, delay):
+    """Store the readings of sample k in the ring YR; return those of sample k - delay (k < delay: 0)."""
+    n_yr = YR.shape[0]
+    slot = k % n_yr
+    YR[slot, 0] = read(x[0], NS[k, 0] if noisy else 0.0, SN[SN_QM])
+    YR[slot, 1] = read(x[2], NS[k, 1] if noisy else 0.0, SN[SN_QL]) if SN[SN_LOADENC] > 0.0 else math.nan
+    used = (k - delay if k >= delay else 0) % n_yr
+    return YR[used, 0], YR[used, 1]
+
+
+@njit
+def rate_limited(un, u, rate):
+    """The command un moved at most ``rate`` [N m per sample] from the last one, u."""
+    if un > u + rate:
+        return u + rate
+    if un < u - rate:
+        return u - rate
+    return un
+
+
+@njit
+def write_chain(OUTS, j, ym, yl, XH, sensed, tm):
+    """Row j of the chain's columns (layout SO_*): readings, estimate, the actual motor torque."""
+    OUTS[j, SO_YM] = ym
+    OUTS[j, SO_YL] = yl
+    nan = math.nan
+    OUTS[j, SO_THM] = XH[XH_THM] if sensed else nan
+    OUTS[j, SO_WM] = XH[XH_WM] if sensed else nan
+    OUTS[j, SO_THL] = XH[XH_THL] if sensed else nan
+    OUTS[j, SO_WL] = XH[XH_WL] if sensed else nan
+    OUTS[j, SO_MODE] = XH[XH_MODE] if sensed else nan
+    OUTS[j, SO_TM] = tm

@@ -34,7 +34,9 @@ from gearplay._jit import JIT, TAG, njit
 
 PLAIN = os.environ.get("GEARPLAY_ENGINE_PLAIN", "") not in ("", "0")
 
-__all__ = ["PLAIN", "per_spec", "inline_clone", "kernel_clones", "spec_copy", "spec_kernels"]
+__all__ = ["PLAIN", "per_spec", "inline_clone", "kernel_clones", "spec_copy", "spec_kernels", "specialize",
+           "contact_bundle", "contact_kernels", "entry_memo", "source_hash", "spec_slug", "contact_slug",
+           "estimator_kernel", "INLINE_TABLE"]
 
 
 def _code_names(code):
@@ -190,23 +192,125 @@ def estimator_kernel(spec, memo):
     return {"_k_estimate": inline_clone(est, memo)}
 
 
-def spec_copy(fn, spec, overrides, **flags):
-    """A copy of the module-level function ``fn`` for controller ``spec``, compiled.
+def source_hash(*objs) -> str:
+    """A short hash of the source files the (numba or Python) functions / modules ``objs`` are defined in.
 
-    ``fn``: the plain Python function (or a dispatcher: its ``py_func``);
-    ``overrides``: globals replaced in the copy (the spec's kernels and the
-    spec copies of the functions it calls). Compiled by
-    :func:`gearplay._jit.njit` with ``flags`` under the name
-    ``<name>_<spec slug>``: one cache entry per built-in spec; a user spec's
-    copy is not cached on disk. Without numba: the plain Python copy.
+    The cache name of a loop built around a user's controller or contact model carries it, so an
+    edit of the user's file compiles anew (the package's own sources are in :data:`TAG`).
+    """
+    import hashlib
+    import inspect
+
+    h = hashlib.sha1()
+    for o in objs:
+        o = getattr(o, "py_func", o)
+        try:
+            path = inspect.getsourcefile(o) or inspect.getfile(o)
+            with open(path, "rb") as fh:
+                h.update(path.encode() + b"\0" + fh.read())
+        except (TypeError, OSError):
+            h.update(repr(o).encode())
+    return h.hexdigest()[:10]
+
+
+def specialize(fn, slug, overrides, cache=True, **flags):
+    """A copy of the module-level function ``fn`` with globals ``overrides``, compiled as ``<name>_<slug>``.
+
+    ``fn``: the plain Python function (or a dispatcher: its ``py_func``); compiled by
+    :func:`gearplay._jit.njit` with ``flags`` and cached on disk under that name (with the
+    package's source tag) unless ``cache`` is False. Without numba: the plain Python copy.
     """
     py = getattr(fn, "py_func", fn)
     name = py.__qualname__
     if TAG and name.endswith("_" + TAG):
         name = name[: -len(TAG) - 1]
-    f2 = _copy_function(py, {**py.__globals__, **overrides}, f"{name}_{spec.slug}")
+    f2 = _copy_function(py, {**py.__globals__, **overrides}, f"{name}_{slug}")
     if not JIT:
         return f2
-    if not _builtin(spec):
-        flags["cache"] = False
+    flags["cache"] = bool(cache)
     return njit(**flags)(f2)
+
+
+def spec_slug(spec) -> str:
+    """The cache slug of a controller spec: its name, plus a hash of its kernels' sources for a user's spec."""
+    if _builtin(spec):
+        return spec.slug
+    parts = [p for p in (spec.part(w) for w in ("supervise", "law", "post_sample")) if p is not None]
+    return f"{spec.slug}_u{source_hash(*parts, *spec.estimator_parts())}"
+
+
+def contact_slug(contact) -> str:
+    """The cache slug of a contact model: its name, plus a hash of its module's source for a user's model."""
+    from gearplay.model.contact import BUILTIN
+
+    if contact.name in BUILTIN:
+        return contact.slug
+    return f"{contact.slug}_u{source_hash(contact.table())}"
+
+
+def spec_copy(fn, spec, overrides, **flags):
+    """:func:`specialize` of ``fn`` for controller ``spec`` (cached on disk, a user's spec included)."""
+    return specialize(fn, spec_slug(spec), overrides, **flags)
+
+
+# the parts of a contact model's mode table inlined into the loops (small, per sample); the rest are
+# called out of line, compiled once per contact model (contact_bundle)
+INLINE_TABLE = ("linear_mode", "forcing", "no_event", "project", "accelerations", "active_events", "event_g",
+                 "mode_matrix")
+
+
+def contact_kernels(contact, memo) -> dict:
+    """``{"_c_<name>": ...}`` of a contact model's mode table: inlined clones (without NRT) and ``_c_N_LM``."""
+    from gearplay.model.contact import TABLE
+
+    table = contact.table()
+    out = {"_c_N_LM": int(table.N_LM)}
+    for name in TABLE:
+        f = getattr(table, name)
+        out["_c_" + name] = f if (PLAIN or not JIT) else inline_clone(f, memo)
+    return out
+
+
+_bundles: dict = {}
+_bundle_lock = threading.Lock()
+
+
+def contact_bundle(contact) -> dict:
+    """The contact model's out-of-line parts, compiled once per model (shared by every loop, cached on disk):
+    ``_c_advance``, ``_c_handle``, ``_c_ensure`` (:mod:`gearplay.sim.walk`), ``_c_initial``,
+    ``_c_sample_start``, ``_c_bound_consts``, ``_c_reset`` (the table's own), plus the inlined ones of
+    :func:`contact_kernels`."""
+    key = contact_slug(contact)
+    with _bundle_lock:
+        if key in _bundles:
+            return _bundles[key]
+        from gearplay.sim import walk
+
+        memo: dict = {}
+        ck = contact_kernels(contact, memo)
+        flags = {} if (PLAIN or not JIT) else {"_nrt": False}
+        out = dict(ck)
+        for name, fn in (("_c_advance", walk.advance), ("_c_handle", walk.handle), ("_c_ensure", walk.ensure)):
+            out[name] = specialize(fn, key, kernel_clones(fn, memo, subs=ck), **flags)
+        table = contact.table()
+        for name in ("initial", "sample_start", "bound_consts", "reset"):
+            fn = getattr(table, name)
+            out["_c_" + name] = specialize(fn, key, kernel_clones(fn, memo), **flags)
+        _bundles[key] = out
+        return out
+
+
+def entry_memo(build):
+    """``build(spec, contact)`` memoized per (spec, contact model), built under a lock (the threads of a batch)."""
+    built: dict = {}
+    lock = threading.Lock()
+
+    def get(spec, contact):
+        key = (spec.name if _builtin(spec) else ("user", id(spec)), contact_slug(contact))
+        with lock:
+            if key not in built:
+                built[key] = (spec, build(spec, contact))
+            return built[key][1]
+
+    get.__doc__ = build.__doc__
+    return get

@@ -18,7 +18,8 @@ def packed(sc: Scenario, spec=None):
     ``spec``: the controller (default the registry's spec of ``sc.controller.kind``).
     """
     from gearplay.control.packing import pack_controller
-    from gearplay.model.plant import pack_disturbance, pack_plant
+    from gearplay.model.disturbance import pack_disturbance
+    from gearplay.model.plant import pack_plant
     from gearplay.model.reference import pack
 
     from gearplay.layout import P_LAG

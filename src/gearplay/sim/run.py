@@ -1,16 +1,18 @@
 """``simulate(scenario) -> Result``: packs a scenario and runs an engine.
 
-Dispatch: the ideal plant (rigid / paper contact, viscous damping only) runs on
-the compiled sampled (:mod:`gearplay.sim.sampled`) or continuous
-(:mod:`gearplay.sim.continuous`) engine, or with ``engine = "reference"`` on
-:mod:`gearplay.sim.scipy_engine`. A realistic plant (``not plant.is_ideal``:
-elastic mesh or friction) runs sampled on :mod:`gearplay.sim.realistic_loop`;
-with continuous-time control (``sample_rate = 0``, which the compiled
-continuous engine cannot do for this plant) or ``engine = "reference"`` it runs
-on the scipy engine :mod:`gearplay.sim.scipy_realistic`.
+Every plant (its contact model, :mod:`gearplay.model.contact`) runs on one compiled engine per
+kind of control: the sampled-data driver :mod:`gearplay.sim.driver` (``controller.sample_rate
+> 0``, with the measurement and actuation chain) or the DOPRI5 stepper :mod:`gearplay.sim.dopri5`
+(``sample_rate = 0``, the paper's continuous-time setting). ``simulation.engine = "reference"``
+(or a plain-Python controller) runs the independent scipy engines instead:
+:mod:`gearplay.sim.scipy_engine` for the ideal plant, :mod:`gearplay.sim.scipy_realistic` for an
+elastic mesh or friction. ``Result.engine`` and ``Result.stats`` say which ran and what it did.
 """
 
 from __future__ import annotations
+
+import math
+import time
 
 import numpy as np
 
@@ -77,37 +79,37 @@ def simulate(scenario: Scenario, *, engine: str | None = None, controller=None, 
             raise ValueError("torque_input: runs on the compiled sampled engine only (simulation.engine = \"compiled\", "
                              "a controller kind or ControllerSpec)")
         return run_compiled(scenario, spec=controller, torque_input=torque_input)
-    if scenario.has_chain and (eng == "reference" or (controller is not None and not isinstance(controller, ControllerSpec))):
+    plain = controller is not None and not isinstance(controller, ControllerSpec)  # the Controller protocol
+    if scenario.has_chain and (eng == "reference" or plain):
         raise ValueError("sensors / actuator: the measurement and actuation chain runs on the compiled sampled engine "
                          "only (simulation.engine = \"compiled\", a controller kind or ControllerSpec)")
-    if not scenario.plant.is_ideal and (eng == "reference" or not scenario.controller.sample_rate > 0
-                                         or (controller is not None and not isinstance(controller, ControllerSpec))):
-        # the realistic plant off the compiled sampled loop: the scipy engine of sim/scipy_realistic.py
-        from gearplay.control.registry import spec_of
-        from gearplay.sim.scipy_realistic import simulate_realistic_reference
+    if eng == "reference" or plain:
+        return _reference(scenario, controller)
+    return run_compiled(scenario, spec=controller)
 
-        spec = controller if isinstance(controller, ControllerSpec) else spec_of(scenario.controller.kind)
-        if controller is None or isinstance(controller, ControllerSpec):
-            if spec.sampled_only and not scenario.controller.sample_rate > 0:
-                raise ValueError(f"controller.sample_rate: {spec.name} is a sampled-data design, needs sample_rate > 0")
-        if isinstance(controller, ControllerSpec):
-            from gearplay.sim.scipy_parts import _PackedController
 
-            controller = _PackedController(scenario, controller)
-        return simulate_realistic_reference(scenario, controller)
-    if controller is not None and not isinstance(controller, ControllerSpec):
-        from gearplay.sim.scipy_engine import simulate_reference
+def _reference(scenario: Scenario, controller):
+    """The independent scipy engines: :mod:`gearplay.sim.scipy_engine` (ideal plant) or
+    :mod:`gearplay.sim.scipy_realistic` (elastic mesh, friction); ``controller``: None (the scenario's
+    kind), a ControllerSpec (its kernels run from Python) or a plain-Python Controller."""
+    from gearplay.control.registry import spec_of
+    from gearplay.control.spec import ControllerSpec
 
-        return simulate_reference(scenario, controller)
-    if eng == "reference":
-        from gearplay.sim.scipy_engine import simulate_reference
-
+    if controller is None or isinstance(controller, ControllerSpec):
+        spec = controller or spec_of(scenario.controller.kind)
+        if spec.sampled_only and not scenario.controller.sample_rate > 0:
+            raise ValueError(f"controller.sample_rate: {spec.name} is a sampled-data design, needs sample_rate > 0")
         if controller is not None:
             from gearplay.sim.scipy_parts import _PackedController
 
-            return simulate_reference(scenario, _PackedController(scenario, controller))
-        return simulate_reference(scenario)
-    return run_compiled(scenario, spec=controller)
+            controller = _PackedController(scenario, controller)
+    if not scenario.plant.is_ideal:
+        from gearplay.sim.scipy_realistic import simulate_realistic_reference
+
+        return simulate_realistic_reference(scenario, controller)
+    from gearplay.sim.scipy_engine import simulate_reference
+
+    return simulate_reference(scenario, controller) if controller is not None else simulate_reference(scenario)
 
 
 def n_control_samples(scenario: Scenario) -> int:
@@ -143,7 +145,6 @@ def run_compiled(scenario: Scenario, exact: bool = False, spec=None, torque_inpu
     """
     from gearplay.control.registry import spec_of
     from gearplay.layout import EV_COLS, FAIL_SIZE, OUT_COLS, STATUS_OK
-    from gearplay.sim.sampled import run_sampled
 
     sim = scenario.simulation
     spec = spec or spec_of(scenario.controller.kind)
@@ -160,29 +161,27 @@ def run_compiled(scenario: Scenario, exact: bool = False, spec=None, torque_inpu
     EV = np.empty((min(sim.max_events + 1, 1 << 20), EV_COLS))
     fail = np.zeros(FAIL_SIZE)
     rate = scenario.controller.sample_rate
-    realistic = not scenario.plant.is_ideal or scenario.has_chain or torque_input is not None
     OUTS = None
-    if rate > 0 and realistic:
+    t0 = time.perf_counter()
+    if rate > 0:
+        from gearplay.model.contact import contact_of
         from gearplay.sim.chain import pack_chain
-        from gearplay.sim.realistic_loop import run_realistic
+        from gearplay.sim.driver import run_driver
 
         chain = pack_chain(scenario, spec, n_out, int(np.ceil(sim.duration * rate)) + 1)
         OUTS = chain[-1]
-        status, n, n_ev = run_realistic(spec, P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / rate, out_dt, OUT, EV,
-                                        sim.max_events, fail, chain, torque_input)
-    elif rate > 0:
-        status, n, n_ev = run_sampled(spec, P, D, R, RT, RV, C, CS, x0, sim.duration, 1.0 / rate, out_dt, OUT, EV,
-                                      sim.max_events, fail, exact)
-    elif realistic:
-        raise ValueError("controller.sample_rate: the compiled continuous engine runs only the ideal plant; "
-                         "continuous control of an elastic mesh / friction runs on sim.scipy_realistic (simulate())")
+        limit = math.inf if scenario.controller.torque_limit is None else scenario.controller.torque_limit
+        status, n, n_ev, stats = run_driver(spec, contact_of(scenario.plant.contact), P, D, R, RT, RV, C, CS, x0,
+                                            sim.duration, 1.0 / rate, out_dt, OUT, EV, sim.max_events, fail, chain,
+                                            torque_input, limit, exact)
     else:
-        from gearplay.sim.continuous import run_continuous
+        from gearplay.model.contact import contact_of
+        from gearplay.sim.dopri5 import run_dopri5
 
-        status, n, n_ev = run_continuous(
-            spec, P, D, R, RT, RV, C, CS, x0, sim.duration, out_dt, OUT, EV, sim.max_events, fail,
-            breakpoints_of(scenario), sim.rtol, sim.atol,
-        )
+        limit = math.inf if scenario.controller.torque_limit is None else scenario.controller.torque_limit
+        status, n, n_ev, stats = run_dopri5(spec, contact_of(scenario.plant.contact), P, D, R, RT, RV, C, CS, x0,
+                                            sim.duration, out_dt, OUT, EV, sim.max_events, fail,
+                                            breakpoints_of(scenario), sim.rtol, sim.atol, limit)
     if status != STATUS_OK:
         raise SimulationError.from_status(status, fail, sim.max_events)
     # the events copied out: a view would keep the whole event buffer alive with the result
@@ -193,4 +192,8 @@ def run_compiled(scenario: Scenario, exact: bool = False, spec=None, torque_inpu
         # a run records the columns it has: without [sensors] (an [actuator] alone) the actual motor torque
         names = SENSING_COLUMNS if scenario.senses else ("motor_torque",)
         sensing = {name: OUTS[:n, i].copy() for i, name in enumerate(SENSING_COLUMNS) if name in names}
-    return Result.from_arrays(scenario, OUT[:n], EV[: min(n_ev, EV.shape[0])].copy(), sensing=sensing)
+    from gearplay.layout import ST_NAMES
+
+    info = {"wall_s": time.perf_counter() - t0, **{name: int(v) for name, v in zip(ST_NAMES, stats)}}
+    return Result.from_arrays(scenario, OUT[:n], EV[: min(n_ev, EV.shape[0])].copy(), sensing=sensing,
+                              engine="driver" if rate > 0 else "dopri5", stats=info)

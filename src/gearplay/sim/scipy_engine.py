@@ -121,7 +121,8 @@ from gearplay.results.result import Result, SimulationError
 from gearplay.layout import (EV_COLS, EVT_CONTACT, EVT_FLIP, EVT_IMPACT, EVT_SEPARATION, OUT_CMODE, OUT_COLS, OUT_PMODE,
                              OUT_S, OUT_T, OUT_THM, OUT_TL, OUT_TORQUE, OUT_TZOH, OUT_X1D, OUT_X3D, STATUS_EVENT_BUDGET,
                              STATUS_NONFINITE, STATUS_STEP_BUDGET, X_SIZE)
-from gearplay.sim.scipy_parts import _TOL_SPEED, _TOL_TORQUE, _PackedController, _Plant, _UserController, _indicator, budgeted
+from gearplay.sim.scipy_parts import (_TOL_SPEED, _TOL_TORQUE, _PackedController, _Plant, _UserController, _indicator,
+                                      budgeted, drive)
 
 __all__ = ["simulate_reference", "METHOD", "RTOL", "ATOL"]
 
@@ -201,15 +202,26 @@ class _Run:
 
     # -- mode logic (the rules of the plant.py docstring) -------------------------
     def _initial_mode(self, t, u):
+        """Without play: contact on the flank the gear torque presses; on a flank at zero relative speed:
+        contact as after a plastic impact (paper: leaving on speed if sigma omega_m > 0); else the gap."""
         pl = self.pl
+        x = self.x
+        self.mode, self.exit = 0, _EXIT_TORQUE
         if pl.beta == 0.0:
-            x = self.x
             x[2] = x[0] / pl.N
             x[3] = x[1] / pl.N
             self.mode = 1 if pl.gear_torque(t, x[1], u) >= 0.0 else -1
-        else:
-            self.mode = 0
-        self.exit = _EXIT_TORQUE
+            return
+        for s in (1, -1):
+            tol = 8e-16 * (abs(x[0]) + pl.N * abs(x[2]) + pl.beta)
+            if s * (x[0] - pl.N * x[2]) - pl.beta >= -tol and x[1] - pl.N * x[3] == 0.0:
+                if pl.paper and s * x[1] > 0.0:
+                    self.mode, self.exit = s, _EXIT_SPEED
+                elif s * pl.gear_torque(t, x[1], u) >= 0.0:
+                    self.mode = s
+                if self.mode:
+                    self.x = pl.full(x, s)
+                return
 
     def _closure(self, t, x, sigma, u):
         pl = self.pl
@@ -674,12 +686,3 @@ def simulate_reference(scenario: Scenario, controller=None, *, method: str = MET
     check_initial_state(scenario)
     ctl = _PackedController(scenario) if controller is None else _UserController(controller, scenario)
     return drive(_Run(scenario, ctl, method, rtol, atol), scenario)
-
-
-def drive(run, scenario: Scenario) -> Result:
-    """Run ``run`` (a :class:`_Run`) as the scenario's control asks: sampled (rate > 0) or continuous."""
-    if scenario.controller.sample_rate > 0:
-        run.run_sampled()
-    else:
-        run.run_continuous(breakpoints(scenario.reference, scenario.simulation.duration))
-    return run.result()

@@ -214,3 +214,22 @@ def _indicator(ctl, cmode):
     return phi
 
 
+
+
+def drive(run, scenario: Scenario):
+    """Run ``run`` (a scipy engine's run object) as the scenario's control asks: sampled (rate > 0) or
+    continuous; the Result names the engine (``scipy`` / ``scipy-realistic``) and its work."""
+    import dataclasses
+    import time
+
+    from gearplay.model.reference import breakpoints
+
+    t0 = time.perf_counter()
+    if scenario.controller.sample_rate > 0:
+        run.run_sampled()
+    else:
+        run.run_continuous(breakpoints(scenario.reference, scenario.simulation.duration))
+    res = run.result()
+    name = "scipy" if scenario.plant.is_ideal else "scipy-realistic"
+    return dataclasses.replace(res, engine=name, stats={"wall_s": time.perf_counter() - t0, "events": len(res.events_raw),
+                                                        "segments": int(run.restarts)})

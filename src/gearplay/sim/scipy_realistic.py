@@ -83,7 +83,8 @@ from gearplay.layout import (
 )
 from gearplay.model.config import Scenario
 from gearplay.results.result import Result
-from gearplay.sim.scipy_engine import ATOL, METHOD, RTOL, _Run, drive
+from gearplay.sim.scipy_engine import ATOL, METHOD, RTOL, _Run
+from gearplay.sim.scipy_parts import drive
 from gearplay.sim.scipy_parts import _PackedController, _Plant, _UserController
 
 __all__ = ["simulate_realistic_reference"]
@@ -382,8 +383,7 @@ class _RRun(_Run):
             return
         if pl.beta == 0.0:
             x[2], x[3] = x[0] / pl.N, x[1] / pl.N
-            tg = pl.Jl * (u - pl.B * x[1] - pl.TL(t) / pl.N) / (pl.J * pl.N) + pl.Bl * x[3] + pl.TL(t)
-            s = 1 if tg >= 0.0 else -1
+            s = 1 if pl.pair_tg(t, x[1], u, _sgn(x[1])) >= 0.0 else -1  # the gear torque of the moving pair
             if pl.fr and x[1] == 0.0:
                 self.mode, self.dm, self.dl = self._pair_rest(t, x, u, s)  # never free without play
             else:
