@@ -10,6 +10,8 @@ Subcommands::
     gearplay bench [--quick] [--out FILE]
     gearplay study SCENARIO [--corners|--sweep K=..|--sobol N|--worst-case] [--draws N] [--require ..] --out DIR
     gearplay compile [--engines E,..|all] [--controllers K,..|all] [--workers W]
+    gearplay experiment SCENARIO --out DIR [--duration S]
+    gearplay identify LOG --out DIR [--model rigid|elastic] [--no-friction] [--fix K=V ..] [--scenario BASE]
 
 Bad input (an invalid scenario or ``--set``, a failed simulation, an unusable
 ``--out``) is reported as one line ``gearplay: <message>`` on stderr with exit
@@ -330,6 +332,30 @@ def build_parser() -> argparse.ArgumentParser:
     set_opt(sp)
     sp.add_argument("--out", required=True, metavar="DIR")
     sp.set_defaults(func=_delegate("study"))
+
+    sp = sub.add_parser("experiment", help="design an identification experiment and simulate its log (docs/identification.md)")
+    sp.add_argument("scenario", metavar="SCENARIO", help="the drive's rough values: built-in name or TOML file")
+    set_opt(sp)
+    sp.add_argument("--duration", type=float, default=20.0, metavar="S", help="length of the experiment [s] (default 20)")
+    sp.add_argument("--out", required=True, metavar="DIR")
+    sp.set_defaults(func=_delegate("experiment"))
+
+    sp = sub.add_parser("identify", help="fit the hybrid model to a drive's log (docs/identification.md)")
+    sp.add_argument("log", metavar="LOG", help="CSV or parquet: t, torque, theta_m[, theta_l]")
+    sp.add_argument("--out", required=True, metavar="DIR")
+    sp.add_argument("--model", choices=("rigid", "elastic"), default=None, help="contact model (default: BASE's, else elastic)")
+    sp.add_argument("--friction", action=argparse.BooleanOptionalAction, default=True,
+                    help="estimate the Coulomb friction levels (default on)")
+    sp.add_argument("--fix", action="append", default=[], metavar="KEY=VALUE",
+                    help="pin a parameter, e.g. plant.gear_ratio=4 (repeatable)")
+    sp.add_argument("--scenario", default=None, metavar="BASE",
+                    help="scenario whose controller and sections identified.toml keeps (and its values for what the log cannot tell)")
+    sp.add_argument("--columns", default=None, metavar="t=NAME,...", help="map the log's column names, e.g. torque=iq_ref")
+    sp.add_argument("--torque-scale", type=float, default=1.0, metavar="K", help="torque = K x the torque column (e.g. N m/A)")
+    sp.add_argument("--window", type=float, default=0.2, metavar="S", help="length of the replay windows [s] (default 0.2)")
+    sp.add_argument("--bootstrap", type=int, default=1000, metavar="N", help="bootstrap draws (default 1000)")
+    sp.add_argument("--workers", type=int, default=None, metavar="W", help="threads (default 2)")
+    sp.set_defaults(func=_delegate("identify"))
 
     sp = sub.add_parser("compile", help="compile the engines ahead of their first run (numba cache)")
     sp.add_argument("--engines", default="all", metavar="E,..", help="sampled, continuous or all (default)")

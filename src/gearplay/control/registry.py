@@ -73,6 +73,17 @@ CONTROLLERS: dict[str, ControllerSpec] = {
             ),
         ),
         ControllerSpec("none", module="gearplay.control.open_loop", doc="zero motor torque (open loop)"),
+        ControllerSpec(
+            "keeper", module="gearplay.control.keeper", sampled_only=True,
+            doc="PD position keeper on the motor angle (the identification experiment, docs/identification.md)",
+            design_keys=(
+                DesignKey("position_gain", _F, None, "N m/rad", "K_p; default J omega_k^2, omega_k = 10 rad/s",
+                          lo=0.0, hi=1e9),
+                DesignKey("speed_gain", _F, None, "N m s/rad", "K_d; default 2 J omega_k", lo=0.0, hi=1e9),
+                DesignKey("speed_filter", _F, None, "Hz", "[sensors]: cut-off of the filtered-difference speed; default f_s / 20",
+                          lo=1e-6, hi=1e7),
+            ),
+        ),
     )
 }
 
