@@ -11,7 +11,8 @@ control sample), its own contact logic and its own controller, so that a log it 
 * encoders: floor((theta + n) / q) q, n Gaussian; a one-sample computation delay in the loop;
 * the experiment of "someone else": a PD keeper on the motor encoder (speed from its own
   filtered difference) following slow sine reversals N A sin(2 pi t / T), plus a random-phase
-  multisine, saturated at the torque limit.
+  multisine, saturated at the torque limit (or gearplay experiment's reference N A (1 - cos) and
+  multisine, run on this plant).
 
 Equations (load-side deflection delta = theta_m / N - theta_l, b = beta / N)::
 
@@ -78,6 +79,7 @@ class Rig:
     speed_filter: float = 50.0  # [Hz]
     ref_amplitude: float = 0.0  # load side [rad]
     ref_period: float = 5.0
+    ref_from_rest: bool = False  # x = A (1 - cos(2 pi t / T)) (gearplay experiment's) instead of A sin(2 pi t / T)
 
 
 @numba.njit(cache=True)
@@ -191,7 +193,7 @@ def _run(p, rig, x0, u_ff, noise_m, noise_l, keeper, out_u, out_ym, out_yl, out_
     qm = 2.0 * math.pi / rig[1] if rig[1] > 0 else 0.0
     ql = 2.0 * math.pi / rig[2] if rig[2] > 0 else 0.0
     lim, sub = rig[3], int(rig[4])
-    Kp, Kd, fc, A, Tp = keeper[0], keeper[1], keeper[2], keeper[3], keeper[4]
+    Kp, Kd, fc, A, Tp, rest = keeper[0], keeper[1], keeper[2], keeper[3], keeper[4], keeper[5]
     a = 1.0 - math.exp(-2.0 * math.pi * fc * h)
     N = p[4]
     rigid = p[8] == 0.0
@@ -218,8 +220,12 @@ def _run(p, rig, x0, u_ff, noise_m, noise_l, keeper, out_u, out_ym, out_yl, out_
         # the keeper's command from this reading, applied from the next sample on (one sample of computation)
         u_apply = u_prev
         W = 2.0 * math.pi / Tp
-        ref = N * A * math.sin(W * t)
-        vref = N * A * W * math.cos(W * t)
+        if rest > 0.0:
+            ref = N * A * (1.0 - math.cos(W * t))
+            vref = N * A * W * math.sin(W * t)
+        else:
+            ref = N * A * math.sin(W * t)
+            vref = N * A * W * math.cos(W * t)
         u_new = Kp * (ref - (ym + 0.5 * qm)) + Kd * (vref - w_est) + u_ff[kk]
         u_prev = max(-lim, min(lim, u_new))
         out_u[kk] = u_apply
@@ -255,7 +261,8 @@ def simulate_log(plant: TruePlant, rig: Rig, u_ff=None, seed=0, x0=None):
     x0 = np.zeros(4) if x0 is None else np.asarray(x0, dtype=float)
     out_u, out_ym, out_yl, out_x = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros((n, 4))
     rig_a = np.array([rig.sample_rate, rig.motor_counts, rig.load_counts, rig.torque_limit, rig.substeps])
-    keeper = np.array([rig.K_p, rig.K_d, rig.speed_filter, rig.ref_amplitude, rig.ref_period])
+    keeper = np.array([rig.K_p, rig.K_d, rig.speed_filter, rig.ref_amplitude, rig.ref_period,
+                       1.0 if rig.ref_from_rest else 0.0])
     _run(plant.array(), rig_a, x0, np.ascontiguousarray(u_ff, dtype=float), nm, nl, keeper, out_u, out_ym, out_yl, out_x)
     t = np.arange(n) / rig.sample_rate
     return {"t": t, "torque": out_u, "theta_m": out_ym, "theta_l": out_yl}, out_x

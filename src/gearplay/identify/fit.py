@@ -24,7 +24,7 @@ from typing import Optional
 
 import numpy as np
 
-from gearplay.identify.initial import Prepared, linear_estimates, prepare
+from gearplay.identify.initial import Prepared, gap_grid, linear_estimates, prepare, with_gap
 from gearplay.identify.log import DriveLog
 from gearplay.identify.params import PARAMS, fitted_keys, plant_from
 from gearplay.identify.predict import Predictor, make_windows
@@ -189,6 +189,35 @@ def _scan_mesh(problem: Problem, values: dict, prep: Prepared, rate: float) -> d
     return best[1]
 
 
+def _scan_gap(log: DriveLog, prep: Prepared, settings: FitSettings, fixed: dict, keys: tuple) -> Prepared:
+    """Motor encoder only: the gap of :func:`gearplay.identify.initial.gap_grid` whose start values replay the
+    windows holding the motor's reversals at least cost (their initial states settled by three Gauss-Newton
+    steps; the same windows for every candidate)."""
+    from gearplay.identify.predict import Windows
+
+    w = make_windows(log.n, log.rate, settings.window_s)
+    has = np.array([np.any((prep.turns >= k) & (prep.turns < k + w.length)) for k in w.starts])
+    pick = np.nonzero(has)[0][:16] if has.any() else np.arange(min(16, w.count))
+    sub = Windows(starts=w.starts[pick], length=w.length, stride=w.stride)
+    best = None
+    for beta in gap_grid(prep):
+        p = with_gap(prep, beta)
+        v0, _ = _start_values(p, settings, fixed)
+        pinned = dict({k: v0[k] for k in PARAMS if k not in keys and k in v0}, **fixed)
+        pred = Predictor(_template(log, plant_from(v0, settings.model, pinned), settings.base), log.torque, p.y_m,
+                         None, sub, (max(p.q_m, 1e-7),) * 2, settings.workers)
+        try:
+            pr = Problem(pred, keys, pinned, settings.model, _scales(v0, log),
+                         _initial_nuisance(p, sub, beta, v0["gear_ratio"]))
+            r = pr.settle(pr.pack({k: v0[k] for k in keys}), 3)
+        finally:
+            pred.close()
+        cost = float(r @ r)
+        if best is None or cost < best[0]:
+            best = (cost, p)
+    return best[1]
+
+
 def _least_squares(problem: Problem, x0, max_nfev: int):
     from scipy.optimize import least_squares
 
@@ -348,6 +377,8 @@ def identify(log: DriveLog, settings: FitSettings = FitSettings()) -> Identifica
     keys = fitted_keys(settings.model, settings.friction, log.has_load, fixed)
     if prep.y_l is None and "gear_ratio" not in fixed:
         fixed["gear_ratio"] = prep.gear_ratio
+    if prep.y_l is None and "backlash" not in fixed:
+        prep = _scan_gap(log, prep, settings, fixed, keys)
     v0, fallback = _start_values(prep, settings, fixed)
     initial = dict(v0)
     pinned = dict({k: v0[k] for k in PARAMS if k not in keys and k in v0}, **fixed)

@@ -9,9 +9,11 @@ within two encoder resolutions of the flank; an offset per flank), the flanks re
 Gap from the reversals. With a load encoder the measured gap delta = theta_m - N theta_l rests on
 its two flanks most of the time: the most frequent value of each half of its range gives the flanks
 delta_-, delta_+, so beta = (delta_+ - delta_-) / 2 and the encoders' relative zero is
-(delta_+ + delta_-) / 2. Motor encoder only: for each candidate beta the play operator
-(:func:`gearplay.identify.signals.play`) gives contact labels and the regression below its residual;
-beta is the candidate of least residual (a 1-D search on a log grid, refined once).
+(delta_+ + delta_-) / 2. Motor encoder only: the candidates :func:`gap_grid` (up to half the motor's
+stroke between reversals), each with the contact labels of the play operator
+(:func:`gearplay.identify.signals.play`: the load stays where the motor leaves it) and the regressions
+below; the fit (:func:`gearplay.identify.fit.identify`) keeps the candidate whose replay of the windows
+around the reversals costs least.
 
 Linear estimates, from Savitzky-Golay speeds omega and accelerations a of the centred readings, the
 torque u and the sign s = sgn(omega) filtered alike. With a load encoder, the two bodies' equations
@@ -42,7 +44,7 @@ from gearplay.identify.log import DriveLog, LogError, quantum_of
 from gearplay.identify.signals import (SMOOTH_S, centred, crossing_count, erode, gap_levels, labels_from_gap, play,
                                        smooth, speed_floor, turning_points)
 
-__all__ = ["Prepared", "prepare", "linear_estimates"]
+__all__ = ["Prepared", "prepare", "linear_estimates", "gap_grid", "with_gap"]
 
 
 @dataclass(frozen=True)
@@ -69,6 +71,8 @@ class Prepared:
         Motor reversals found.
     crossings : int
         Gap crossings (flank to flank) in the labels.
+    turns : ndarray
+        The samples of the motor's reversals.
     """
 
     log: DriveLog
@@ -83,6 +87,7 @@ class Prepared:
     labels: np.ndarray
     reversals: int
     crossings: int
+    turns: np.ndarray = None
 
     @property
     def h(self) -> float:
@@ -176,7 +181,7 @@ def prepare(log: DriveLog, fixed: dict, base_plant=None) -> Prepared:
     else:
         beta, off, lab = _gap_from_motor(log, y_m, q_m, fixed.get("backlash"), turns, xs)
     return Prepared(log=log, q_m=q_m, q_l=q_l, y_m=y_m, y_l=y_l, gear_ratio=N, gear_ratio_source=nsrc, beta=beta,
-                    delta_offset=off, labels=lab, reversals=len(turns), crossings=crossing_count(lab))
+                    delta_offset=off, labels=lab, reversals=len(turns), crossings=crossing_count(lab), turns=turns)
 
 
 def _gap_from_load(y_m, y_l, N, q_m, q_l, h, beta_fixed, src):
@@ -195,44 +200,40 @@ def _gap_from_load(y_m, y_l, N, q_m, q_l, h, beta_fixed, src):
     return beta, off, lab
 
 
+def _play_labels(xs, beta, q_m):
+    y = play(xs, beta, xs[0])
+    tol = max(2.0 * max(q_m, 1e-9), 0.02 * beta)
+    return labels_from_gap(xs - y, beta, tol)
+
+
 def _gap_from_motor(log, y_m, q_m, beta_fixed, turns, xs):
-    """beta by the play-operator scan (module docstring) on the motor encoder alone."""
-    h = log.h
+    """Motor encoder only: the labels of the play operator for beta (pinned, else the middle of
+    :func:`gap_grid`: :func:`gearplay.identify.fit.identify` then picks beta by the model's cost)."""
+    beta = float(beta_fixed) if beta_fixed is not None else float(np.sqrt(np.prod(_gap_range(xs, turns, q_m))))
+    return beta, 0.0, _play_labels(xs, beta, q_m)
+
+
+def _gap_range(xs, turns, q_m) -> tuple:
     swings = np.abs(np.diff(xs[np.concatenate(([0], turns, [len(xs) - 1]))]))
-    top = 0.5 * float(np.max(swings))
-    lo = max(5.0 * max(q_m, 1e-9), top * 1e-3)
-    am = smooth(y_m, h, SMOOTH_S, 2)
-    wm = smooth(y_m, h, SMOOTH_S, 1)
-    uf = smooth(log.torque, h, SMOOTH_S, 0)
-    fast = np.abs(wm) > speed_floor(q_m, h)
+    top = 0.5 * float(np.max(swings)) if swings.size else 1e-3
+    return max(10.0 * max(q_m, 1e-9), top * 1e-2), top
 
-    def labels(beta):
-        y = play(xs, beta, xs[0])
-        tol = max(2.0 * max(q_m, 1e-9), 0.02 * beta)
-        return labels_from_gap(xs - y, beta, tol)
 
-    def cost(beta):
-        lab = labels(beta)
-        sm = smooth(np.sign(wm), h, SMOOTH_S, 0)
-        rss = 0.0
-        for sel in (lab != 0, lab == 0):
-            s = sel & fast
-            if np.count_nonzero(s) < 20:
-                continue
-            A = np.column_stack([am[s], wm[s], sm[s]])
-            coef, *_ = np.linalg.lstsq(A, uf[s], rcond=None)
-            rss += float(np.sum((A @ coef - uf[s]) ** 2))
-        return rss
+def gap_grid(prep: Prepared, n: int = 14) -> np.ndarray:
+    """Candidate gaps [rad] of a motor-only log: log-spaced from ten encoder counts (or 1 % of the top) to half
+    the largest stroke between the motor's reversals (a larger gap would never be crossed)."""
+    xs = smooth(prep.y_m, prep.h, SMOOTH_S, 0)
+    lo, hi = _gap_range(xs, prep.turns, prep.q_m)
+    return np.geomspace(lo, hi, n)
 
-    if beta_fixed is not None:
-        beta = float(beta_fixed)
-    else:
-        grid = np.geomspace(lo, top, 40)
-        costs = [cost(b) for b in grid]
-        j = int(np.argmin(costs))
-        fine = np.geomspace(grid[max(j - 1, 0)], grid[min(j + 1, len(grid) - 1)], 15)
-        beta = float(fine[int(np.argmin([cost(b) for b in fine]))])
-    return beta, 0.0, labels(beta)
+
+def with_gap(prep: Prepared, beta: float) -> Prepared:
+    """``prep`` with the gap beta and the play operator's labels for it (motor encoder only)."""
+    from dataclasses import replace
+
+    xs = smooth(prep.y_m, prep.h, SMOOTH_S, 0)
+    lab = _play_labels(xs, beta, prep.q_m)
+    return replace(prep, beta=float(beta), labels=lab, crossings=crossing_count(lab))
 
 
 def linear_estimates(prep: Prepared, friction: bool = True) -> dict:
