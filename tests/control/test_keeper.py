@@ -52,11 +52,10 @@ def test_tracks_like_its_transfer_function():
     H = (kd * 1j * w + kp) / (J * (1j * w) ** 2 + (B + kd) * 1j * w + kp)
     t = res.t
     sel = t >= 4.0  # transients (time constant 2 J / (B + K_d) ~ 0.15 s) gone
-    r = 4.0 * 0.05 * np.exp(1j * w * t[sel])
-    # least-squares phasor of the motor angle
+    # least-squares phasor of the motor angle, theta = Re(P e^(j w t)); the reference N A sin(w t) has P_r = -j N A
     A = np.column_stack([np.cos(w * t[sel]), np.sin(w * t[sel])])
     c, s = np.linalg.lstsq(A, res.theta_m[sel], rcond=None)[0]
-    ratio = (c - 1j * s) / (r[0] / np.exp(1j * w * t[sel][0]))
+    ratio = (c - 1j * s) / (-1j * 4.0 * 0.05)
     assert ratio == pytest.approx(H * np.exp(-1j * w * 0.5 / RATE), rel=2e-3)  # half a sample of hold delay
 
 

@@ -54,7 +54,7 @@ def test_gearplay_trajectory_is_a_log(tmp_path):
 @pytest.mark.parametrize("change, words", [
     (lambda c: c.pop("theta_m"), "missing column 'theta_m'"),
     (lambda c: c["theta_m"].__setitem__(500, np.nan), "column 'theta_m' row 501 is not a finite number"),
-    (lambda c: c["t"].__setitem__(300, c["t"][298]), "is not increasing at row 300"),
+    (lambda c: c["t"].__setitem__(300, c["t"][298]), "is not increasing at row 301"),
     (lambda c: c["t"].__setitem__(slice(600, None), c["t"][600:] + 1e-7), "is not uniform"),
 ])
 def test_bad_logs_name_the_problem(tmp_path, change, words):
@@ -92,4 +92,4 @@ def test_quantum_of_a_counter():
     theta = np.linspace(0, 0.01, 5000) + 0.3 * q
     y = np.floor(theta / q) * q
     assert quantum_of(y) == pytest.approx(q, rel=1e-12)
-    assert quantum_of(theta) == 0.0  # continuous readings
+    assert quantum_of(np.sin(np.linspace(0, 3, 5000))) == 0.0  # continuous readings

@@ -13,9 +13,9 @@ def test_play_operator_is_a_backlash():
     x = np.concatenate([np.linspace(0, 1, 101), np.linspace(1, 0, 101)[1:]])
     y = play(x, 0.1, 0.0)
     np.testing.assert_allclose(y[:101], np.maximum(0.0, x[:101] - 0.1), atol=1e-15)
-    down = y[101:]
-    assert np.all(down[x[101:] >= 0.7] == pytest.approx(0.9))  # held while x crosses the play 2 b
-    np.testing.assert_allclose(down[x[101:] <= 0.7], x[101:][x[101:] <= 0.7] + 0.1, atol=1e-12)
+    down, xd = y[101:], x[101:]
+    np.testing.assert_allclose(down[xd >= 0.8], 0.9, atol=1e-15)  # held while x crosses the play 2 b
+    np.testing.assert_allclose(down[xd <= 0.8], xd[xd <= 0.8] + 0.1, atol=1e-12)
 
 
 def test_turning_points_of_a_sine():

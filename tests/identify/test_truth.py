@@ -34,7 +34,7 @@ def test_truth_matches_the_engine_without_friction(elastic):
     res = simulate(sc, torque_input=log["torque"])  # the truth's applied torque (one sample behind its command)
     n = len(log["t"])
     assert np.max(np.abs(X[:, 0])) > 0.1  # the motor crosses the play several times
-    tol = 2e-6 if elastic else 1e-8  # RK4 across the mesh's engagement (its force jumps by c d') / exact impacts
+    tol = 2e-6 if elastic else 1e-7  # RK4 across the mesh's engagement (its force jumps by c d') / bisected impacts
     np.testing.assert_allclose(res.theta_m[:n], X[:, 0], atol=tol)
     np.testing.assert_allclose(res.theta_l[:n], X[:, 2], atol=tol)
 

@@ -141,7 +141,8 @@ def simulate_experiment(sc, exp: Experiment) -> tuple:
     """Run the experiment on ``sc``'s plant; returns (Result, log dict t / torque / theta_m / theta_l).
 
     The readings are the encoders' (``[sensors]``: quantised, noisy) taken at t_k: the sensing columns
-    shifted back by ``sensors.delay``; without ``[sensors]`` the exact angles. The torque is the command
+    shifted back by ``sensors.delay`` + 1 samples (the last ones dropped); without ``[sensors]`` the exact
+    angles. The torque is the command
     applied from t_k on (``torque_zoh``). ``theta_l`` is absent without a load encoder.
     """
     from gearplay.sim.run import n_control_samples, simulate
@@ -151,7 +152,8 @@ def simulate_experiment(sc, exp: Experiment) -> tuple:
     res = simulate(esc, torque_input=excitation(exp, n))
     m = min(n, len(res.t))
     if res.sensing is not None:
-        d = sc.sensors.delay
+        # the sensing row at t_i holds the reading of the sample before, taken ``delay`` samples earlier still
+        d = sc.sensors.delay + 1
         ym = np.asarray(res.sensing["theta_m_meas"])[d:m]
         yl = np.asarray(res.sensing["theta_l_meas"])[d:m] if sc.sensors.load_encoder else None
         m = m - d

@@ -212,12 +212,12 @@ def check_log(log: DriveLog, names: Optional[dict] = None) -> None:
         bad = ~np.isfinite(arr)
         if bad.any():
             i = int(np.argmax(bad))
-            raise LogError(f"{src}: column {names[key]!r} row {i + 1} is not a finite number ({arr[i]!r})")
+            raise LogError(f"{src}: column {names[key]!r} row {i + 1} is not a finite number ({float(arr[i])!r})")
     dt = np.diff(log.t)
     if not np.all(dt > 0):
         i = int(np.argmax(~(dt > 0)))
         raise LogError(f"{src}: column {names['t']!r} is not increasing at row {i + 2} "
-                       f"(t = {log.t[i + 1]!r} after {log.t[i]!r})")
+                       f"(t = {float(log.t[i + 1])!r} after {float(log.t[i])!r})")
     h = (log.t[-1] - log.t[0]) / (n - 1)
     tol = TIME_TOL * h + 8 * np.finfo(float).eps * max(abs(log.t[0]), abs(log.t[-1]))
     dev = np.abs(dt - h)
