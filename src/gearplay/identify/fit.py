@@ -41,6 +41,8 @@ START_ZETA = 0.05
 #: a window whose residual rms exceeds this multiple of the median window's at the second pass's optimum is left out
 #: (a start inside an engagement the engine cannot reproduce: the run starts at zero mesh deflection)
 OUTLIER = 5.0
+#: the bootstrap resamples blocks of consecutive windows of about this length [s]
+BLOCK_S = 1.0
 #: least_squares stops when an iteration lowers the cost by less than this fraction (the windows' initial
 #: states still settle a little at every evaluation, so a tighter tolerance only buys tiny improvements)
 FTOL = 1e-3
@@ -339,8 +341,9 @@ def _fit_pass(problem: Problem, values: dict, settings: FitSettings, timing: dic
     res = _least_squares(problem, problem.pack(values), max_nfev or settings.max_nfev)
     problem.jac(res.x)  # G, L and the initial states at the solution
     r = problem.fun(res.x)
+    block = max(1, int(round(BLOCK_S / settings.window_s)))
     unc = uncertainty(res.jac, r, res.x, problem.W, settings.bootstrap, settings.seed,
-                      scale=lack_of_fit(problem.pred, r, floor))
+                      scale=lack_of_fit(problem.pred, r, floor), block=block)
     timing[label] = time.perf_counter() - t0
     return res, unc
 

@@ -8,10 +8,12 @@ window (a Schur complement)::
 
 * Jacobian (Gauss-Newton) covariance: C = s^2 A^-1, s^2 = |r|^2 / (n - p - 4 W): right for white
   residuals;
-* bootstrap over windows: resample the W windows with replacement (counts c_w) and take one
-  Gauss-Newton step from the estimate, g* = g^ - (sum c_w A_w)^-1 (sum c_w g_w). Its spread is the
-  cluster-robust ("sandwich") covariance A^-1 (sum g_w g_w^T) A^-1: it holds for residuals correlated
-  within a window (quantisation, a friction law that is not the model's), which the Jacobian's does not.
+* bootstrap over windows: resample blocks of consecutive windows (about 1 s of log each) with
+  replacement (counts c_b) and take one Gauss-Newton step from the estimate,
+  g* = g^ - (sum c_b A_b)^-1 (sum c_b g_b), A_b, g_b the sums over the block's windows. Its spread is
+  the cluster-robust ("sandwich") covariance A^-1 (sum g_b g_b^T) A^-1: it holds for residuals
+  correlated within a block (quantisation, a friction law that is not the model's), which the
+  Jacobian's does not.
 
 95 % intervals: Jacobian g^ +/- 1.96 se; bootstrap the 2.5 / 97.5 % percentiles of g*. Neither sees a
 bias that every window shares -- a friction law or a mesh that is not exactly the model's. Both are
@@ -66,7 +68,7 @@ def _inv(M: np.ndarray) -> np.ndarray:
 
 
 def uncertainty(Gt, r: np.ndarray, x_global: np.ndarray, W: int, draws: int = 1000, seed: int = 0,
-                scale: float = 1.0) -> Uncertainty:
+                scale: float = 1.0, block: int = 1) -> Uncertainty:
     """Jacobian and window-bootstrap uncertainty of the global parameters (module docstring).
 
     Parameters
@@ -85,6 +87,8 @@ def uncertainty(Gt, r: np.ndarray, x_global: np.ndarray, W: int, draws: int = 10
         Of the resampling (deterministic).
     scale : float
         The lack-of-fit factor S >= 1 that widens both intervals about the estimate (module docstring).
+    block : int
+        Windows per bootstrap block: consecutive windows are resampled together.
     """
     p = x_global.shape[0]
     n = r.shape[0]
@@ -97,12 +101,19 @@ def uncertainty(Gt, r: np.ndarray, x_global: np.ndarray, W: int, draws: int = 10
     Ainv = _inv(A / np.outer(d, d)) / np.outer(d, d)
     cov_j = s2 * Ainv
     se_j = np.sqrt(np.maximum(np.diag(cov_j), 0.0))
+    # blocks of consecutive windows (a gap crossing, a stretch of rattle spans several windows)
+    nb = max(1, int(np.ceil(W / max(1, int(block)))))
+    ids = np.minimum(np.arange(W) // max(1, int(block)), nb - 1)
+    Ab_all = np.zeros((nb, p, p))
+    gb_all = np.zeros((nb, p))
+    np.add.at(Ab_all, ids, Aw)
+    np.add.at(gb_all, ids, gw)
     rng = np.random.default_rng(seed)
-    counts = rng.multinomial(W, np.full(W, 1.0 / W), size=draws)
+    counts = rng.multinomial(nb, np.full(nb, 1.0 / nb), size=draws)
     est = np.empty((draws, p))
     for b in range(draws):
-        Ab = np.tensordot(counts[b], Aw, axes=1)
-        gb = counts[b] @ gw
+        Ab = np.tensordot(counts[b], Ab_all, axes=1)
+        gb = counts[b] @ gb_all
         step = np.linalg.lstsq(Ab / np.outer(d, d), gb / d, rcond=1e-12)[0] / d
         est[b] = x_global - step
     S = max(1.0, float(scale))
