@@ -87,7 +87,6 @@ class Identification:
     cost: float
     nfev: int
     timing: dict = field(default_factory=dict)
-    messages: list = field(default_factory=list)
 
 
 def _template(log: DriveLog, plant, base):

@@ -48,8 +48,6 @@ PARAMS = {p.key: p for p in (
 #: ``--fix`` keys: the fitted ones and the plant keys the model holds fixed otherwise
 FIXABLE = tuple(f"plant.{k}" for k in PARAMS if k != "load_offset") + (
     "plant.restitution", "plant.motor_static", "plant.load_static", "plant.stick_velocity")
-#: parameters that are not keys of ``[plant]``
-NOT_PLANT_KEYS = ("load_offset",)
 
 
 def fitted_keys(model: str, friction: bool, has_load: bool, fixed: dict) -> tuple:

@@ -19,8 +19,6 @@ motor-only log has contact labels (|x - y| = beta) for a candidate gap.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from gearplay._jit import njit
@@ -150,10 +148,3 @@ def crossing_count(lab: np.ndarray) -> int:
     if nz.size < 2:
         return 0
     return int(np.count_nonzero(np.diff(nz) != 0))
-
-
-def nice_angle(x: float) -> float:
-    """x rounded to 3 significant digits (for messages)."""
-    if x == 0 or not math.isfinite(x):
-        return x
-    return float(f"{x:.3g}")
