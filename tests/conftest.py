@@ -139,3 +139,24 @@ def accelerations_at(plant, disturbance, t, x, u, mode, dm=1, dl=1):
     table = contact_of(plant.contact).table()
     TL, _ = load_torque(pack_disturbance(disturbance), t)
     return table.accelerations(pack_plant(plant), TL, np.r_[np.asarray(x, dtype=float), 0.0], u, mode, dm, dl)
+
+
+def y_record(x):
+    """The measurement record ``y`` (layout ``XH_*``) a kernel sees for the exact state ``x`` (4 values):
+    the state, then NaN for the estimator's flank and disturbances (nothing estimates them)."""
+    import numpy as np
+
+    from gearplay.layout import XH_SIZE
+
+    y = np.full(XH_SIZE, np.nan)
+    y[:4] = x
+    return y
+
+
+def log_record():
+    """A zeroed ``LOG`` record for a controller law (layout ``LOG_*``)."""
+    import numpy as np
+
+    from gearplay.layout import LOG_SIZE
+
+    return np.zeros(LOG_SIZE)

@@ -163,25 +163,19 @@ R_SIZE = RL.size
 # C: controller parameters (header shared by every kind)
 # ----------------------------------------------------------------------------------
 CL = ArrayLayout("C", 64)
-(K_KIND,  # registry code of the controller kind
- K_RATE,  # sample rate [Hz] (0 = continuous)
+# the header: what every controller needs
+(K_KIND,  # registry code of the controller kind (-1: a spec passed directly)
  K_LIMIT,  # actuator limit |T_m| [N m] (inf = none)
- K_SMOOTH,  # smoothing of the sign function (paper eq 39: SMOOTH_*)
- K_GAMMA,  # slope of the atan / tanh smoothing [s/rad]
- K_BL,  # sat boundary layer [rad/s]
- K_LCM,  # lambda_cm [1/s]
- K_LBM,  # lambda_bm [1/s]
- K_READING,  # 1 literal, 0 corrected (docs/errata.md)
- K_GAINS,  # 1 rigorous, 0 paper
- K_JM, K_JL, K_BM, K_BLD, K_N, K_BETA,  # the nominal plant
+ K_N,  # the nominal gear ratio N
+ K_BETA,  # the nominal half play beta [rad, motor side]
+ K_H,  # sample period [s] (0 = continuous-time control)
+ ) = CL.header("kind limit N beta h")
+# the nominal model and the uncertainty bounds (control.packing.pack_nominal; paper-smc, hybrid-smc)
+(K_JM, K_JL, K_BM, K_BLD,  # the nominal inertias and dampings
  K_DAC, K_DBC, K_DC, K_DA1, K_DA2, K_DBB, K_DB,  # coefficient bounds (Table 4)
  K_GAPTOL,  # "on the flank" tolerance [rad]
- K_ACN, K_JN, K_A1N, K_A2N, K_JMN,  # nominal coefficients a_cn, 1/b_cn, a_1n, a_2n, 1/b_bn
  K_KMESH, K_CMESH,  # the nominal mesh stiffness and damping [N m/rad, N m s/rad, load side]; 0: rigid teeth
- K_SENSED,  # 1: the kernels' y is the estimator's XH (a [sensors] section), 0: the exact state x
- ) = CL.header("kind rate limit smooth gamma boundary_layer lambda_cm lambda_bm reading gains "
-               "Jm Jl Bm Bl N beta da_c db_c d_c da_1 da_2 db_b d_b gap_tolerance a_cn J_n a_1n a_2n J_mn "
-               "k_mesh c_mesh sensed")
+ ) = CL.shared("nominal", "Jm Jl Bm Bl da_c db_c d_c da_1 da_2 db_b d_b gap_tolerance k_mesh c_mesh", start=5)
 # the step-profile generator (control.hybrid_smc.shaped_reference), used by hybrid-smc and pid
 (PR_AREF,  # profile acceleration [rad/s^2, load side]
  PR_TC,  # coast time [s]
@@ -189,7 +183,16 @@ CL = ArrayLayout("C", 64)
  PR_PROFILE,  # 1: shape step references
  PR_CDAMP,  # B_l / J_l of the nominal load [1/s] (coast phase)
  PR_CFRIC,  # F_c,l / J_l of the nominal load [rad/s^2] (coast phase: its Coulomb friction)
- ) = CL.shared("profile", "a_ref coast_time sample_period profile coast_damping coast_friction", start=34)
+ ) = CL.shared("profile", "a_ref coast_time sample_period profile coast_damping coast_friction", start=19)
+
+# LOG: the record of signals a controller's law writes (``law(..., LOG) -> u``); the engines put the first
+# two into the output columns ``sliding`` and ``x1d``, a spec's ``signals`` name the rest (Result.signals)
+LOGL = ArrayLayout("LOG", 8)
+(LOG_S,  # the active sliding (or error) variable [rad/s]
+ LOG_X1D,  # the motor reference [rad]
+ ) = LOGL.header("sliding x1d")
+LOG_SIZE = LOGL.size
+LOG_EXTRA = 2  # the first slot of a spec's own signals
 C_SIZE = CL.size
 
 # ----------------------------------------------------------------------------------

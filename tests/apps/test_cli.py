@@ -381,6 +381,7 @@ def test_missing_module_is_reported(capsys):
     (["compile", "--engines", "fast"], "--engines: unknown 'fast'"),
     (["compile", "--controllers", "paper-smc,lqr"], "--controllers: unknown 'lqr'"),
     (["compile", "--controllers", ","], "--controllers: empty list"),
+    (["compile", "--contacts", "soft"], "--contacts: unknown 'soft'"),
     (["compile", "--workers", "0"], "--workers: must be a positive integer"),
 ])
 def test_compile_rejects_bad_lists(capsys, argv, field):
@@ -390,15 +391,17 @@ def test_compile_rejects_bad_lists(capsys, argv, field):
 
 def test_compile_warms_the_cache_and_skips_impossible_pairs(capsys):
     """Runs the real entry points in subprocesses; a sampled-only design on the continuous engine is skipped."""
-    assert main(["compile", "--engines", "all", "--controllers", "none,pid", "--workers", "2"]) == 0
+    assert main(["compile", "--engines", "all", "--controllers", "none,pid", "--contacts", "rigid",
+                 "--workers", "2"]) == 0
     out = capsys.readouterr().out
     assert "4 loop(s), 2 at a time" in out
-    assert re.search(r"sampled\s+none\s+\d+\.\d s", out) and re.search(r"continuous\s+none\s+\d+\.\d s", out)
-    assert re.search(r"sampled\s+pid\s+\d+\.\d s", out)
-    assert re.search(r"continuous\s+pid\s+skipped: controller\.sample_rate: pid is a sampled-data design", out)
+    assert re.search(r"sampled\s+none rigid\s+\d+\.\d s", out) and re.search(r"continuous\s+none rigid\s+\d+\.\d s", out)
+    assert re.search(r"sampled\s+pid rigid\s+\d+\.\d s", out)
+    assert re.search(r"continuous\s+pid rigid\s+skipped: controller\.sample_rate: pid is a sampled-data design", out)
     from gearplay.apps.precompile import plan  # "all" expands in the documented order
 
-    assert plan("all", "none") == [("sampled", "none"), ("continuous", "none")]
+    assert plan("all", "none", "rigid") == [("sampled", "none", "rigid"), ("continuous", "none", "rigid")]
+    assert [c for _, _, c in plan("sampled", "none")] == ["rigid", "paper", "elastic"]
 
 
 # ----------------------------------------------------------------------------
@@ -462,6 +465,9 @@ def test_ctrl_c_leaves_an_existing_out_unchanged(existing_out):
 def test_ctrl_c_stops_a_study_and_resume_continues_it(tmp_path):
     # 200 draws of 300 s at 10 kHz: over a minute of work for 2 workers; Ctrl-C ends the study at once, the finished
     # runs are in the journal (and only there: no output file is written), --resume continues from them
+    # A loop being compiled cannot be interrupted (LLVM runs without returning to Python): warm the on-disk
+    # cache first, so that what is timed is the study, not a cold compile (CI's cache starts empty)
+    assert main(["run", "physical-test1", "--set", "simulation.duration=0.01", "--out", str(tmp_path / "warm")]) == 0
     out = tmp_path / "mc"
     args = ["study", "physical-test1", "--draws", "200", "--workers", "2", "--set", "simulation.duration=300",
             "--set", "simulation.output_rate=10", "--out", str(out)]

@@ -21,14 +21,18 @@ import pytest
 
 from gearplay.model.config import ControllerConfig, DisturbanceConfig, ReferenceConfig, Scenario, SimulationConfig
 from gearplay.control.packing import pack_controller
-from gearplay.control.design_keys import DESIGN_KEYS
+from gearplay.control.registry import design_keys
 from gearplay.control.hybrid_design import DESIGN_DEFAULTS, crossing_time, design_hybrid
-from gearplay.control.hybrid_smc import S_TL, hybrid_law, hybrid_supervise, rest_to_rest
+from gearplay.control.hybrid_smc import S_TL, hybrid_supervise, rest_to_rest
+from gearplay.control.hybrid_smc import law as hybrid_kernel
 from gearplay.results.measures import metrics
 from gearplay.model.params import PlantParams, paper_table2
 from gearplay.model.reference import pack
 from gearplay.scenario.load import load_scenario
 from gearplay.sim.run import simulate
+from conftest import log_record, y_record
+
+DESIGN_KEYS = design_keys()
 
 SINE = ReferenceConfig()
 STEPS = ReferenceConfig(kind="steps", times=(0.0, 15.0, 35.0, 55.0, 75.0), values=(1.0, -2.0, 0.5, -1.5, -0.75))
@@ -173,15 +177,17 @@ def test_law_is_a_pure_function_of_its_arguments():
     CS[S_TL] = 1e-4  # some observer state (the load-torque estimate)
     before = CS.copy()
     for x in (np.array([0.0, 0.0, 0.0, 0.0]), np.array([0.5, 0.3, 0.1, 0.075]), np.array([0.4, 0.0, 0.075, 0.0])):
-        cm = hybrid_supervise(C, CS, 1.0, x)
-        u1 = hybrid_law(C, CS, 1.0, x, cm, R, RT, RV)
-        u2 = hybrid_law(C, CS, 1.0, x, cm, R, RT, RV)
-        assert u1 == u2 and abs(u1[0]) <= 0.4
+        y = y_record(x)
+        cm = hybrid_supervise(C, CS, 1.0, y)
+        log1, log2 = log_record(), log_record()
+        u1 = hybrid_kernel(C, CS, 1.0, y, cm, R, RT, RV, log1)
+        u2 = hybrid_kernel(C, CS, 1.0, y, cm, R, RT, RV, log2)
+        assert u1 == u2 and abs(u1) <= 0.4 and np.array_equal(log1, log2)
     assert np.array_equal(CS, before)
     # the supervisor reads contact only on a flank with zero relative speed
-    assert hybrid_supervise(C, CS, 0.0, np.array([0.4, 0.0, 0.075, 0.0])) == 0  # delta = +beta
-    assert hybrid_supervise(C, CS, 0.0, np.array([0.4, 0.01, 0.075, 0.0])) == 1  # moving off
-    assert hybrid_supervise(C, CS, 0.0, np.array([0.0, 0.0, 0.0, 0.0])) == 1  # gap open
+    assert hybrid_supervise(C, CS, 0.0, y_record([0.4, 0.0, 0.075, 0.0])) == 0  # delta = +beta
+    assert hybrid_supervise(C, CS, 0.0, y_record([0.4, 0.01, 0.075, 0.0])) == 1  # moving off
+    assert hybrid_supervise(C, CS, 0.0, y_record([0.0, 0.0, 0.0, 0.0])) == 1  # gap open
 
 
 # ----------------------------------------------------------------------------

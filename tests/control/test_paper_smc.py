@@ -8,11 +8,17 @@ import pytest
 from gearplay.model.config import ControllerConfig, ReferenceConfig, Scenario
 from gearplay.control.gains import design_gains
 from gearplay.control.packing import pack_controller
-from gearplay.control.paper_smc import law, supervise
+from gearplay.control.paper_smc import paper_law, supervise
 from gearplay.control.paper_smc import smooth_sign
 from gearplay.layout import BM, CM
 from gearplay.model.params import paper_table2, paper_table4_bounds, paper_uncertainty_assumptions, relative_bounds
 from gearplay.model.reference import pack
+from conftest import y_record
+
+
+def law(C, CS, t, x, cmode, R, RT, RV):
+    """(u, s, x1d, x3d) of the paper's law (eqs 21, 32) at the exact state x (the kernel ``law`` logs s, x1d)."""
+    return paper_law(C, t, y_record(x), cmode, R, RT, RV)
 
 PLANT = paper_table2()
 
@@ -188,4 +194,4 @@ def test_supervisor_decisions(x, corrected, literal):
     x = np.array(x)
     for reading, expected in (("corrected", corrected), ("literal", literal)):
         C, CS, *_ = packed(reading=reading)
-        assert supervise(C, CS, 0.0, x) == expected, reading
+        assert supervise(C, CS, 0.0, y_record(x)) == expected, reading

@@ -7,13 +7,18 @@ import pytest
 
 from gearplay.model.config import ControllerConfig, DisturbanceConfig, ReferenceConfig, Scenario, SimulationConfig
 from gearplay.control.packing import pack_controller
-from gearplay.control.design_keys import DESIGN_KEYS
-from gearplay.control.pid import DESIGN_DEFAULTS, Q_KI, Q_KV, S_I, design_pid, pid_law, pid_post_sample
+from gearplay.control.registry import design_keys
+from gearplay.control.pid import DESIGN_DEFAULTS, Q_KI, Q_KV, S_I, design_pid, pid_post_sample
+from gearplay.control.pid import law as pid_kernel
 from gearplay.results.measures import metrics
 from gearplay.model.params import paper_table2
 from gearplay.model.reference import pack
 from gearplay.scenario.load import load_scenario
 from gearplay.sim.run import simulate
+from gearplay.layout import LOG_S, LOG_X1D
+from conftest import log_record, y_record
+
+DESIGN_KEYS = design_keys()
 
 STEPS = ReferenceConfig(kind="steps", times=(0.0, 15.0, 35.0, 55.0, 75.0), values=(1.0, -2.0, 0.5, -1.5, -0.75))
 
@@ -73,23 +78,25 @@ def test_cascade_law_and_clamping_anti_windup():
     x3r, v3r = 2 * math.sin(W), 2 * W * math.cos(W)
     # load 0.01 rad behind, motor 0.05 rad/s slower than N v3r
     x = np.array([4 * x3r, 4 * v3r - 0.05, x3r - 0.01, v3r])
-    u, ev, x1d, x3d = pid_law(C, CS, 1.0, x, 0, R, RT, RV)
-    assert x3d == pytest.approx(x3r) and x1d == pytest.approx(4 * x3r)
+    y, log = y_record(x), log_record()
+    u = pid_kernel(C, CS, 1.0, y, 0, R, RT, RV, log)
+    ev, x1d = log[LOG_S], log[LOG_X1D]  # pid logs its speed error and the motor reference
+    assert x1d == pytest.approx(4 * x3r)
     assert ev == pytest.approx(4 * (v3r + d.K_p * 0.01) - x[1])  # N (v3r + K_p e) - omega_m = 0.13
     assert u == pytest.approx(d.K_v * ev) and abs(u) < 0.4
     # unsaturated sample: I += K_i h e_v (e_v rebuilt from the applied torque)
-    pid_post_sample(C, CS, 1.0, x, u, 0)
+    pid_post_sample(C, CS, 1.0, y, u, 0)
     assert CS[S_I] == pytest.approx(C[Q_KI] * 1e-4 * ev)
     i1 = CS[S_I]
     # saturated sample: the integrator is frozen
-    pid_post_sample(C, CS, 1.0, x, 0.4, 0)
-    pid_post_sample(C, CS, 1.0, x, -0.4, 0)
+    pid_post_sample(C, CS, 1.0, y, 0.4, 0)
+    pid_post_sample(C, CS, 1.0, y, -0.4, 0)
     assert CS[S_I] == i1
     # and it never exceeds the limit
     CS[S_I] = 0.39
-    pid_post_sample(C, CS, 1.0, x, 0.399, 0)  # e_v = 0.009 / K_v, large K_i h e_v would pass 0.4
+    pid_post_sample(C, CS, 1.0, y, 0.399, 0)  # e_v = 0.009 / K_v, large K_i h e_v would pass 0.4
     C[Q_KI] = 1e6
-    pid_post_sample(C, CS, 1.0, x, 0.399, 0)
+    pid_post_sample(C, CS, 1.0, y, 0.399, 0)
     assert CS[S_I] == pytest.approx(0.4)
     assert C[Q_KV] == pytest.approx(d.K_v)
 

@@ -7,7 +7,9 @@ import re
 
 import pytest
 
-from gearplay.control.design_keys import DESIGN_KEYS
+from gearplay.control.registry import design_keys
+
+DESIGN_KEYS = design_keys()
 from gearplay.control.registry import design_ranges
 from gearplay.scenario.schema import field_ranges
 from gearplay.textio import fmt_num

@@ -25,7 +25,9 @@ from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 from gearplay.apps.cli import main
-from gearplay.control.design_keys import DESIGN_KEYS
+from gearplay.control.registry import design_keys
+
+DESIGN_KEYS = design_keys()
 from gearplay.control.registry import design_ranges
 from gearplay.scenario import ScenarioError, load_scenario, scenario_from_dict, scenario_to_dict
 from gearplay.scenario.schema import ScenarioModel, field_ranges

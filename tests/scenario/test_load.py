@@ -16,7 +16,9 @@ from gearplay.model.config import (
     SimulationConfig,
     UncertaintyConfig,
 )
-from gearplay.control.design_keys import DESIGN_KEYS
+from gearplay.control.registry import design_keys
+
+DESIGN_KEYS = design_keys()
 from gearplay.model.params import CoefficientBounds, PlantParams, paper_table2, paper_table4_bounds
 from gearplay.scenario import (
     ScenarioError,
@@ -369,7 +371,7 @@ REJECT = [
     ({"plant.motor_inertia": math.inf}, "plant.motor_inertia: must be finite"),
     ({"plant.backlash": None}, "plant.backlash: required but missing"),
     ({"controller.kind": "lqr"}, "controller.kind: must be one of"),
-    ({"controller.kind": 3}, "controller.kind: must be one of"),
+    ({"controller.kind": 3}, "controller.kind: must be a string"),
     ({"controller.sample_rate": -1.0}, "controller.sample_rate: must be >= 0"),
     ({"controller.torque_limit": 0.0}, "controller.torque_limit: must be >= 1e-09"),
     ({"controller.torque_limit": -2.0}, "controller.torque_limit: must be >= 1e-09"),

@@ -18,6 +18,8 @@ from gearplay.model.params import paper_table2, paper_table4_bounds
 from gearplay.sim.scipy_engine import simulate_reference
 from gearplay.results.result import SimulationError
 from gearplay.sim.run import simulate
+from conftest import log_record, y_record
+from gearplay.layout import LOG_S, LOG_X1D
 
 TEST1 = ReferenceConfig()  # x3d = 2 sin(2 pi t / 50)
 TEST2 = ReferenceConfig(kind="steps", times=(0, 15, 35, 55, 75), values=(1, -2, 0.5, -1.5, -0.75))
@@ -135,7 +137,7 @@ def test_continuous_supervisor_decision_matches_the_state():
     sc = sc.replace(simulation=SimulationConfig(duration=0.3696, output_rate=1e5, max_events=5000))
     _, _, _, _, _, C, CS, _ = _packed(sc)
     b = simulate(sc, engine="reference")
-    dec = np.array([supervise(C, CS, t, x.copy()) for t, x in zip(b.t, b.x)])
+    dec = np.array([supervise(C, CS, t, y_record(x)) for t, x in zip(b.t, b.x)])
     # the gap enters the band before the closure at ~0.3694: the contact-mode law runs there
     assert np.any((b.controller_mode == 0) & (b.t > 0.3694))
     assert np.count_nonzero(dec != b.controller_mode) == 0
@@ -191,11 +193,13 @@ class _PackedAsObject:
         self.calls = 0
 
     def mode(self, t, x):
-        return self._sup(self.C, self.CS, t, x)
+        return self._sup(self.C, self.CS, t, y_record(x))
 
     def torque(self, t, x, mode):
         self.calls += 1
-        return self._law(self.C, self.CS, t, x, mode, self.R, self.RT, self.RV)
+        log = log_record()
+        u = self._law(self.C, self.CS, t, y_record(x), mode, self.R, self.RT, self.RV, log)
+        return u, log[LOG_S], log[LOG_X1D]
 
 
 def test_user_controller_sampled_is_the_packed_path():

@@ -8,7 +8,7 @@ One table, printed as markdown (and written to ``--out FILE`` if given; ``make b
   the independent scipy engine in sampled mode (:mod:`gearplay.sim.scipy_engine`,
   DOP853 at rtol 1e-11) as the tight reference;
 * continuous-time control (``sample_rate = 0``): our DOPRI5 engine
-  (:mod:`gearplay.sim.continuous`), scipy ``solve_ivp`` with events through
+  (:mod:`gearplay.sim.dopri5`), scipy ``solve_ivp`` with events through
   :mod:`gearplay.sim.scipy_engine` with RK45 and LSODA at rtol 1e-8, and
   DOP853 at rtol 1e-11 as the tight reference;
 * python-control ``input_output_response`` of a ``NonlinearIOSystem``: no
@@ -147,7 +147,7 @@ def _pc_system(sc):
     import control as ct
 
     from gearplay.control.registry import spec_of
-    from gearplay.layout import D_AMP, D_OFFSET, D_PHASE, D_W, K_LIMIT, P_BETA, P_BL, P_BM, P_JL, P_JM, P_N
+    from gearplay.layout import D_AMP, D_OFFSET, D_PHASE, D_W, K_LIMIT, LOG_SIZE, P_BETA, P_BL, P_BM, P_JL, P_JM, P_N, XH_SIZE
     from gearplay.sim.packing import packed
 
     P, D, R, RT, RV, C, CS, x0 = packed(sc)
@@ -157,7 +157,8 @@ def _pc_system(sc):
     k = PC_STIFFNESS
     c = 2.0 * PC_ZETA * math.sqrt(k * mu)
     lim = float(C[K_LIMIT])
-    xc = np.empty(4)
+    xc = np.full(XH_SIZE, np.nan)  # the kernels' record: the state, no estimator
+    log = np.zeros(LOG_SIZE)
 
     def upd(t, x, u_in, params):
         d = x[0] - N * x[2]
@@ -168,7 +169,7 @@ def _pc_system(sc):
         xc[2] = (x[0] - dc) / N
         xc[3] = x[3]
         cm = supervise(C, CS, t, xc)
-        u = min(max(law(C, CS, t, xc, cm, R, RT, RV)[0], -lim), lim)
+        u = min(max(law(C, CS, t, xc, cm, R, RT, RV, log), -lim), lim)
         TL = D[D_OFFSET] + D[D_AMP] * math.sin(D[D_W] * t + D[D_PHASE])
         pen = d - dc
         tc = 0.0

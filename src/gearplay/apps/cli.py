@@ -436,6 +436,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--engines", default="all", metavar="E,..", help="sampled, continuous or all (default)")
     sp.add_argument("--controllers", default="paper-smc,hybrid-smc", metavar="K,..",
                     help="controller kinds or all (default: paper-smc,hybrid-smc)")
+    sp.add_argument("--contacts", default="all", metavar="C,..", help="contact models or all (default)")
     sp.add_argument("--workers", type=int, default=None, metavar="W", help="parallel compiles (default: cores)")
     sp.set_defaults(func=_delegate("precompile"))
 
@@ -547,7 +548,8 @@ def main(argv=None) -> int:
     -----
     Ctrl-C: the compiled loops do not look at signals, so a run in progress
     stops when its loop returns (a batch: each worker after its current
-    run). Output folders are written all at once at the end
+    run), and a loop being compiled (its first use on a cold cache; ``gearplay
+    compile`` warms it) when its compile ends. Output folders are written all at once at the end
     (:func:`write_outputs`), so an interrupted command leaves ``--out`` as
     it was.
     """

@@ -2,7 +2,7 @@
 
 Paper Test 1 on the Table 2 drive with hybrid-smc at 10 kHz, |T_m| <= 0.4 N m (built-in
 ``physical-test1``), run on the ideal plant (rigid teeth, viscous damping only: the closed-form
-engine :mod:`gearplay.sim.sampled`) and with each realistic effect of ``elastic-test1`` alone and
+engine :mod:`gearplay.sim.driver`) and with each realistic effect of ``elastic-test1`` alone and
 together (the exact realistic loop :mod:`gearplay.sim.realistic_loop`). The runs alternate in one
 process and each row keeps the minimum of its repeats, so the ratios to the rigid run are measured
 under the same machine load.

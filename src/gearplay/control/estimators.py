@@ -93,5 +93,5 @@ def estimate(C, SN, ES, UH, k, t, ym, yl, XH):
         XH[XH_THL] = ymc / N
         XH[XH_WL] = ES[E_WM] / N
     XH[XH_MODE] = math.nan
-    XH[XH_TL] = 0.0
-    XH[XH_DM] = 0.0
+    XH[XH_TL] = math.nan
+    XH[XH_DM] = math.nan

@@ -104,7 +104,7 @@ import math
 from gearplay._jit import _bool, njit
 from gearplay.model.reference import STEPS, _level_index, load_reference
 from gearplay.control.hybrid_design import design_hybrid
-from gearplay.layout import R_KIND, R_NLEVELS, R_X3D0, CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_H, PR_PROFILE, PR_TC, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_CMESH, K_GAPTOL, K_JL, K_JM, K_KMESH, K_N, K_SENSED, XH_DM, XH_MODE, XH_TL
+from gearplay.layout import R_KIND, R_NLEVELS, R_X3D0, CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_H, PR_PROFILE, PR_TC, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_CMESH, K_GAPTOL, K_JL, K_JM, K_KMESH, K_N, LOG_S, LOG_X1D, XH_DM, XH_MODE, XH_TL
 
 # --- C: the kind's block (after the header K_* and the shared step-profile block PR_*) ----
 (
@@ -130,7 +130,7 @@ from gearplay.layout import R_KIND, R_NLEVELS, R_X3D0, CL, CSL, PR_AREF, PR_CDAM
     H_TLIM,  # planned torque limit, enforced inside the law [N m]
     H_TLMAX,  # |T_L| bound of the uncertainty bounds [N m]
 ) = CL.block("hybrid-smc", "wb phic kb kg a_b v_max v_min phib alpha t_h t_s t_p a_acc J_lo J_hi P_J P_B r_ls "
-                           "margin t_lim tl_max", uses=("profile",))
+                           "margin t_lim tl_max", uses=("nominal", "profile"))
 
 # --- CS: the kind's discrete state ---------------------------------------------------------
 (S_TL, S_DM, S_WM, S_WL, S_U, S_ON, S_INIT, S_LAST, S_VR, S_DPREV, S_TJ, S_TB, S_P11, S_P12, S_P22, S_HEAD,
@@ -270,9 +270,9 @@ def gap_side(C, x):
     then where the nominal mesh force k d + c d' is positive on a flank, d the
     load-side deflection (:mod:`gearplay.model.realistic`).
     """
-    if C[K_SENSED] > 0.0:
-        # measured feedback: the observer's flank (gearplay.control.observer), x = XH
-        m = x[XH_MODE]
+    m = x[XH_MODE]
+    if not math.isnan(m):
+        # measured feedback: the observer's flank (gearplay.control.observer)
         return 1 if m > 0.5 else (-1 if m < -0.5 else 0)
     N = C[K_N]
     beta = C[K_BETA]
@@ -493,8 +493,8 @@ def hybrid_post_sample(C, CS, t, x, u, cmode):
       N (u - (B_n + theta_B) w - (J_n + theta_J) w').
     """
     on = float(gap_side(C, x))
-    if C[K_SENSED] > 0.0:
-        # measured feedback: the observer estimates the disturbances (x = XH)
+    if not math.isnan(x[XH_MODE]):
+        # measured feedback: the observer estimates the disturbances
         CS[S_TL] = x[XH_TL]
         CS[S_DM] = x[XH_DM]
     elif CS[S_INIT] == 1.0:
@@ -583,5 +583,13 @@ def describe(sc) -> list:
 
 
 supervise = hybrid_supervise
-law = hybrid_law
 post_sample = hybrid_post_sample
+
+
+@njit
+def law(C, CS, t, y, cmode, R, RT, RV, LOG):
+    """:func:`hybrid_law`; logs the active sliding variable and the motor reference."""
+    u, s, x1d, _ = hybrid_law(C, CS, t, y, cmode, R, RT, RV)
+    LOG[LOG_S] = s
+    LOG[LOG_X1D] = x1d
+    return u

@@ -20,7 +20,7 @@ inertia J = J_m + J_l / N^2: K_p = J omega_k^2, K_d = 2 J omega_k.
 from __future__ import annotations
 
 from gearplay._jit import _bool, njit
-from gearplay.layout import CL, CM, K_N
+from gearplay.layout import CL, CM, K_N, LOG_S, LOG_X1D
 from gearplay.model.reference import load_reference
 
 KP_P, KP_D = CL.block("keeper", "K_p K_d")  # [N m/rad], [N m s/rad]
@@ -53,12 +53,14 @@ def supervise(C, CS, t, y):
 
 
 @njit
-def law(C, CS, t, y, cmode, R, RT, RV):
-    """(u, e, x1r, x3d): the PD torque, the motor position error N x3d - theta_m, the motor reference N x3d."""
+def law(C, CS, t, y, cmode, R, RT, RV, LOG):
+    """The PD torque; logs the motor position error N x3d - theta_m (column ``sliding``) and N x3d (``x1d``)."""
     N = C[K_N]
     x, v, a, side = load_reference(R, RT, RV, t, _bool(False))
     e = N * x - y[0]
-    return C[KP_P] * e + C[KP_D] * (N * v - y[1]), e, N * x, x
+    LOG[LOG_S] = e
+    LOG[LOG_X1D] = N * x
+    return C[KP_P] * e + C[KP_D] * (N * v - y[1])
 
 
 @njit

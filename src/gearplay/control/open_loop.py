@@ -16,9 +16,9 @@ def supervise(C, CS, t, y):
 
 
 @njit
-def law(C, CS, t, y, cmode, R, RT, RV):
-    """(0 N m, 0, 0, 0)."""
-    return 0.0, 0.0, 0.0, 0.0
+def law(C, CS, t, y, cmode, R, RT, RV, LOG):
+    """0 N m; logs nothing (sliding and x1d read 0)."""
+    return 0.0
 
 
 @njit

@@ -14,16 +14,15 @@ from typing import Protocol
 import numpy as np
 
 from gearplay.model.config import Scenario, resolved_bounds
-from gearplay.control.gains import design_gains
-from gearplay.control.paper_smc import store_nominal
+from gearplay.model.contact import uses_mesh
 from gearplay.control.registry import CONTROLLERS, spec_of
 from gearplay.layout import (
     C_SIZE,
     CS_SIZE,
     K_BETA,
-    K_BL,
     K_BLD,
     K_BM,
+    K_CMESH,
     K_DA1,
     K_DA2,
     K_DAC,
@@ -31,29 +30,19 @@ from gearplay.layout import (
     K_DBB,
     K_DBC,
     K_DC,
-    K_GAINS,
-    K_GAMMA,
     K_GAPTOL,
+    K_H,
     K_JL,
-    K_CMESH,
     K_JM,
-    K_KMESH,
-    K_SENSED,
     K_KIND,
-    K_LBM,
-    K_LCM,
+    K_KMESH,
     K_LIMIT,
     K_N,
-    K_RATE,
-    K_READING,
-    K_SMOOTH,
 )
-
-SMOOTH_CODE = {"atan": 0, "sign": 1, "sat": 2, "tanh": 3}
 
 
 def kind_code(spec) -> int:
-    """``C[K_KIND]`` of a spec: its position in the registry, -1 for a user spec."""
+    """``C[K_KIND]`` of a spec: its position in the registry, -1 for a spec that is not registered."""
     names = list(CONTROLLERS)
     return names.index(spec.name) if CONTROLLERS.get(spec.name) is spec else -1
 
@@ -62,14 +51,37 @@ class Controller(Protocol):
     """A controller the reference engine can run (plain Python).
 
     ``mode(t, x)`` returns the active law (0 contact, 1 backlash);
-    ``torque(t, x, mode)`` returns (T_m [N m] before the actuator limit,
-    sliding variable, x1d, x3d). Both must be pure functions of their
-    arguments: the solver calls them at trial points.
+    ``torque(t, x, mode)`` returns T_m [N m] before the actuator limit, or a
+    tuple (T_m, sliding variable, x1d) whose extra items are logged (the
+    result's ``sliding`` and ``x1d`` columns; a fourth item is ignored: the
+    result's x3d is the scenario's reference). Both must be pure functions
+    of their arguments: the solver calls them at trial points.
     """
 
     def mode(self, t: float, x: np.ndarray) -> int: ...
 
     def torque(self, t: float, x: np.ndarray, mode: int) -> tuple: ...
+
+
+def pack_nominal(sc: Scenario, C: np.ndarray) -> None:
+    """The shared block of the nominal model and the uncertainty bounds (layout ``K_JM`` ... ``K_CMESH``).
+
+    The controller's model (``[controller.nominal]``, else the plant): J_m, J_l, B_m, B_l, the mesh
+    stiffness and damping of a contact model with a mesh (0 for rigid teeth); the bounds of
+    :func:`gearplay.model.config.resolved_bounds`; ``gap_tolerance`` (the design key, default
+    1e-9 max(1, beta)).
+    """
+    nom = sc.nominal
+    b = resolved_bounds(sc)
+    C[K_JM] = nom.motor_inertia
+    C[K_JL] = nom.load_inertia
+    C[K_BM] = nom.motor_damping
+    C[K_BLD] = nom.load_damping
+    C[K_DAC], C[K_DBC], C[K_DC] = b.da_c, b.db_c, b.d_c
+    C[K_DA1], C[K_DA2], C[K_DBB], C[K_DB] = b.da_1, b.da_2, b.db_b, b.d_b
+    C[K_GAPTOL] = float(sc.controller.option("gap_tolerance", 1e-9 * max(1.0, nom.backlash)))
+    if uses_mesh(nom.contact):
+        C[K_KMESH], C[K_CMESH] = nom.mesh_stiffness, nom.mesh_damping
 
 
 def pack_controller(sc: Scenario, spec=None):
@@ -84,8 +96,9 @@ def pack_controller(sc: Scenario, spec=None):
     Returns
     -------
     C : ndarray, shape (C_SIZE,)
-        The shared header ``K_*`` (limit, rate, nominal plant, bounds, ...) and
-        the kind's block, filled by ``spec``'s pack (:mod:`gearplay.layout`).
+        The header every kind reads (``K_KIND``, ``K_LIMIT``, ``K_N``, ``K_BETA``, ``K_H``), the shared
+        nominal block if the spec asks for it (:func:`pack_nominal`) and the kind's own block, filled
+        by ``spec``'s pack (:mod:`gearplay.layout`).
     CS : ndarray, shape (CS_SIZE,)
         The kind's initial discrete state.
 
@@ -97,38 +110,14 @@ def pack_controller(sc: Scenario, spec=None):
     spec = spec or spec_of(sc.controller.kind)
     c = sc.controller
     nom = sc.nominal
-    b = resolved_bounds(sc)
     C = np.zeros(C_SIZE)
     CS = np.zeros(CS_SIZE)
     C[K_KIND] = kind_code(spec)
-    C[K_RATE] = c.sample_rate
     C[K_LIMIT] = math.inf if c.torque_limit is None else c.torque_limit
-    C[K_SMOOTH] = SMOOTH_CODE[c.smoothing]
-    C[K_GAMMA] = c.gamma
-    C[K_BL] = c.boundary_layer
-    C[K_LCM] = c.lambda_cm
-    C[K_LBM] = c.lambda_bm
-    C[K_READING] = 1.0 if c.reading == "literal" else 0.0
-    C[K_GAINS] = 1.0 if c.gains == "rigorous" else 0.0
-    C[K_JM] = nom.motor_inertia
-    C[K_JL] = nom.load_inertia
-    C[K_BM] = nom.motor_damping
-    C[K_BLD] = nom.load_damping
     C[K_N] = nom.gear_ratio
     C[K_BETA] = nom.backlash
-    C[K_DAC], C[K_DBC], C[K_DC] = b.da_c, b.db_c, b.d_c
-    C[K_DA1], C[K_DA2], C[K_DBB], C[K_DB] = b.da_1, b.da_2, b.db_b, b.d_b
-    C[K_GAPTOL] = float(c.option("gap_tolerance", 1e-9 * max(1.0, nom.backlash)))
-    if nom.contact == "elastic":
-        C[K_KMESH], C[K_CMESH] = nom.mesh_stiffness, nom.mesh_damping
-    C[K_SENSED] = 1.0 if sc.senses else 0.0
-    store_nominal(C)
-    if c.gains == "rigorous":
-        g = design_gains(nom, b)
-        if g.rho_c >= 1 or g.rho_b >= 1:
-            raise ValueError(
-                "controller.gains: 'rigorous' needs |Delta b|/b_n < 1 in both modes "
-                f"(got {g.rho_c:.3g}, {g.rho_b:.3g})"
-            )
+    C[K_H] = 1.0 / c.sample_rate if c.sample_rate > 0 else 0.0
+    if spec.nominal:
+        pack_nominal(sc, C)
     spec.part("pack")(sc, C, CS)
     return C, CS

@@ -42,18 +42,18 @@ from __future__ import annotations
 
 import math
 
+from dataclasses import dataclass
+
 from gearplay._jit import njit
 from gearplay.model.reference import motor_reference
 
-# the header of C (every kind; filled by gearplay.control.packing.pack_controller): gearplay.layout
+# C: the header (K_N, K_BETA), the shared nominal block (K_JM ... the bounds, K_GAPTOL; control.packing.pack_nominal)
+# and this kind's own block; the layouts: gearplay.layout
 from gearplay.layout import (
     BM,
+    CL,
     CM,
-    K_A1N,
-    K_A2N,
-    K_ACN,
     K_BETA,
-    K_BL,
     K_BLD,
     K_BM,
     K_DA1,
@@ -63,19 +63,24 @@ from gearplay.layout import (
     K_DBB,
     K_DBC,
     K_DC,
-    K_GAINS,
-    K_GAMMA,
     K_GAPTOL,
     K_JL,
     K_JM,
-    K_JMN,
-    K_JN,
-    K_LBM,
-    K_LCM,
     K_N,
-    K_READING,
-    K_SMOOTH,
+    LOG_S,
+    LOG_X1D,
 )
+
+(PS_SMOOTH,  # smoothing of the sign function (eq 39: SMOOTH_*)
+ PS_GAMMA,  # slope of the atan / tanh smoothing [s/rad]
+ PS_BL,  # sat boundary layer [rad/s]
+ PS_LCM,  # lambda_cm [1/s]
+ PS_LBM,  # lambda_bm [1/s]
+ PS_READING,  # 1 literal, 0 corrected (docs/errata.md)
+ PS_GAINS,  # 1 rigorous, 0 paper
+ PS_ACN, PS_JN, PS_A1N, PS_A2N, PS_JMN,  # nominal coefficients a_cn, 1/b_cn, a_1n, a_2n, 1/b_bn (sign per reading)
+ ) = CL.block("paper-smc", "smoothing gamma boundary_layer lambda_cm lambda_bm reading gains a_cn J_n a_1n a_2n J_mn",
+              uses=("nominal",))
 
 SMOOTH_ATAN, SMOOTH_SIGN, SMOOTH_SAT, SMOOTH_TANH = 0, 1, 2, 3
 
@@ -101,29 +106,49 @@ def smooth_sign(kind, s, gamma, width):
     return 0.0
 
 
+SMOOTH_CODE = {"atan": SMOOTH_ATAN, "sign": SMOOTH_SIGN, "sat": SMOOTH_SAT, "tanh": SMOOTH_TANH}
+
+
+@dataclass(frozen=True)
+class PaperSMCSettings:
+    """paper-smc's settings: the top-level [controller] keys only it reads (section 4, Table 3)."""
+
+    smoothing: str  # eq 39: atan | sign | sat | tanh
+    gamma: float  # slope of atan / tanh [s/rad]
+    boundary_layer: float  # width of sat [rad/s]
+    lambda_cm: float  # [1/s]
+    lambda_bm: float  # [1/s]
+    reading: str  # literal | corrected (docs/errata.md)
+    gains: str  # paper | rigorous
+
+    @classmethod
+    def of(cls, sc) -> "PaperSMCSettings":
+        c = sc.controller
+        return cls(c.smoothing, c.gamma, c.boundary_layer, c.lambda_cm, c.lambda_bm, c.reading, c.gains)
+
+
 def nominal_coefficients(C):
     """(a_cn, b_cn, a_1n, a_2n, b_bn) of the nominal model, sign per reading (plain Python).
 
-    ``pack_controller`` stores them (with 1/b_cn and 1/b_bn) in ``C[K_ACN:K_JMN+1]``
-    for the kernels.
+    :func:`pack` stores them (with 1/b_cn and 1/b_bn) in the kind's block for the kernels.
     """
     Jm = C[K_JM]
     Jl = C[K_JL]
     N = C[K_N]
     J = Jm + Jl / (N * N)
     B = C[K_BM] + C[K_BLD] / (N * N)
-    sgn = 1.0 if C[K_READING] == 1.0 else -1.0  # literal: Table 4's positive values
+    sgn = 1.0 if C[PS_READING] == 1.0 else -1.0  # literal: Table 4's positive values
     return sgn * B / J, 1.0 / J, sgn * C[K_BM] / Jm, sgn * C[K_BLD] / Jl, 1.0 / Jm
 
 
 def store_nominal(C):
-    """Fill ``C[K_ACN], C[K_JN], C[K_A1N], C[K_A2N], C[K_JMN]`` from the nominal plant in C."""
+    """Fill the derived coefficients ``C[PS_ACN] ... C[PS_JMN]`` from the nominal plant in C."""
     a_cn, _, a_1n, a_2n, _ = nominal_coefficients(C)
-    C[K_ACN] = a_cn
-    C[K_JN] = C[K_JM] + C[K_JL] / (C[K_N] * C[K_N])
-    C[K_A1N] = a_1n
-    C[K_A2N] = a_2n
-    C[K_JMN] = C[K_JM]
+    C[PS_ACN] = a_cn
+    C[PS_JN] = C[K_JM] + C[K_JL] / (C[K_N] * C[K_N])
+    C[PS_A1N] = a_1n
+    C[PS_A2N] = a_2n
+    C[PS_JMN] = C[K_JM]
 
 
 @njit
@@ -135,7 +160,7 @@ def paper_supervise(C, t, x):
     delta = x[0] - N * x[2]
     on_pos = abs(delta - beta) <= tol
     on_neg = abs(delta + beta) <= tol
-    if C[K_READING] == 1.0:
+    if C[PS_READING] == 1.0:
         if (on_pos and x[0] > 0.0) or (on_neg and x[1] < 0.0):
             return CM
         return BM
@@ -147,8 +172,8 @@ def paper_supervise(C, t, x):
 @njit
 def paper_gain_c(C, x2, u_n):
     k = C[K_DAC] * abs(x2) + C[K_DC]
-    if C[K_GAINS] == 1.0:
-        rho = C[K_DBC] * C[K_JN]
+    if C[PS_GAINS] == 1.0:
+        rho = C[K_DBC] * C[PS_JN]
         k = (k + rho * abs(u_n)) / (1.0 - rho)
     return k
 
@@ -156,8 +181,8 @@ def paper_gain_c(C, x2, u_n):
 @njit
 def paper_gain_b(C, x2, x4, u_n):
     k = C[K_DA1] * abs(x2) + C[K_N] * (C[K_DA2] * abs(x4) + C[K_DB])
-    if C[K_GAINS] == 1.0:
-        rho = C[K_DBB] * C[K_JMN]
+    if C[PS_GAINS] == 1.0:
+        rho = C[K_DBB] * C[PS_JMN]
         k = (k + rho * abs(u_n)) / (1.0 - rho)
     return k
 
@@ -167,30 +192,30 @@ def paper_law(C, t, x, cmode, R, RT, RV):
     """Torque of the paper's SMC in mode ``cmode``; returns (u [N m], s, x1d, x3d)."""
     N = C[K_N]
     beta = C[K_BETA]
-    literal = C[K_READING] == 1.0
+    literal = C[PS_READING] == 1.0
     x1d, v1d, a1d, x3d, v3d, side = motor_reference(R, RT, RV, t, N, beta, literal)
-    smooth = int(C[K_SMOOTH])
-    gamma = C[K_GAMMA]
-    width = C[K_BL]
+    smooth = int(C[PS_SMOOTH])
+    gamma = C[PS_GAMMA]
+    width = C[PS_BL]
     if cmode == CM:
-        lam = C[K_LCM]
+        lam = C[PS_LCM]
         e = x[0] - x1d
         de = x[1] - v1d
         s = de + lam * e
-        u_n = -C[K_ACN] * x[1] + a1d - lam * de
+        u_n = -C[PS_ACN] * x[1] + a1d - lam * de
         k = paper_gain_c(C, x[1], u_n)
-        u = (u_n - k * smooth_sign(smooth, s, gamma, width)) * C[K_JN]
+        u = (u_n - k * smooth_sign(smooth, s, gamma, width)) * C[PS_JN]
         return u, s, x1d, x3d
-    lam = C[K_LBM]
+    lam = C[PS_LBM]
     e = x[0] - N * x[2] - beta * side
     de = x[1] - N * x[3]
     s = de + lam * e
     if literal:
-        u_n = -C[K_A1N] * x[1] + N * C[K_A2N] * x[3] - lam * e
+        u_n = -C[PS_A1N] * x[1] + N * C[PS_A2N] * x[3] - lam * e
     else:
-        u_n = -C[K_A1N] * x[1] + N * C[K_A2N] * x[3] - lam * de
+        u_n = -C[PS_A1N] * x[1] + N * C[PS_A2N] * x[3] - lam * de
     k = paper_gain_b(C, x[1], x[3], u_n)
-    u = (u_n - k * smooth_sign(smooth, s, gamma, width)) * C[K_JMN]
+    u = (u_n - k * smooth_sign(smooth, s, gamma, width)) * C[PS_JMN]
     return u, s, x1d, x3d
 
 
@@ -204,9 +229,12 @@ def supervise(C, CS, t, y):
 
 
 @njit
-def law(C, CS, t, y, cmode, R, RT, RV):
-    """:func:`paper_law` (eqs 21 and 32)."""
-    return paper_law(C, t, y, cmode, R, RT, RV)
+def law(C, CS, t, y, cmode, R, RT, RV, LOG):
+    """:func:`paper_law` (eqs 21 and 32); logs the sliding variable and x1d."""
+    u, s, x1d, _ = paper_law(C, t, y, cmode, R, RT, RV)
+    LOG[LOG_S] = s
+    LOG[LOG_X1D] = x1d
+    return u
 
 
 @njit
@@ -216,7 +244,27 @@ def post_sample(C, CS, t, y, u, cmode):
 
 
 def pack(sc, C, CS) -> None:
-    """Nothing beyond the header of C (:func:`gearplay.control.packing.pack_controller`)."""
+    """The settings (:class:`PaperSMCSettings`) and the nominal coefficients into the kind's block.
+
+    ``gains = "rigorous"`` needs |Delta b| / b_n < 1 in both modes (eqs 27, 38 with the Delta b u term).
+    """
+    from gearplay.control.gains import design_gains
+    from gearplay.model.config import resolved_bounds
+
+    st = PaperSMCSettings.of(sc)
+    C[PS_SMOOTH] = SMOOTH_CODE[st.smoothing]
+    C[PS_GAMMA] = st.gamma
+    C[PS_BL] = st.boundary_layer
+    C[PS_LCM] = st.lambda_cm
+    C[PS_LBM] = st.lambda_bm
+    C[PS_READING] = 1.0 if st.reading == "literal" else 0.0
+    C[PS_GAINS] = 1.0 if st.gains == "rigorous" else 0.0
+    store_nominal(C)
+    if st.gains == "rigorous":
+        g = design_gains(sc.nominal, resolved_bounds(sc))
+        if g.rho_c >= 1 or g.rho_b >= 1:
+            raise ValueError("controller.gains: 'rigorous' needs |Delta b|/b_n < 1 in both modes "
+                             f"(got {g.rho_c:.3g}, {g.rho_b:.3g})")
 
 
 def describe(sc) -> list:

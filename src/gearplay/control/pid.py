@@ -45,7 +45,7 @@ from dataclasses import asdict, dataclass
 from gearplay._jit import njit
 from gearplay.control.hybrid_smc import shaped_reference
 from gearplay.control.registry import CONTROLLERS
-from gearplay.layout import CL, CM, CSL, K_LIMIT, K_N, PR_AREF, PR_CDAMP, PR_H, PR_PROFILE, PR_TC
+from gearplay.layout import CL, CM, CSL, K_LIMIT, K_N, LOG_S, LOG_X1D, PR_AREF, PR_CDAMP, PR_H, PR_PROFILE, PR_TC
 
 # C: the kind's block; the step-profile slots PR_* are shared with hybrid-smc (the same reference generator)
 Q_KP, Q_KV, Q_KI, Q_BC = CL.block("pid", "K_p K_v K_i backlash_compensation", uses=("profile",))  # [1/s], [N m s/rad], [N m/rad], [rad]
@@ -208,5 +208,13 @@ def describe(sc) -> list:
 
 
 supervise = pid_supervise
-law = pid_law
 post_sample = pid_post_sample
+
+
+@njit
+def law(C, CS, t, y, cmode, R, RT, RV, LOG):
+    """:func:`pid_law`; logs the speed error (column ``sliding``) and the motor reference."""
+    u, ev, x1d, _ = pid_law(C, CS, t, y, cmode, R, RT, RV)
+    LOG[LOG_S] = ev
+    LOG[LOG_X1D] = x1d
+    return u

@@ -1,19 +1,30 @@
 """The controller kinds gearplay knows: ``CONTROLLERS``, kind name -> :class:`ControllerSpec`.
 
-Adding a kind is one module (its kernels, ``pack``, ``describe``; see
-:mod:`gearplay.control.spec` and docs/ARCHITECTURE.md) plus one entry here.
-Every list of kinds (the scenario schema, ``[controller.design]`` keys,
-``gearplay compare``, ``gearplay compile``) is read from this dict.
+Adding a kind is one module (its kernels, ``pack``, ``describe``; see :mod:`gearplay.control.spec`
+and docs/ARCHITECTURE.md) plus one entry here; outside the package it is
+:func:`register` (``gearplay.control.register``) or, for an installed package, an entry point in
+the group ``gearplay.controllers`` whose object is a ControllerSpec (or a callable returning one):
+``[project.entry-points."gearplay.controllers"] my-kind = "my_pkg:SPEC"``. Every list of kinds
+(the scenario schema, ``[controller.design]`` keys, ``gearplay compare``, ``study``, ``tune``,
+``compile``) is read from this dict.
 
-Import-light: the parts of each spec are imported from its module on first
-use, so reading the kinds and their design keys loads no numba.
+Import-light: the parts of each spec are imported from its module on first use, so reading the
+kinds and their design keys loads no numba (an entry point's module should be light too: give its
+kernels through ``module=``).
 """
 
 from __future__ import annotations
 
 from gearplay.control.spec import ControllerSpec, DesignKey
 
-__all__ = ["CONTROLLERS", "spec_of", "kind_names", "design_keys", "design_ranges"]
+__all__ = ["CONTROLLERS", "spec_of", "kind_names", "design_keys", "design_ranges", "register", "load_plugins",
+           "ENTRY_POINT_GROUP", "BUILTIN_KINDS"]
+
+#: The entry-point group of installed controller packages.
+ENTRY_POINT_GROUP = "gearplay.controllers"
+
+_PAPER_KEYS = ("smoothing", "gamma", "boundary_layer", "lambda_cm", "lambda_bm", "reading", "gains")
+_BOUNDS_KEYS = ("bounds", "coeff_rel", "load_torque_max")
 
 _F, _B = float, bool
 
@@ -21,7 +32,7 @@ CONTROLLERS: dict[str, ControllerSpec] = {
     s.name: s
     for s in (
         ControllerSpec(
-            "paper-smc", module="gearplay.control.paper_smc",
+            "paper-smc", module="gearplay.control.paper_smc", uses=_PAPER_KEYS + _BOUNDS_KEYS, nominal=True,
             doc="the paper's hybrid sliding-mode controller (section 4, eqs 18-39)",
             design_keys=(
                 DesignKey("gap_tolerance", _F, None, "rad", "a gap within this distance of a flank is 'on the flank' (default 1e-9 max(1, beta))",
@@ -30,6 +41,7 @@ CONTROLLERS: dict[str, ControllerSpec] = {
         ),
         ControllerSpec(
             "hybrid-smc", module="gearplay.control.hybrid_smc", sampled_only=True, estimator="hybrid-observer",
+            uses=_BOUNDS_KEYS, nominal=True,
             doc="gearplay's working hybrid controller (docs/hybrid-smc.md)",
             design_keys=(
                 DesignKey("gap_tolerance", _F, None, "rad", "as for paper-smc", lo=0.0, hi=10.0),
@@ -54,7 +66,7 @@ CONTROLLERS: dict[str, ControllerSpec] = {
             ),
         ),
         ControllerSpec(
-            "pid", module="gearplay.control.pid", sampled_only=True,
+            "pid", module="gearplay.control.pid", sampled_only=True, uses=_BOUNDS_KEYS,
             doc="cascade position-speed PI baseline (docs/hybrid-smc.md, 'Baseline')",
             design_keys=(
                 DesignKey("speed_bandwidth", _F, None, "rad/s", "default min(2 pi f_s / 100, 4 / t_gap)",
@@ -88,17 +100,57 @@ CONTROLLERS: dict[str, ControllerSpec] = {
 }
 
 
+BUILTIN_KINDS = tuple(CONTROLLERS)
+_plugins = {"loaded": False, "errors": {}}
+
+
+def register(spec: ControllerSpec) -> ControllerSpec:
+    """Make ``spec`` a controller kind: selectable as ``controller.kind = spec.name`` in TOML, ``--set``,
+    ``compare``, ``study``, ``tune``, its ``[controller.design]`` keys validated; its loops are cached on
+    disk under a hash of its source files. Re-registering a user kind replaces it; a built-in is refused."""
+    if not isinstance(spec, ControllerSpec):
+        raise TypeError(f"register: expected a ControllerSpec, got {type(spec).__name__}")
+    if spec.name in BUILTIN_KINDS and CONTROLLERS[spec.name] is not spec:
+        raise ValueError(f"controller.kind: {spec.name!r} is a built-in controller kind")
+    CONTROLLERS[spec.name] = spec
+    return spec
+
+
+def load_plugins() -> dict:
+    """Register the controllers of installed packages (entry-point group ``gearplay.controllers``), once.
+
+    A plugin that fails to load is left out; its error is kept (``spec_of`` names it). Returns
+    ``{entry point name: error}``.
+    """
+    if _plugins["loaded"]:
+        return _plugins["errors"]
+    _plugins["loaded"] = True
+    from importlib.metadata import entry_points
+
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        try:
+            obj = ep.load()
+            spec = obj() if callable(obj) and not isinstance(obj, ControllerSpec) else obj
+            register(spec)
+        except Exception as exc:  # noqa: BLE001 - a broken plugin must not break gearplay
+            _plugins["errors"][ep.name] = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+    return _plugins["errors"]
+
+
 def kind_names() -> tuple:
-    """The registered kind names, in registry order."""
+    """The registered kind names, in registry order (installed plugins included)."""
+    load_plugins()
     return tuple(CONTROLLERS)
 
 
 def spec_of(kind: str) -> ControllerSpec:
     """The spec of ``kind``; ValueError naming ``controller.kind`` if unknown."""
+    errors = load_plugins()
     try:
         return CONTROLLERS[kind]
     except KeyError:
-        raise ValueError(f"controller.kind: unknown {kind!r} (known: {', '.join(CONTROLLERS)})") from None
+        why = f"; plugin {kind!r} failed to load: {errors[kind]}" if kind in errors else ""
+        raise ValueError(f"controller.kind: unknown {kind!r} (known: {', '.join(CONTROLLERS)}){why}") from None
 
 
 def design_ranges() -> dict[str, tuple]:
@@ -116,4 +168,5 @@ def design_ranges() -> dict[str, tuple]:
 
 def design_keys() -> dict[str, dict[str, type]]:
     """``{kind: {key: type}}`` of every registered kind."""
+    load_plugins()
     return {name: s.key_types() for name, s in CONTROLLERS.items()}

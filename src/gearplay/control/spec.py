@@ -1,37 +1,45 @@
 """What a controller is to gearplay: a frozen :class:`ControllerSpec`.
 
-A spec names the controller kind, declares its ``[controller.design]`` keys
-(types, defaults, units) and says where its parts are:
+A spec names the controller kind, declares its ``[controller.design]`` keys (types, defaults,
+units, ranges), the top-level ``[controller]`` keys it reads (``uses``: any other one set to a
+non-default value is a one-line error), the signals its law logs (``signals``), and says where its
+parts are:
 
 ``pack(scenario, C, CS) -> None``
-    fills the kind's block of the packed parameters ``C`` (layout
-    :mod:`gearplay.layout`: header ``K_*`` filled already) and its initial
-    discrete state ``CS``; raises ``ValueError("controller.<field>: ...")``
-    for a plant or setting its design cannot handle.
+    designs the controller (its own frozen dataclass of derived values is the usual way) and fills
+    the kind's block of the packed parameters ``C`` and its initial discrete state ``CS``. The
+    header of C (layout :mod:`gearplay.layout`: ``K_KIND``, ``K_LIMIT`` the torque limit [N m],
+    ``K_N`` the nominal gear ratio, ``K_BETA`` the nominal half play [rad], ``K_H`` the sample period
+    [s]) is filled already, and with ``nominal=True`` the shared block of the nominal model and the
+    uncertainty bounds (``K_JM`` ... ``K_CMESH``, :func:`gearplay.control.packing.pack_nominal`).
+    Raises ``ValueError("controller.<field>: ...")`` for a plant or setting its design cannot handle.
 ``supervise(C, CS, t, y) -> cmode``
     which law runs (``CM`` = 0 contact-mode law, ``BM`` = 1 backlash-mode law).
-``law(C, CS, t, y, cmode, R, RT, RV) -> (u, s, x1d, x3d)``
-    the torque before the actuator limit [N m], the active sliding (or error)
-    variable, and the motor / load references [rad] for the record.
+``law(C, CS, t, y, cmode, R, RT, RV, LOG) -> u``
+    the torque before the actuator limit [N m]. ``LOG`` is the record of signals to log: the law may
+    write ``LOG[LOG_S]`` (the active sliding or error variable, the result's ``sliding`` column),
+    ``LOG[LOG_X1D]`` (the motor reference, column ``x1d``) and, from ``LOG_EXTRA`` on, the spec's
+    ``signals`` in order (``Result.signals``); slots it leaves alone read 0.
 ``post_sample(C, CS, t, y, u, cmode) -> None``
-    the discrete-state update after a sample (estimators, integrators,
-    hysteresis), given the applied (limited) torque u. Sampled control only:
-    in continuous time CS stays at its initial value, as a right-hand side
-    must hold no hidden state.
+    the discrete-state update after a sample (integrators, hysteresis, observers), given the applied
+    (limited) torque u. Sampled control only: in continuous time CS stays at its initial value, as
+    a right-hand side must hold no hidden state.
 ``describe(scenario) -> list[str]``
     the design's derived values in a few lines (``gearplay compare``).
 
-The kernels are numba functions (``@gearplay._jit.njit``) with exactly these
-signatures; the compiled engines inline them into a loop compiled once per
-spec. ``y`` is what the controller measures: today the exact plant state
-(theta_m, omega_m, theta_l, omega_l; slots ``X_*``); with sensors it becomes
-the measurement vector and a controller keeps its estimates in ``CS``. A
-kernel must not allocate arrays and ``supervise`` must not write ``CS``.
+``y`` is always the measurement record of layout ``XH_*``: the four states theta_m, omega_m,
+theta_l, omega_l (the exact state without ``[sensors]``, the estimator's estimate with them), then
+the estimator's contact flank ``XH_MODE``, load-side disturbance ``XH_TL`` and motor-side
+disturbance ``XH_DM`` (NaN when nothing estimates them). ``R, RT, RV``: the reference
+(:func:`gearplay.model.reference.load_reference`). The load reference x3d of the result is the
+scenario's, not the controller's.
 
-Parts are given either as callables or as names in the spec's ``module``
-(default attribute names ``pack``, ``supervise``, ``law``, ``post_sample``,
-``describe``), so the registry stays import-light: the scenario loader reads
-a spec's design keys without importing numba.
+The kernels are numba functions (``@gearplay.control.kernel``) with exactly these signatures; the
+compiled engines inline them into a loop compiled once per spec and cached on disk (a user's spec
+under a hash of its source files). A kernel must not allocate arrays and ``supervise`` must not write
+``CS``. Parts are given either as callables or as names in the spec's ``module`` (default attribute
+names ``pack``, ``supervise``, ``law``, ``post_sample``, ``describe``), so the registry stays
+import-light: the scenario loader reads a spec's design keys without importing numba.
 """
 
 from __future__ import annotations
@@ -40,9 +48,14 @@ import importlib
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional
 
-__all__ = ["DesignKey", "ControllerSpec"]
+__all__ = ["DesignKey", "ControllerSpec", "CONTROLLER_KEYS"]
 
 _TYPES = (float, int, bool, str, tuple)
+
+#: The top-level [controller] keys a kind may read (``ControllerSpec.uses``); the ones every kind reads
+#: (kind, sample_rate, torque_limit, nominal, design) are not listed.
+CONTROLLER_KEYS = ("smoothing", "gamma", "boundary_layer", "lambda_cm", "lambda_bm", "reading", "gains", "bounds",
+                   "coeff_rel", "load_torque_max")
 
 
 @dataclass(frozen=True)
@@ -117,6 +130,15 @@ class ControllerSpec:
     estimator : str
         What the kernels see in a ``[sensors]`` run: the name of an estimator of
         :data:`gearplay.control.estimators.ESTIMATORS` (default ``"difference"``).
+    uses : tuple of str
+        The top-level ``[controller]`` keys the kind reads beyond ``kind``, ``sample_rate``,
+        ``torque_limit``, ``nominal`` and ``design`` (e.g. paper-smc's ``gamma``); the others must
+        keep their defaults.
+    signals : tuple of str
+        Names of the law's own logged signals, ``LOG[LOG_EXTRA + i]`` (``Result.signals``); at most
+        ``LOG_SIZE - LOG_EXTRA``.
+    nominal : bool
+        Fill the shared block of the nominal model and the bounds before ``pack``.
     doc : str
         One line for listings.
     """
@@ -132,12 +154,23 @@ class ControllerSpec:
     sampled_only: bool = False
     doc: str = ""
     estimator: str = "difference"
+    uses: tuple = ()
+    signals: tuple = ()
+    nominal: bool = False
     _cache: dict = field(default_factory=dict, compare=False, repr=False, hash=False)
 
     def __post_init__(self):
         names = [k.name for k in self.design_keys]
         if len(set(names)) != len(names):
             raise ValueError(f"controller {self.name!r}: design keys declared twice")
+        unknown = [k for k in self.uses if k not in CONTROLLER_KEYS]
+        if unknown:
+            raise ValueError(f"controller {self.name!r}: uses unknown [controller] keys {unknown} (known: {CONTROLLER_KEYS})")
+        if len(self.signals) > 6:
+            raise ValueError(f"controller {self.name!r}: at most 6 signals of its own")
+        bad = [n for n in self.signals if not str(n).isidentifier()]
+        if bad or len(set(self.signals)) != len(self.signals):
+            raise ValueError(f"controller {self.name!r}: signals must be distinct identifiers (got {self.signals})")
         if self.module is None:
             missing = [p for p in _PARTS[:4] if not callable(getattr(self, p))]
             if missing:

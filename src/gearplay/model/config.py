@@ -14,9 +14,6 @@ from typing import Optional
 
 from gearplay.model.params import CoefficientBounds, PlantParams, paper_table4_bounds
 
-from gearplay.control.registry import kind_names
-
-CONTROLLER_KINDS = kind_names()  # the registry's kinds (gearplay.control.registry)
 SMOOTHINGS = ("atan", "sign", "sat", "tanh")
 READINGS = ("corrected", "literal")
 GAIN_RULES = ("paper", "rigorous")
@@ -80,6 +77,19 @@ class ControllerConfig:
 
     def option(self, key: str, default=None):
         return dict(self.options).get(key, default)
+
+    def with_kind(self, kind: str) -> "ControllerConfig":
+        """This configuration for controller ``kind``: the design keys and the top-level keys it does not
+        read (:attr:`gearplay.control.spec.ControllerSpec.uses`) back to their defaults."""
+        from gearplay.control.registry import spec_of
+        from gearplay.control.spec import CONTROLLER_KEYS
+
+        spec = spec_of(kind)
+        allowed = spec.key_types()
+        default = ControllerConfig()
+        reset = {k: getattr(default, k) for k in CONTROLLER_KEYS if k not in spec.uses}
+        opts = tuple((k, v) for k, v in self.options if k in allowed)
+        return replace(self, kind=kind, options=opts, **reset)
 
 
 @dataclass(frozen=True)

@@ -35,7 +35,7 @@ __all__ = [
     "paper_uncertainty_assumptions",
 ]
 
-CONTACT_MODELS = ("rigid", "paper", "elastic")
+CONTACT_MODELS = ("rigid", "paper", "elastic")  # the built-ins; gearplay.model.contact.CONTACTS holds every registered one
 
 
 @dataclass(frozen=True)
@@ -129,16 +129,18 @@ class PlantParams:
         for name, ok in checks.items():
             if not ok:
                 raise ValueError(f"plant.{name}: non-physical value {getattr(self, name)!r}")
-        if self.contact not in CONTACT_MODELS:
-            raise ValueError(f"plant.contact: must be one of {CONTACT_MODELS}, got {self.contact!r}")
+        from gearplay.model.contact import CONTACTS, uses_mesh
+
+        if self.contact not in CONTACTS:
+            raise ValueError(f"plant.contact: must be one of {tuple(CONTACTS)}, got {self.contact!r}")
         for side in ("motor", "load"):
             st = getattr(self, f"{side}_static")
             if st is not None and not st >= getattr(self, f"{side}_coulomb"):
                 raise ValueError(f"plant.{side}_static: breakaway friction {st!r} N m is below "
                                  f"{side}_coulomb = {getattr(self, f'{side}_coulomb')!r} N m")
-        if self.contact == "elastic":
+        if uses_mesh(self.contact):
             if not self.mesh_stiffness > 0:
-                raise ValueError(f"plant.mesh_stiffness: must be > 0 with contact = \"elastic\", got {self.mesh_stiffness!r}")
+                raise ValueError(f"plant.mesh_stiffness: must be > 0 with contact = \"{self.contact}\", got {self.mesh_stiffness!r}")
         else:
             for key in ("mesh_stiffness", "mesh_damping"):
                 if getattr(self, key) != 0.0:
@@ -206,7 +208,7 @@ class PlantParams:
     @property
     def is_ideal(self) -> bool:
         """True for the paper's idealisation: rigid or paper contact, viscous damping only."""
-        return self.contact != "elastic" and not self.has_friction
+        return self.contact in ("rigid", "paper") and not self.has_friction
 
     def replace(self, **changes) -> "PlantParams":
         """Return a copy with some fields changed (validated again)."""

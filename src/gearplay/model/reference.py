@@ -75,7 +75,7 @@ def set_sine_memo(R, t, s, c):
     """Give :func:`load_reference` the value (s, c) of sin and cos of (omega t + phase) at t.
 
     For a sampled loop, which generates the sine on its sample grid by a
-    table rotation (``gearplay.sim.sampled``: within 2 ulp of the direct value,
+    table rotation (``gearplay.sim.driver``: within 2 ulp of the direct value,
     no accumulation) instead of evaluating it in the law at every sample.
     ``load_reference`` at exactly this t uses (s, c); at any other t it
     evaluates the sine itself. ``pack`` leaves the memo empty (t = NaN), and

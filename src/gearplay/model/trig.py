@@ -57,7 +57,7 @@ def sincos_kernel(r):
 
     Within 1 ulp of the correctly rounded values on that interval; for the
     rotation of a sine by a small angle (the Runge-Kutta stages of
-    :mod:`gearplay.sim.continuous`). Outside it the error grows: callers check.
+    :mod:`gearplay.sim.dopri5`). Outside it the error grows: callers check.
     """
     z = r * r
     sp = _S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))

@@ -149,6 +149,11 @@ class Result:
         it has), each a float array of shape (n,), one value per row;
         units in :data:`UNITS`. Every present name is an attribute too
         (``result.theta_l_est``).
+    signals : dict of str to numpy.ndarray, or None
+        The controller's own logged signals (its spec's ``signals``, e.g. an
+        observer's estimate), one value per row: the values of the law call of
+        the sample the row falls in (continuous time: at the row); None for a
+        kind that logs none. Every name is an attribute too.
     engine : str
         What ran: ``"driver"`` (the compiled sampled-data driver), ``"dopri5"`` (the compiled
         continuous-time stepper), ``"scipy"`` / ``"scipy-realistic"`` (the reference engines).
@@ -170,8 +175,10 @@ class Result:
     sensing: dict | None = field(default=None, repr=False)  # name -> (n,)
     engine: str = ""
     stats: dict = field(default_factory=dict, repr=False, compare=False)
+    signals: dict | None = field(default=None, repr=False)  # name -> (n,)
 
     def __post_init__(self):
+        self._check_signals()
         if self.sensing is None:
             return
         if not isinstance(self.sensing, dict):
@@ -188,17 +195,37 @@ class Result:
         # in SENSING_COLUMNS order, so files and frames list them the same way whatever the engine's order
         object.__setattr__(self, "sensing", {k: clean[k] for k in SENSING_COLUMNS if k in clean} or None)
 
+    def _check_signals(self) -> None:
+        if self.signals is None:
+            return
+        if not isinstance(self.signals, dict):
+            raise TypeError(f"Result.signals: expected a dict of arrays or None, got {type(self.signals).__name__}")
+        n = self.data.shape[0]
+        clean = {}
+        for name, v in self.signals.items():
+            if not str(name).isidentifier() or name in COLUMNS or name in SENSING_COLUMNS:
+                raise ValueError(f"Result.signals: {name!r} must be an identifier that is not a column name")
+            a = np.ascontiguousarray(v, dtype=float)
+            if a.shape != (n,):
+                raise ValueError(f"Result.signals[{name!r}]: expected shape ({n},), one value per row, got {a.shape}")
+            clean[name] = a
+        object.__setattr__(self, "signals", clean or None)
+
     @classmethod
     def from_arrays(cls, scenario: Scenario, out: np.ndarray, ev: np.ndarray, sensing: dict | None = None,
-                    engine: str = "", stats: dict | None = None) -> "Result":
+                    engine: str = "", stats: dict | None = None, signals: dict | None = None) -> "Result":
         """A Result of an engine's output rows ``out`` (n, 13), events ``ev`` (m, 6) (made C-contiguous),
         optional sensing columns (``{name: (n,) array}``, names from :data:`SENSING_COLUMNS`), the
-        engine's name and its statistics."""
-        return cls(scenario, np.ascontiguousarray(out), np.ascontiguousarray(ev), sensing, engine, dict(stats or {}))
+        engine's name, its statistics and the controller's own signals."""
+        return cls(scenario, np.ascontiguousarray(out), np.ascontiguousarray(ev), sensing, engine, dict(stats or {}),
+                   signals)
 
     def __getattr__(self, name):
         if name in COLUMNS:
             return self.data[:, COLUMNS.index(name)]
+        signals = self.__dict__.get("signals")
+        if signals and name in signals:
+            return signals[name]
         if name in SENSING_COLUMNS:
             sensing = self.__dict__.get("sensing")
             if sensing and name in sensing:
@@ -213,10 +240,12 @@ class Result:
         return tuple(self.sensing) if self.sensing else ()
 
     def _table(self) -> tuple[np.ndarray, tuple]:
-        """(rows, names): :attr:`data` followed by the sensing columns, if any (the data itself without)."""
-        if not self.sensing:
+        """(rows, names): :attr:`data` followed by the sensing columns and the controller's signals, if any (the
+        data itself without)."""
+        extra = {**(self.sensing or {}), **(self.signals or {})}
+        if not extra:
             return self.data, COLUMNS
-        return np.column_stack([self.data, *self.sensing.values()]), COLUMNS + self.sensing_columns
+        return np.column_stack([self.data, *extra.values()]), COLUMNS + tuple(extra)
 
     @property
     def x(self) -> np.ndarray:
@@ -280,8 +309,9 @@ class Result:
         Notes
         -----
         First line the column names (:data:`COLUMNS`, then the sensing
-        columns the result carries, in :data:`SENSING_COLUMNS` order; none
-        without sensors, so such a file is unchanged), then one line per
+        columns the result carries, in :data:`SENSING_COLUMNS` order, then the
+        controller's :attr:`signals`; none without sensors or signals, so such a
+        file is unchanged), then one line per
         output sample, ``%.10g`` per value (10 significant digits; a missing
         value, e.g. ``theta_l_meas`` without a load encoder, is ``nan``).
         """
@@ -306,7 +336,8 @@ class Result:
         -----
         Arrays ``data`` (n, 13), ``events`` (m, 6) and ``columns`` (the
         names of the data columns), and with sensing columns also
-        ``sensing`` (n, k) and ``sensing_columns`` (their k names); read back
+        ``sensing`` (n, k) and ``sensing_columns`` (their k names), with signals
+        ``signals`` and ``signal_columns``; read back
         with :func:`numpy.load`. The archive is built in memory and written
         with :func:`gearplay.textio.atomic_write_bytes`.
         """
@@ -315,6 +346,9 @@ class Result:
         if self.sensing:
             extra = {"sensing": np.column_stack(list(self.sensing.values())),
                      "sensing_columns": np.array(self.sensing_columns)}
+        if self.signals:
+            extra.update(signals=np.column_stack(list(self.signals.values())),
+                         signal_columns=np.array(tuple(self.signals)))
         np.savez_compressed(buf, data=self.data, events=self.events_raw, columns=np.array(COLUMNS), **extra)
         atomic_write_bytes(path, buf.getvalue())
 

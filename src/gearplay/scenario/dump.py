@@ -14,6 +14,7 @@ from dataclasses import asdict, fields
 import tomli_w
 
 from gearplay.model.config import Scenario
+from gearplay.model.contact import uses_mesh
 from gearplay.model.mesh import mesh_properties
 from gearplay.model.params import CoefficientBounds, PlantParams, paper_table4_bounds
 from gearplay.scenario.overrides import plain
@@ -59,7 +60,7 @@ def _plant_dict(p: PlantParams, _f=_to_float) -> dict:
     plant = {"contact": p.contact}
     keys = ["backlash", "gear_ratio", "motor_inertia", "load_inertia", "motor_damping", "load_damping",
             "restitution", "stick_velocity"]
-    if p.contact == "elastic":
+    if uses_mesh(p.contact):
         keys += ["mesh_stiffness", "mesh_damping"]
     keys += ["motor_coulomb", "load_coulomb", "motor_static", "load_static", "stribeck_velocity"]
     plant.update({k: _f(getattr(p, k)) for k in keys if getattr(p, k) is not None})
@@ -85,20 +86,13 @@ def scenario_to_dict(sc: Scenario, *, coerce: bool = True) -> dict:
     ctrl: dict = {"kind": c.kind, "sample_rate": _f(c.sample_rate)}
     if c.torque_limit is not None:
         ctrl["torque_limit"] = _f(c.torque_limit)
-    ctrl.update(
-        smoothing=c.smoothing,
-        gamma=_f(c.gamma),
-        boundary_layer=_f(c.boundary_layer),
-        lambda_cm=_f(c.lambda_cm),
-        lambda_bm=_f(c.lambda_bm),
-        reading=c.reading,
-        gains=c.gains,
-        coeff_rel=_f(c.coeff_rel),
-        load_torque_max=_f(c.load_torque_max),
-    )
+    uses = _uses(c.kind)
+    ctrl.update({k: (_f(getattr(c, k)) if isinstance(getattr(c, k), (int, float)) and coerce else getattr(c, k))
+                 for k in ("smoothing", "gamma", "boundary_layer", "lambda_cm", "lambda_bm", "reading", "gains",
+                           "coeff_rel", "load_torque_max") if k in uses})
     if c.nominal is not None:
         ctrl["nominal"] = {k: _f(getattr(c.nominal, k)) for k in PHYSICAL_KEYS}
-    if c.bounds is not None:
+    if c.bounds is not None and "bounds" in uses:
         ctrl["bounds"] = {f.name: _f(getattr(c.bounds, f.name)) for f in fields(CoefficientBounds)}
     if c.options:
         ctrl["design"] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in c.options}
@@ -148,6 +142,17 @@ def scenario_to_dict(sc: Scenario, *, coerce: bool = True) -> dict:
     if sc.actuator is not None:
         out["actuator"] = {k: _f(v) for k in ("lag", "rate_limit") if (v := getattr(sc.actuator, k)) is not None}
     return out
+
+
+def _uses(kind) -> tuple:
+    """The top-level [controller] keys ``kind`` reads (all of them for a kind this process does not know:
+    the loader then names the unknown kind)."""
+    from gearplay.control.registry import CONTROLLERS, load_plugins
+    from gearplay.control.spec import CONTROLLER_KEYS
+
+    load_plugins()
+    spec = CONTROLLERS.get(kind) if isinstance(kind, str) else None
+    return spec.uses if spec is not None else CONTROLLER_KEYS
 
 
 def scenario_to_toml(sc: Scenario) -> str:

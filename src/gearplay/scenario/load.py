@@ -20,7 +20,7 @@ Special forms
   fields, or ``bounds = "paper-table4"`` under ``[controller]``; without it the
   bounds follow from ``coeff_rel`` and ``load_torque_max``.
 * ``[controller.design]``: kind-specific keys, listed per controller kind in
-  :data:`gearplay.control.design_keys.DESIGN_KEYS`; stored as
+  :func:`gearplay.control.registry.design_keys`; stored as
   ``ControllerConfig.options`` (sorted ``(key, value)`` pairs).
 * ``[uncertainty]``: ``[uncertainty.rel]`` (plant field -> relative half-width
   in [0, 1)), ``box = "paper-table4"`` (a named box), and
@@ -129,6 +129,66 @@ def _design_options(kind: str, design: dict) -> tuple:
     return tuple(sorted(out))
 
 
+def _switch_kind(data: dict, overrides: dict | None) -> dict:
+    """``data`` for an override that changes ``controller.kind``: the file's top-level ``[controller]`` keys
+    and ``[controller.design]`` keys the new kind does not read are left out (they were written for the
+    file's kind), as ``gearplay compare`` does; keys set by the overrides themselves are still checked."""
+    new = (overrides or {}).get("controller.kind")
+    ctrl = data.get("controller") if isinstance(data, dict) else None
+    if not isinstance(new, str) or not isinstance(ctrl, dict) or ctrl.get("kind", "paper-smc") == new:
+        return data
+    from gearplay.control.registry import CONTROLLERS, load_plugins
+    from gearplay.control.spec import CONTROLLER_KEYS
+
+    load_plugins()
+    spec = CONTROLLERS.get(new)
+    if spec is None:  # the unknown kind is named by the schema
+        return data
+    ctrl = {k: v for k, v in ctrl.items() if not (k in CONTROLLER_KEYS and k not in spec.uses)}
+    if isinstance(ctrl.get("design"), dict):
+        allowed = spec.key_types()
+        ctrl["design"] = {k: v for k, v in ctrl["design"].items() if k in allowed}
+    return {**data, "controller": ctrl}
+
+
+def _nonfinite(v) -> bool:
+    """True where ``v`` (a number, a sequence, or a model/dataclass of them) holds a NaN or an infinity."""
+    if isinstance(v, float):
+        return not math.isfinite(v)
+    if isinstance(v, (tuple, list)):
+        return any(_nonfinite(e) for e in v)
+    fields = getattr(type(v), "model_fields", None) or getattr(v, "__dataclass_fields__", None)
+    return bool(fields) and any(_nonfinite(getattr(v, f, None)) for f in fields)
+
+
+def _check_used_keys(c, strict: bool = True) -> None:
+    """A top-level [controller] key the kind does not read (``ControllerSpec.uses``) must keep its default:
+    ``gamma`` is paper-smc's, ``bounds`` means nothing to ``none``.
+
+    ``strict=False`` (a scenario built in code, e.g. a loaded one with its kind replaced): a key left
+    over from another kind is ignored (the run leaves it out), unless its value is not finite."""
+    from gearplay.control.registry import spec_of
+    from gearplay.control.spec import CONTROLLER_KEYS
+
+    spec = spec_of(c.kind)
+    default = type(c)()
+    fields_set = getattr(c, "model_fields_set", CONTROLLER_KEYS)  # a code-built ControllerConfig: every field
+    for key in CONTROLLER_KEYS:
+        v, d = getattr(c, key), getattr(default, key)
+        if key in fields_set and key not in spec.uses and not (v == d or (v is None and d is None)):
+            if not strict and not _nonfinite(v):
+                continue
+            readers = [k for k, s in _kinds_reading(key)]
+            who = f" (read by {', '.join(readers)})" if readers else ""
+            raise ScenarioError(f"controller.{key}: not used by controller kind {c.kind!r}{who}; leave it out")
+
+
+def _kinds_reading(key: str):
+    from gearplay.control.registry import CONTROLLERS
+
+    return [(name, s) for name, s in CONTROLLERS.items() if key in s.uses]
+
+
 def _check_levels(ref: ReferenceModel) -> None:
     t, v = ref.times, ref.values
     kind = ref.kind
@@ -168,6 +228,7 @@ def _build(m: ScenarioModel, default_name: str) -> Scenario:
     plant = build_plant(m.plant)  # the mesh keys' forms converted (gearplay.scenario.plant_keys)
 
     c = m.controller
+    _check_used_keys(c)
     nominal = None
     if c.nominal is not None:
         given = {k: v for k, v in c.nominal.model_dump().items() if v is not None}
@@ -240,7 +301,7 @@ def scenario_from_dict(data: dict, overrides: dict | None = None, *, name: str =
     """
     if not isinstance(data, dict):
         raise ScenarioError(f"<root>: must be a table (got {show(data)})")
-    raw = apply_overrides(drop_replaced_forms(data, overrides), overrides)
+    raw = apply_overrides(_switch_kind(drop_replaced_forms(data, overrides), overrides), overrides)
     ctrl = raw.get("controller")
     if isinstance(ctrl, dict):
         expand_bounds_string(ctrl)
@@ -346,6 +407,12 @@ def checked(sc: Scenario) -> Scenario:
     if getattr(sc, _MARK, False):
         return sc
     _check_types(sc)
+    try:
+        _check_used_keys(sc.controller, strict=False)  # the dump below leaves out what the kind does not read
+    except ScenarioError:
+        raise
+    except (ValueError, TypeError, AttributeError):
+        pass  # an unknown kind or a malformed controller: the schema below names it
     from gearplay.scenario.dump import scenario_to_dict
 
     try:

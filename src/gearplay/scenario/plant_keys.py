@@ -21,6 +21,7 @@ before, field for field.
 from __future__ import annotations
 
 from gearplay.model import mesh
+from gearplay.model.contact import uses_mesh
 from gearplay.model.params import PlantParams
 from gearplay.scenario.errors import ScenarioError
 from gearplay.scenario.schema import MESH_DAMPING, MESH_FORMS, MESH_KEYS, MESH_STIFFNESS, PlantModel
@@ -45,7 +46,7 @@ def _converted(stored: str, alt: str, value: float, given: float) -> float:
 def _mesh_values(p: PlantModel) -> dict:
     """k and c [load side] from whichever forms the section gives (empty for a non-elastic contact)."""
     given = [k for k in MESH_KEYS if k in p.model_fields_set]
-    if p.contact != "elastic":
+    if not uses_mesh(p.contact):
         if given:
             raise ScenarioError(f'plant.{given[0]}: only used with contact = "elastic" (contact is "{p.contact}")')
         return {}
@@ -53,7 +54,7 @@ def _mesh_values(p: PlantModel) -> dict:
         if stored in given and alt in given:
             raise ScenarioError(f"plant.{alt}: give plant.{stored} or plant.{alt}, not both")
     if "mesh_stiffness" not in given and "mesh_frequency" not in given:
-        raise ScenarioError('plant.mesh_stiffness: required with contact = "elastic" (or give plant.mesh_frequency)')
+        raise ScenarioError(f'plant.mesh_stiffness: required with contact = "{p.contact}" (or give plant.mesh_frequency)')
     mu = mesh.reduced_load_inertia(p.motor_inertia, p.load_inertia, p.gear_ratio)
     if "mesh_frequency" in given:
         k, _ = mesh.stiffness_damping(p.mesh_frequency, 0.0, mu)

@@ -15,7 +15,6 @@ from typing import Annotated, Any, Literal, Optional
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, create_model
 
 from gearplay.model.config import (
-    CONTROLLER_KINDS,
     DISTRIBUTIONS,
     DISTURBANCE_KINDS,
     ENGINES,
@@ -29,7 +28,7 @@ from gearplay.model.config import (
     SimulationConfig,
     UncertaintyConfig,
 )
-from gearplay.model.params import CONTACT_MODELS, PlantParams
+from gearplay.model.params import PlantParams
 
 __all__ = [
     "ScenarioModel", "PlantModel", "NominalModel", "BoundsModel", "ControllerModel", "ReferenceModel",
@@ -118,12 +117,34 @@ MIN_COUNTS = 4
 MIN_SAMPLE_RATE = 1.0
 
 
+def _registered_kind(v: str) -> str:
+    """A registered controller kind (gearplay.control.registry: the built-ins, registered and installed ones)."""
+    from gearplay.control.registry import CONTROLLERS, load_plugins
+
+    errors = load_plugins()
+    if v not in CONTROLLERS:
+        names = [repr(n) for n in CONTROLLERS]
+        why = f"; plugin {v!r} failed to load: {errors[v]}" if v in errors else ""
+        raise ValueError(f"must be one of {', '.join(names[:-1])} or {names[-1]} (got {v!r}){why}")
+    return v
+
+
+def _registered_contact(v: str) -> str:
+    """A registered contact model (gearplay.model.contact.CONTACTS: the built-ins and any a user registered)."""
+    from gearplay.model.contact import CONTACTS
+
+    if v not in CONTACTS:
+        names = [repr(n) for n in CONTACTS]
+        raise ValueError(f"must be one of {', '.join(names[:-1])} or {names[-1]} (got {v!r})")
+    return v
+
+
 def _opt(**rng):
     return Field(None, **rng)
 
 
 class PlantModel(_Model):
-    contact: Literal[CONTACT_MODELS] = _PLANT_DEFAULTS["contact"]
+    contact: Annotated[str, AfterValidator(_registered_contact)] = _PLANT_DEFAULTS["contact"]
     backlash: float = Field(**BACKLASH)
     gear_ratio: float = Field(**GEAR_RATIO)
     motor_inertia: float = Field(**INERTIA)
@@ -172,7 +193,7 @@ class BoundsModel(_Model):
 
 
 class ControllerModel(_Model):
-    kind: Literal[CONTROLLER_KINDS] = _C.kind
+    kind: Annotated[str, AfterValidator(_registered_kind)] = _C.kind
     sample_rate: float = Field(_C.sample_rate, **SAMPLE_RATE)
     torque_limit: Optional[float] = Field(_C.torque_limit, **TORQUE)
     smoothing: Literal[SMOOTHINGS] = _C.smoothing

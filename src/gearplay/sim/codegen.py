@@ -1,6 +1,6 @@
 """How the engines' loops are compiled: one copy per controller spec, with its kernels inlined.
 
-A loop of :mod:`gearplay.sim.sampled` or :mod:`gearplay.sim.continuous` is
+A loop of :mod:`gearplay.sim.driver` or :mod:`gearplay.sim.dopri5` is
 written once, as a plain Python function that calls the controller through
 module globals (``_k_supervise``, ``_k_law``, ``_k_post_sample``). For each
 :class:`~gearplay.control.spec.ControllerSpec`, :func:`spec_copy` makes a copy
@@ -18,10 +18,10 @@ arrays (set ``GEARPLAY_ENGINE_PLAIN=1`` to run them as ordinary calls,
 slower, if one has to).
 
 Cache names. A built-in spec's loop is cached by numba under
-``<loop>_<spec slug>_<TAG>`` (:mod:`gearplay._jit`: TAG hashes the kernel
-sources, so an edit of any kernel recompiles). A user spec's loop is not
-cached on disk (its kernels live outside the package's sources, which TAG
-cannot see), so it compiles once per process.
+``<loop>_<spec slug>_<contact slug>_<TAG>`` (:mod:`gearplay._jit`: TAG hashes the kernel
+sources, so an edit of any kernel recompiles). A user's spec or contact model is cached the same
+way, its slug carrying a hash of the source files of its kernels (:func:`spec_slug`,
+:func:`contact_slug`): an edit of the user's file compiles anew.
 """
 
 from __future__ import annotations

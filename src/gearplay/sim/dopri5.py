@@ -40,6 +40,10 @@ from gearplay.layout import (
     D_W,
     FAIL_T,
     FAIL_X,
+    LOG_EXTRA,
+    LOG_S,
+    LOG_SIZE,
+    LOG_X1D,
     N_ACTIVE,
     OUT_CMODE,
     OUT_PMODE,
@@ -59,9 +63,10 @@ from gearplay.layout import (
     STATUS_NONFINITE,
     STATUS_OK,
     STATUS_STEP_BUDGET,
+    XH_SIZE,
 )
 from gearplay.model.disturbance import load_torque
-from gearplay.model.reference import SINE, set_sine_memo
+from gearplay.model.reference import SINE, load_reference, set_sine_memo
 from gearplay.model.trig import REF_TABLE, rotate, rotation_table, sincos, sincos_kernel
 from gearplay._jit import JIT
 from gearplay.sim.codegen import (PLAIN, contact_bundle, contact_slug, entry_memo, inline_clone, kernel_clones,
@@ -99,10 +104,12 @@ _DP_A = (
 )
 _DP_C = (0.0, C2, C3, C4, C5, 1.0, 1.0)
 
-# rows of the work matrix WV (n x 4)
+# rows of the work matrix WV (WV_ROWS x WV_COLS); the states handed to the kernels (V_Y1, V_YT, and x) are
+# records of layout XH_* (the estimator's slots NaN); V_LOG is the law's LOG record
 (V_Y1, V_YT, V_K1, V_K2, V_K3, V_K4, V_K5, V_K6, V_K7, V_R1, V_R2, V_R3, V_R4, V_R5, V_G0, V_D0, V_G1, V_D1, V_G2,
- V_D2) = range(20)
-WV_ROWS = 20
+ V_D2, V_LOG) = range(21)
+WV_ROWS = 21
+WV_COLS = max(XH_SIZE, LOG_SIZE, N_ACTIVE, 4)
 
 # bound per (controller, contact model) by gearplay.sim.codegen
 _k_supervise = _k_law = None
@@ -110,15 +117,18 @@ _c_accelerations = _c_active_events = _c_event_g = _c_reset = _c_initial = _c_pr
 
 
 @njit
-def _torque(C, CS, t, x, cmode, R, RT, RV, limit):
-    ur, s, x1d, x3d = _k_law(C, CS, t, x, cmode, R, RT, RV)
-    return saturate(limit, ur), s, x1d, x3d
+def _torque(C, CS, t, x, cmode, R, RT, RV, limit, LOG):
+    """(u, s, x1d): the limited torque of the law at (t, x) and its logged sliding variable and x1d."""
+    for i in range(LOG_SIZE):
+        LOG[i] = 0.0
+    ur = _k_law(C, CS, t, x, cmode, R, RT, RV, LOG)
+    return saturate(limit, ur), LOG[LOG_S], LOG[LOG_X1D]
 
 
 @njit
-def _rhs(P, C, CS, R, RT, RV, t, x, mode, dm, dl, cmode, out, TL, limit):
+def _rhs(P, C, CS, R, RT, RV, t, x, mode, dm, dl, cmode, out, TL, limit, LOG):
     """dx/dt of the closed loop in the frozen plant mode and supervisor decision, load torque TL(t) [N m]."""
-    u, _, _, _ = _torque(C, CS, t, x, cmode, R, RT, RV, limit)
+    u, _, _ = _torque(C, CS, t, x, cmode, R, RT, RV, limit, LOG)
     am, al = _c_accelerations(P, TL, x, u, mode, dm, dl)
     out[0] = x[1]
     out[1] = am
@@ -157,10 +167,10 @@ def _dense(WV, th, out):
 
 
 @njit
-def _events_at(P, D, C, CS, R, RT, RV, t, x, mode, dm, dl, cmode, kinds, sigmas, n, G, DG, limit):
+def _events_at(P, D, C, CS, R, RT, RV, t, x, mode, dm, dl, cmode, kinds, sigmas, n, G, DG, limit, LOG):
     """Values and slopes of the n active event functions at (t, x); True if any is > 0."""
     TL, dTL = load_torque(D, t)
-    u, _, _, _ = _torque(C, CS, t, x, cmode, R, RT, RV, limit)
+    u, _, _ = _torque(C, CS, t, x, cmode, R, RT, RV, limit, LOG)
     am, al = _c_accelerations(P, TL, x, u, mode, dm, dl)
     hit = False
     for i in range(n):
@@ -196,7 +206,7 @@ def _bisect(P, D, C, CS, R, RT, RV, WV, kinds, sigmas, n, plant, th_hi, t, h, mo
         _c_project(P, yt, mode)
         if plant:
             crossed = _events_at(P, D, C, CS, R, RT, RV, t + mid * h, yt, mode, dm, dl, cmode, kinds, sigmas, n,
-                                 WV[V_G1], WV[V_D1], limit)
+                                 WV[V_G1], WV[V_D1], limit, WV[V_LOG])
         else:
             crossed = _k_supervise(C, CS, t + mid * h, yt) != cmode
         if crossed:
@@ -222,7 +232,7 @@ def _probe(P, D, C, CS, R, RT, RV, WV, kinds, sigmas, n, t, h, t_eval_max, x, mo
     D1 = WV[V_D1]
     yt = WV[V_YT]
     th_hi = -1.0
-    if _events_at(P, D, C, CS, R, RT, RV, t, x, mode, dm, dl, cmode, kinds, sigmas, n, G0, D0, limit):
+    if _events_at(P, D, C, CS, R, RT, RV, t, x, mode, dm, dl, cmode, kinds, sigmas, n, G0, D0, limit, WV[V_LOG]):
         th_hi = 0.0
     sup_hi = -1.0
     th_prev = 0.0
@@ -236,7 +246,8 @@ def _probe(P, D, C, CS, R, RT, RV, WV, kinds, sigmas, n, t, h, t_eval_max, x, mo
         _c_project(P, yt, mode)
         tp = min(t + th * h, t_eval_max)
         if plant:
-            if _events_at(P, D, C, CS, R, RT, RV, tp, yt, mode, dm, dl, cmode, kinds, sigmas, n, G1, D1, limit):
+            if _events_at(P, D, C, CS, R, RT, RV, tp, yt, mode, dm, dl, cmode, kinds, sigmas, n, G1, D1, limit,
+                          WV[V_LOG]):
                 th_hi = th
             else:
                 dt = (th - th_prev) * h
@@ -248,7 +259,7 @@ def _probe(P, D, C, CS, R, RT, RV, WV, kinds, sigmas, n, t, h, t_eval_max, x, mo
                             _dense(WV, tg, yt)
                             _c_project(P, yt, mode)
                             if _events_at(P, D, C, CS, R, RT, RV, min(t + tg * h, t_eval_max), yt, mode, dm, dl,
-                                          cmode, kinds, sigmas, n, WV[V_G2], WV[V_D2], limit):
+                                          cmode, kinds, sigmas, n, WV[V_G2], WV[V_D2], limit, WV[V_LOG]):
                                 th_hi = tg
                     if th_hi >= 0.0:
                         break
@@ -345,7 +356,7 @@ def _stages(P, D, C, CS, R, RT, RV, WV, t, h, t_eval_max, x, mode, dm, dl, cmode
             dst[i] = x[i] + h * acc
         ts = min(t + _DP_C[st] * h, t_eval_max)
         TLs = _stage_sines(R, D, t, ts, ref_sine, sr0, cr0, sl0, cl0)
-        _rhs(P, C, CS, R, RT, RV, ts, dst, mode, dm, dl, cmode, WV[V_K1 + st], TLs, limit)
+        _rhs(P, C, CS, R, RT, RV, ts, dst, mode, dm, dl, cmode, WV[V_K1 + st], TLs, limit, WV[V_LOG])
 
 
 @njit
@@ -377,7 +388,7 @@ def _dopri5_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_event
     kinds = WI[0]
     sigmas = WI[1]
     cmode = _k_supervise(C, CS, t, x)
-    u0, _, _, _ = _torque(C, CS, t, x, cmode, R, RT, RV, limit)
+    u0, _, _ = _torque(C, CS, t, x, cmode, R, RT, RV, limit, WV[V_LOG])
     mode, dm, dl, aux = _c_initial(P, D, t, x, u0)
     cmode = _k_supervise(C, CS, t, x)
     h = min(1e-4, duration)
@@ -420,7 +431,7 @@ def _dopri5_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_event
                 sl0, cl0 = sincos(D[D_W] * t + D[D_PHASE])
         if need_k1:
             TLs = _stage_sines(R, D, t, t, ref_sine, sr0, cr0, sl0, cl0)
-            _rhs(P, C, CS, R, RT, RV, t, x, mode, dm, dl, cmode, WV[V_K1], TLs, limit)
+            _rhs(P, C, CS, R, RT, RV, t, x, mode, dm, dl, cmode, WV[V_K1], TLs, limit, WV[V_LOG])
             ST[ST_RHS] += 1
             need_k1 = False
         _stages(P, D, C, CS, R, RT, RV, WV, t, h, t_eval_max, x, mode, dm, dl, cmode, ref_sine, sr0, cr0, sl0, cl0,
@@ -452,12 +463,13 @@ def _dopri5_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_event
             if is_plant:
                 ST[ST_EVENTS] += 1
                 G = WV[V_G1]
-                _events_at(P, D, C, CS, R, RT, RV, t, x, mode, dm, dl, cmode, kinds, sigmas, n, G, WV[V_D1], limit)
+                _events_at(P, D, C, CS, R, RT, RV, t, x, mode, dm, dl, cmode, kinds, sigmas, n, G, WV[V_D1], limit,
+                           WV[V_LOG])
                 best = 0
                 for i in range(n):
                     if G[i] > G[best]:
                         best = i
-                u, _, _, _ = _torque(C, CS, t, x, cmode, R, RT, RV, limit)
+                u, _, _ = _torque(C, CS, t, x, cmode, R, RT, RV, limit, WV[V_LOG])
                 mode, dm, dl, aux, n_ev = _c_reset(kinds[best], sigmas[best], P, D, t, x, u, mode, dm, dl, aux, EV,
                                                    n_ev)
                 if n_ev > max_events:
@@ -486,7 +498,7 @@ def _dopri5_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_event
     return STATUS_OK, j, n_ev
 
 
-def _fill_rows(P, D, R, RT, RV, C, CS, OUT, n, x, out_dt, rtab_r, rtab_l, limit):
+def _fill_rows(P, D, R, RT, RV, C, CS, OUT, n, x, out_dt, rtab_r, rtab_l, limit, LOG, SIG):
     """Torque, sliding variable, references and T_L of rows 0..n-1 from their (t, state, cmode).
 
     The law is a pure function of them in continuous mode (CS stays at its initial value), so
@@ -515,7 +527,10 @@ def _fill_rows(P, D, R, RT, RV, C, CS, OUT, n, x, out_dt, rtab_r, rtab_l, limit)
         if on_grid and ref_sine:
             sr, cr = rotate(sra, cra, rtab_r, b)
             set_sine_memo(R, t, sr, cr)
-        u, s, x1d, x3d = _torque(C, CS, t, x, int(OUT[jj, OUT_CMODE]), R, RT, RV, limit)
+        u, s, x1d = _torque(C, CS, t, x, int(OUT[jj, OUT_CMODE]), R, RT, RV, limit, LOG)
+        x3d = load_reference(R, RT, RV, t, False)[0]
+        for i in range(SIG.shape[1]):
+            SIG[jj, i] = LOG[LOG_EXTRA + i]
         if on_grid and load_sine:
             sl, _ = rotate(sla, cla, rtab_l, b)
             TL = D[D_OFFSET] + D[D_AMP] * sl
@@ -528,29 +543,35 @@ def _fill_rows(P, D, R, RT, RV, C, CS, OUT, n, x, out_dt, rtab_r, rtab_l, limit)
 _core = _fill = None  # bound by gearplay.sim.codegen.dopri5_entry
 
 
-def _run_dopri5(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol, ST, limit):
-    x = np.zeros(4)
+def _run_dopri5(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol, ST, limit,
+                SIG):
+    x = np.full(XH_SIZE, np.nan)  # the state as the kernels' record XH (no estimator: NaN in its slots)
     for i in range(4):
         x[i] = x0[i]
-    WV = np.zeros((WV_ROWS, 4))
+    WV = np.zeros((WV_ROWS, WV_COLS))
+    for i in range(4, XH_SIZE):
+        WV[V_Y1, i] = np.nan
+        WV[V_YT, i] = np.nan
     WI = np.zeros((2, N_ACTIVE), dtype=np.int64)
     status, n, n_ev = _core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol, WV,
                             WI, ST, limit)
-    _fill(P, D, R, RT, RV, C, CS, OUT, n, np.zeros(4), out_dt, rotation_table(R[R_W], out_dt),
-          rotation_table(D[D_W], out_dt), limit)
+    _fill(P, D, R, RT, RV, C, CS, OUT, n, np.full(XH_SIZE, np.nan), out_dt, rotation_table(R[R_W], out_dt),
+          rotation_table(D[D_W], out_dt), limit, np.zeros(LOG_SIZE), SIG)
     return status, n, n_ev
 
 
 def run_dopri5(spec, contact, P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol,
-               limit=math.inf):
+               limit=math.inf, SIG=None):
     """Continuous-time closed loop; arguments and outputs as :func:`gearplay.sim.driver.run_driver`.
 
-    ``bps``: the reference's breakpoints (steps end there); ``rtol``, ``atol``: DOPRI5 error control.
+    ``bps``: the reference's breakpoints (steps end there); ``rtol``, ``atol``: DOPRI5 error control;
+    ``SIG``: (n_out, len(spec.signals)), the spec's own signals at the rows, written in place.
     Returns (status, n_out, n_events, stats).
     """
     ST = np.zeros(ST_SIZE, dtype=np.int64)
+    SIG = np.zeros((OUT.shape[0], 0)) if SIG is None else SIG
     status, n, n_ev = dopri5_entry(spec, contact)(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_events,
-                                                  fail, bps, rtol, atol, ST, float(limit))
+                                                  fail, bps, rtol, atol, ST, float(limit), SIG)
     return status, n, n_ev, ST
 
 

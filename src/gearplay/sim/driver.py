@@ -17,7 +17,13 @@ Per control sample k (t_k = k h), with the chain of :mod:`gearplay.sim.chain`:
      function is positive at its end and none grazes inside, else the exact walk on the dyadic
      grid to the first event, whose reset (:func:`gearplay.sim.walk.handle`) the contact model
      applies;
-   * output rows at their exact times (the law evaluated there for x1d, x3d).
+   * output rows at their exact times (the law evaluated there for x1d; x3d is the scenario's
+     reference).
+
+The controller's kernels always see the record ``XH`` (layout ``XH_*``): the estimate with
+``[sensors]``, else the exact state with NaN in the estimator's slots. The law logs into ``LOG``
+(``LOG_*``): the sliding column and x1d, and the spec's own signals (``SIG``, one row per output row,
+the values of the sample's law call, held like the torque).
 
 The loop is compiled once per (controller, contact model) with the controller's kernels and the
 fast path inlined (:mod:`gearplay.sim.codegen`); the walk, the resets and the tables are compiled
@@ -39,6 +45,10 @@ from gearplay.layout import (
     FAIL_T,
     FAIL_X,
     FREE,
+    LOG_EXTRA,
+    LOG_S,
+    LOG_SIZE,
+    LOG_X1D,
     N_ACTIVE,
     OUT_CMODE,
     OUT_PMODE,
@@ -71,10 +81,13 @@ from gearplay.layout import (
     STATUS_NONFINITE,
     STATUS_OK,
     STATUS_STALLED,
+    XH_DM,
+    XH_MODE,
     XH_SIZE,
+    XH_TL,
 )
 from gearplay.model.modes import has_friction
-from gearplay.model.reference import SINE, set_sine_memo
+from gearplay.model.reference import SINE, load_reference, set_sine_memo
 from gearplay.model.trig import REF_TABLE, rotate, rotation_table, sincos
 from gearplay.sim.chain import measure, rate_limited, write_chain
 from gearplay._jit import JIT
@@ -107,6 +120,43 @@ def finite(x):
         if not math.isfinite(x[i]):
             return False
     return True
+
+
+@njit
+def sync_state(XH, x):
+    """The kernels' record without [sensors]: the exact state (the estimator's slots stay NaN)."""
+    for i in range(4):
+        XH[i] = x[i]
+
+
+@njit
+def blank_estimates(XH):
+    """NaN in the estimator's slots of XH (nothing estimates the flank or the disturbances)."""
+    XH[XH_MODE] = math.nan
+    XH[XH_TL] = math.nan
+    XH[XH_DM] = math.nan
+
+
+@njit
+def call_law(C, CS, t, y, cmode, R, RT, RV, LOG):
+    """(u, s, x1d): the law's torque and its logged sliding variable and motor reference (LOG cleared first)."""
+    for i in range(LOG_SIZE):
+        LOG[i] = 0.0
+    u = _k_law(C, CS, t, y, cmode, R, RT, RV, LOG)
+    return u, LOG[LOG_S], LOG[LOG_X1D]
+
+
+@njit
+def reference_x3d(R, RT, RV, t):
+    """The scenario's load reference x3d(t) [rad] (the result's column, whatever the controller tracks)."""
+    return load_reference(R, RT, RV, t, False)[0]
+
+
+@njit
+def write_signals(SIG, j, LOG):
+    """Row j of the spec's own signals: LOG[LOG_EXTRA:] of the sample's law call."""
+    for i in range(SIG.shape[1]):
+        SIG[j, i] = LOG[LOG_EXTRA + i]
 
 
 @njit
@@ -194,28 +244,33 @@ def _sine_memo(R, rtab, tk, rb, sra, cra):
 
 
 @njit
-def _pending_refs(C, CS, R, RT, RV, OUT, pend, pend_t, pend_cm, xc, tk, cmode, x1d, x3d):
+def _pending_refs(C, CS, R, RT, RV, OUT, pend, pend_t, pend_cm, xc, tk, cmode, x1d, LOGR):
     """x1d, x3d of a row written at the end of the last sample: this sample's law call when the time and the
-    mode agree (the state and CS have not changed since), else the law evaluated at the row."""
+    mode agree (the state and CS have not changed since), else the law evaluated at the row; x3d with the
+    sample's sine memo."""
     if pend_t != tk or pend_cm != cmode:
-        _, _, x1d, x3d = _k_law(C, CS, pend_t, xc, pend_cm, R, RT, RV)
+        _, _, x1d = call_law(C, CS, pend_t, xc, pend_cm, R, RT, RV, LOGR)
     OUT[pend, OUT_X1D] = x1d
-    OUT[pend, OUT_X3D] = x3d
+    OUT[pend, OUT_X3D] = reference_x3d(R, RT, RV, pend_t)
 
 
 @njit
-def _row(C, CS, R, RT, RV, OUT, j, tr, x, xc, u, mode, cmode, s, DK, sc, later):
-    """Output row j at tr: T_L from the propagated sin/cos; x1d, x3d from the law now or (``later``) next sample."""
+def _row(C, CS, R, RT, RV, OUT, j, tr, x, xc, u, mode, cmode, s, DK, sc, later, sensed, LOGR):
+    """Output row j at tr: T_L from the propagated sin/cos; x1d from the law now or (``later``) next sample."""
     TL = DK[0] + DK[1] * sc[0] + DK[2] * sc[1]
     if later:
         write_out(OUT, j, tr, x, u, mode, cmode, s, 0.0, 0.0, TL)
         return
-    _, _, rx1d, rx3d = _k_law(C, CS, tr, xc, cmode, R, RT, RV)
-    write_out(OUT, j, tr, x, u, mode, cmode, s, rx1d, rx3d, TL)
+    x3d = reference_x3d(R, RT, RV, tr)
+    if not sensed:
+        sync_state(xc, x)
+    _, _, rx1d = call_law(C, CS, tr, xc, cmode, R, RT, RV, LOGR)
+    write_out(OUT, j, tr, x, u, mode, cmode, s, rx1d, x3d, TL)
 
 
 def _driver_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_events, fail, TAB, READY, ROT, TAU,
-                 A, E, WK, WV, WI, sc, DK, K, rtab, SN, ES, UH, YR, NS, XH, OUTS, UIN, ST, limit, exact):
+                 A, E, WK, WV, WI, sc, DK, K, rtab, SN, ES, UH, YR, NS, XH, OUTS, UIN, ST, limit, exact, LOG, LOGR,
+                 SIG):
     """The sampled loop; see :func:`run_driver`. Returns (status, n_out, n_ev).
 
     An output row at the end of a sample takes T_L from the propagated sin/cos and, without
@@ -236,10 +291,11 @@ def _driver_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_ev
     rate, delay = SN[SN_RATE], int(SN[SN_DELAY])
     chain_out, noisy = OUTS.shape[0] > 0, NS.shape[0] > 0
     ref_sine = R[R_KIND] == SINE and R[R_W] != 0.0
-    sra, cra = 0.0, 1.0
-    rb, trig = 0, 0  # k mod REF_TABLE, k mod TRIG_ANCHOR
+    sra, cra, rb, trig = 0.0, 1.0, 0, 0  # the sine's sin/cos; k mod REF_TABLE, k mod TRIG_ANCHOR
     ym, yl = math.nan, math.nan
-    xc = XH if sensed else x
+    xc = XH  # what the kernels see
+    if not sensed:
+        blank_estimates(XH)
     for k in range(n_samples):
         tk = k * h
         t_end = min((k + 1) * h, duration)
@@ -254,10 +310,12 @@ def _driver_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_ev
             if not finite(XH):  # the estimator failed, not the plant
                 _fail(fail, tk, x)
                 return STATUS_ESTIMATE, j, n_ev
+        else:
+            sync_state(XH, x)
         cmode = _k_supervise(C, CS, tk, xc)
-        ur, s, x1d, x3d = _k_law(C, CS, tk, xc, cmode, R, RT, RV)
+        ur, s, x1d = call_law(C, CS, tk, xc, cmode, R, RT, RV, LOG)
         if pend >= 0:
-            _pending_refs(C, CS, R, RT, RV, OUT, pend, pend_t, pend_cm, xc, tk, cmode, x1d, x3d)
+            _pending_refs(C, CS, R, RT, RV, OUT, pend, pend_t, pend_cm, xc, tk, cmode, x1d, LOGR)
             pend = -1
         u = _command(ur + (UIN[k] if n_uin > 0 else 0.0), u, limit, rate, lagged, x)
         if sensed:
@@ -308,7 +366,8 @@ def _driver_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_ev
             if is_row:
                 tr = t_row if t_row < t_end else t_end
                 later = target == last and not sensed and k < n_samples - 1  # x1d, x3d from the next law call
-                _row(C, CS, R, RT, RV, OUT, j, tr, x, xc, u, mode, cmode, s, DK, sc, later)
+                _row(C, CS, R, RT, RV, OUT, j, tr, x, xc, u, mode, cmode, s, DK, sc, later, sensed, LOGR)
+                write_signals(SIG, j, LOG)
                 if later:
                     pend = j
                     pend_t = tr
@@ -323,14 +382,16 @@ def _driver_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_ev
     ST[ST_SAMPLES] = n_samples
     ST[ST_FAST] = n_fast
     if pend_z >= 0:
-        ur, _, _, _ = _k_law(C, CS, duration, xc, _k_supervise(C, CS, duration, xc), R, RT, RV)
+        if not sensed:
+            sync_state(xc, x)
+        ur, _, _ = call_law(C, CS, duration, xc, _k_supervise(C, CS, duration, xc), R, RT, RV, LOGR)
         OUT[pend_z, OUT_TZOH] = saturate(limit, ur)
     R[R_TMEMO] = math.nan  # leave R as packed
     return STATUS_OK, j, n_ev
 
 
 def _run_driver(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail, SN, ES, UH, YR, NS, OUTS,
-                UIN, ST, limit, exact):
+                UIN, ST, limit, exact, SIG):
     x = np.zeros(5)  # the state and, in x[4], the actuator lag's part of the motor torque
     for i in range(4):
         x[i] = x0[i]
@@ -345,11 +406,11 @@ def _run_driver(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_ev
     K = _c_bound_consts(P, D)
     return _driver_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_events, fail, TAB, READY, ROT,
                         TAU, A, E, WK, WV, WI, sc, DK, K, rotation_table(R[R_W], h), SN, ES, UH, YR, NS, XH, OUTS,
-                        UIN, ST, limit, exact)
+                        UIN, ST, limit, exact, np.zeros(LOG_SIZE), np.zeros(LOG_SIZE), SIG)
 
 
 def run_driver(spec, contact, P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail, chain,
-               uin=None, limit=math.inf, exact=False):
+               uin=None, limit=math.inf, exact=False, SIG=None):
     """Sampled-data closed loop, torque held over each sample of length h [s].
 
     Parameters
@@ -375,6 +436,8 @@ def run_driver(spec, contact, P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, O
         The torque limit [N m].
     exact : bool
         Every sample through the walk (no one-step fast path): the check of the fast path.
+    SIG : ndarray, optional
+        (n_out, len(spec.signals)): the spec's own logged signals, written in place.
 
     Returns
     -------
@@ -383,8 +446,9 @@ def run_driver(spec, contact, P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, O
     """
     uin = np.zeros(0) if uin is None else np.ascontiguousarray(uin, dtype=np.float64)
     ST = np.zeros(ST_SIZE, dtype=np.int64)
+    SIG = np.zeros((OUT.shape[0], 0)) if SIG is None else SIG
     status, n, n_ev = driver_entry(spec, contact)(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events,
-                                                   fail, *chain, uin, ST, float(limit), bool(exact))
+                                                   fail, *chain, uin, ST, float(limit), bool(exact), SIG)
     return status, n, n_ev, ST
 
 

@@ -94,7 +94,11 @@ def _reference(scenario: Scenario, controller):
     kind), a ControllerSpec (its kernels run from Python) or a plain-Python Controller."""
     from gearplay.control.registry import spec_of
     from gearplay.control.spec import ControllerSpec
+    from gearplay.model.contact import BUILTIN
 
+    if scenario.plant.contact not in BUILTIN:
+        raise ValueError(f"simulation.engine: the reference engines model the built-in contact models only "
+                         f"({', '.join(BUILTIN)}); plant.contact = {scenario.plant.contact!r} runs on \"compiled\"")
     if controller is None or isinstance(controller, ControllerSpec):
         spec = controller or spec_of(scenario.controller.kind)
         if spec.sampled_only and not scenario.controller.sample_rate > 0:
@@ -140,8 +144,7 @@ def run_compiled(scenario: Scenario, exact: bool = False, spec=None, torque_inpu
     ``exact``: a sampled run with every sample on the exact path (the check of
     the fast path); ``spec``: the controller (default the registry's spec of
     ``controller.kind``); ``torque_input``: a checked torque per control sample
-    (:func:`checked_torque_input`), which runs on the loop of
-    :mod:`gearplay.sim.realistic_loop`.
+    (:func:`checked_torque_input`), added to the controller's command before the limits.
     """
     from gearplay.control.registry import spec_of
     from gearplay.layout import EV_COLS, FAIL_SIZE, OUT_COLS, STATUS_OK
@@ -162,6 +165,7 @@ def run_compiled(scenario: Scenario, exact: bool = False, spec=None, torque_inpu
     fail = np.zeros(FAIL_SIZE)
     rate = scenario.controller.sample_rate
     OUTS = None
+    SIG = np.zeros((n_out, len(spec.signals)))  # the spec's own logged signals
     t0 = time.perf_counter()
     if rate > 0:
         from gearplay.model.contact import contact_of
@@ -173,7 +177,7 @@ def run_compiled(scenario: Scenario, exact: bool = False, spec=None, torque_inpu
         limit = math.inf if scenario.controller.torque_limit is None else scenario.controller.torque_limit
         status, n, n_ev, stats = run_driver(spec, contact_of(scenario.plant.contact), P, D, R, RT, RV, C, CS, x0,
                                             sim.duration, 1.0 / rate, out_dt, OUT, EV, sim.max_events, fail, chain,
-                                            torque_input, limit, exact)
+                                            torque_input, limit, exact, SIG)
     else:
         from gearplay.model.contact import contact_of
         from gearplay.sim.dopri5 import run_dopri5
@@ -181,7 +185,7 @@ def run_compiled(scenario: Scenario, exact: bool = False, spec=None, torque_inpu
         limit = math.inf if scenario.controller.torque_limit is None else scenario.controller.torque_limit
         status, n, n_ev, stats = run_dopri5(spec, contact_of(scenario.plant.contact), P, D, R, RT, RV, C, CS, x0,
                                             sim.duration, out_dt, OUT, EV, sim.max_events, fail,
-                                            breakpoints_of(scenario), sim.rtol, sim.atol, limit)
+                                            breakpoints_of(scenario), sim.rtol, sim.atol, limit, SIG)
     if status != STATUS_OK:
         raise SimulationError.from_status(status, fail, sim.max_events)
     # the events copied out: a view would keep the whole event buffer alive with the result
@@ -195,5 +199,6 @@ def run_compiled(scenario: Scenario, exact: bool = False, spec=None, torque_inpu
     from gearplay.layout import ST_NAMES
 
     info = {"wall_s": time.perf_counter() - t0, **{name: int(v) for name, v in zip(ST_NAMES, stats)}}
+    signals = {name: SIG[:n, i].copy() for i, name in enumerate(spec.signals)} or None
     return Result.from_arrays(scenario, OUT[:n], EV[: min(n_ev, EV.shape[0])].copy(), sensing=sensing,
-                              engine="driver" if rate > 0 else "dopri5", stats=info)
+                              engine="driver" if rate > 0 else "dopri5", stats=info, signals=signals)

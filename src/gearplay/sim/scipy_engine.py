@@ -2,7 +2,7 @@
 
 This is a second, deliberately separate path through the hybrid model of
 :mod:`gearplay.model.plant`, used to cross-check the compiled engines
-(:mod:`gearplay.sim.sampled`, :mod:`gearplay.sim.continuous`). It shares with them only
+(:mod:`gearplay.sim.driver`, :mod:`gearplay.sim.dopri5`). It shares with them only
 the *scenario*, the packed controller kernels (the controller is not what is
 being checked) and the result format. The plant right-hand sides, the load
 torque, the impact map, the gear torque and the mode rules are written again

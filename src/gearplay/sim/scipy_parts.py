@@ -130,7 +130,8 @@ class _PackedController:
 
     def __init__(self, sc: Scenario, spec=None):
         from gearplay.control.registry import CONTROLLERS, spec_of
-        from gearplay.layout import K_BETA, K_GAPTOL, K_LIMIT, K_N, K_READING
+        from gearplay.control.paper_smc import PS_READING
+        from gearplay.layout import K_BETA, K_GAPTOL, K_LIMIT, K_N, LOG_SIZE, XH_SIZE
         from gearplay.sim.packing import packed
 
         spec = spec or spec_of(sc.controller.kind)
@@ -141,17 +142,28 @@ class _PackedController:
         self._N = float(self.C[K_N])
         self._beta = float(self.C[K_BETA])
         self._tol = float(self.C[K_GAPTOL])
-        self._literal = self.C[K_READING] == 1.0
+        self._literal = self.is_paper and self.C[PS_READING] == 1.0
+        self._y = np.full(XH_SIZE, np.nan)  # the kernels' record XH: the exact state, no estimator
+        self._log = np.zeros(LOG_SIZE)
+
+    def _record(self, x):
+        self._y[:4] = x
+        return self._y
 
     def mode(self, t, x):
-        return int(self._sup(self.C, self.CS, float(t), np.asarray(x, dtype=np.float64)))
+        return int(self._sup(self.C, self.CS, float(t), self._record(x)))
 
     def torque(self, t, x, cmode):
-        u, s, x1d, x3d = self._law(self.C, self.CS, float(t), np.asarray(x, dtype=np.float64), int(cmode), self.R, self.RT, self.RV)
-        return float(u), float(s), float(x1d), float(x3d)
+        from gearplay.layout import LOG_S, LOG_X1D
+        from gearplay.model.reference import load_reference
+
+        self._log[:] = 0.0
+        u = self._law(self.C, self.CS, float(t), self._record(x), int(cmode), self.R, self.RT, self.RV, self._log)
+        x3d = load_reference(self.R, self.RT, self.RV, float(t), False)[0]
+        return float(u), float(self._log[LOG_S]), float(self._log[LOG_X1D]), float(x3d)
 
     def post_sample(self, t, x, u, cmode):
-        self._post(self.C, self.CS, float(t), np.asarray(x, dtype=np.float64), float(u), int(cmode))
+        self._post(self.C, self.CS, float(t), self._record(x), float(u), int(cmode))
 
     def switch_function(self, cmode):
         """Continuous phi(t, x) > 0 iff the decision differs from ``cmode``, or None."""
@@ -183,17 +195,23 @@ def _paper_switch(N, beta, tol, literal, cmode):
 
 class _UserController:
     def __init__(self, obj, sc: Scenario):
+        from gearplay.model.reference import pack
+
         self.obj = obj
         lim = sc.controller.torque_limit
         self.limit = math.inf if lim is None else float(lim)
         self.is_paper = False
+        self.R, self.RT, self.RV = pack(sc.reference)
 
     def mode(self, t, x):
         return int(self.obj.mode(float(t), np.array(x, dtype=float)))
 
     def torque(self, t, x, cmode):
+        from gearplay.model.reference import load_reference
+
         r = self.obj.torque(float(t), np.array(x, dtype=float), int(cmode))
-        u, s, x1d, x3d = (tuple(r) + (0.0, 0.0, 0.0))[:4]
+        u, s, x1d = ((tuple(r) if isinstance(r, (tuple, list)) else (r,)) + (0.0, 0.0))[:3]
+        x3d = load_reference(self.R, self.RT, self.RV, float(t), False)[0]
         return float(u), float(s), float(x1d), float(x3d)
 
     def post_sample(self, t, x, u, cmode):

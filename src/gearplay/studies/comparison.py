@@ -58,7 +58,9 @@ CSV_COLUMNS = (
 
 
 def _kinds(kinds) -> list[str]:
-    from gearplay.model.config import CONTROLLER_KINDS
+    from gearplay.control.registry import kind_names
+
+    CONTROLLER_KINDS = kind_names()
 
     if isinstance(kinds, str):
         kinds = kinds.split(",")
@@ -77,13 +79,9 @@ def _kinds(kinds) -> list[str]:
 
 
 def with_kind(scenario, kind: str):
-    """The scenario with ``controller.kind = kind``; design keys the kind does not know are dropped."""
-    from gearplay.control.design_keys import DESIGN_KEYS
-
-    c = scenario.controller
-    allowed = DESIGN_KEYS.get(kind, {})
-    opts = tuple((k, v) for k, v in c.options if k in allowed)
-    return scenario.replace(controller=dataclasses.replace(c, kind=kind, options=opts))
+    """The scenario with ``controller.kind = kind``; design keys and top-level keys the kind does not read are
+    dropped (:meth:`gearplay.model.config.ControllerConfig.with_kind`)."""
+    return scenario.replace(controller=scenario.controller.with_kind(kind))
 
 
 def run_controllers(scenario, kinds) -> dict:

@@ -19,7 +19,10 @@ from __future__ import annotations
 import importlib
 from dataclasses import dataclass
 
-__all__ = ["ContactModel", "CONTACTS", "register_contact", "contact_of", "TABLE"]
+__all__ = ["ContactModel", "CONTACTS", "register_contact", "contact_of", "uses_mesh", "TABLE", "MESH_PARAMS"]
+
+#: The [plant] keys of a compliant mesh (load side); a contact model that reads them lists them in ``keys``.
+MESH_PARAMS = ("mesh_stiffness", "mesh_damping")
 
 #: The functions (and the constant ``N_LM``) a contact model's module exports.
 TABLE = ("linear_mode", "mode_matrix", "forcing", "accelerations", "project", "active_events", "event_g", "located_g",
@@ -74,6 +77,12 @@ def register_contact(model: ContactModel) -> ContactModel:
         raise ValueError(f"plant.contact: {model.name!r} is a built-in contact model")
     CONTACTS[model.name] = model
     return model
+
+
+def uses_mesh(name: str) -> bool:
+    """True if contact model ``name`` reads the mesh keys (they must then be given; else they must be 0)."""
+    m = CONTACTS.get(name)
+    return m is not None and "mesh_stiffness" in m.keys
 
 
 def contact_of(name: str) -> ContactModel:
