@@ -65,13 +65,19 @@ def test_spec_kernels_clone_only_their_controller():
     P, D, R, RT, RV, C, CS, x0 = packed(Scenario("k", paper_table2(), ControllerConfig()))
     memo: dict = {}
     ks = spec_kernels(CONTROLLERS["paper-smc"], memo)
-    u, s, x1d, x3d = ks["_k_law"](C, CS, 0.0, x0, 1, R, RT, RV)
-    assert np.isfinite(u)
+    from conftest import log_record, y_record
+
+    from gearplay.layout import LOG_S, LOG_X1D
+
+    y, log, log2 = y_record(x0), log_record(), log_record()
+    u = ks["_k_law"](C, CS, 0.0, y, 1, R, RT, RV, log)
+    assert np.isfinite(u) and np.isfinite(log[LOG_S])
     # the paper law's copy was made and compiled into the wrapper; no other controller was touched
     assert (paper_smc.paper_law, True) in memo
     assert (hybrid_law, True) not in memo
     # the inlined copy agrees with the module's kernel
-    assert paper_smc.law(C, CS, 0.0, x0, 1, R, RT, RV) == (u, s, x1d, x3d)
+    assert paper_smc.law(C, CS, 0.0, y, 1, R, RT, RV, log2) == u
+    assert (log2[LOG_S], log2[LOG_X1D]) == (log[LOG_S], log[LOG_X1D])
 
 
 @pytest.mark.skipif(not _jit.JIT, reason="numba disabled")

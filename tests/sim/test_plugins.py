@@ -315,3 +315,13 @@ def test_an_installed_plugin_is_a_kind_in_run_compare_and_study(tmp_path):
     p = _cli(env, "run", "physical-test1", "--set", "controller.kind=example-pd", "--set", "controller.design.kq=1",
              *short, "--out", str(tmp_path / "bad"))
     assert p.returncode == 2 and p.stderr.count("\n") == 1 and "controller.design.kq" in p.stderr
+
+
+def test_a_registered_kind_is_cached_under_a_hash_of_its_sources():
+    """Two users' kinds of one name (example 04 and the example plugin both say "example-pd") must not
+    share a compiled loop: a registered spec is not built in, its cache slug carries its sources' hash."""
+    from gearplay.control.registry import CONTROLLERS
+    from gearplay.sim.codegen import spec_slug
+
+    assert spec_slug(CONTROLLERS["toy-p"]).startswith("toy_p_u")
+    assert spec_slug(CONTROLLERS["pid"]) == "pid"

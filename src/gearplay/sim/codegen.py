@@ -64,9 +64,11 @@ def _copy_function(py, g, qualname):
 
 
 def _builtin(spec) -> bool:
-    from gearplay.control.registry import CONTROLLERS
+    """True for gearplay's own kinds; a registered user's (or plugin's) spec is not built in: its cache
+    names carry the hash of its sources, so two users' kinds of one name never share a cache entry."""
+    from gearplay.control.registry import BUILTIN_KINDS, CONTROLLERS
 
-    return CONTROLLERS.get(spec.name) is spec
+    return spec.name in BUILTIN_KINDS and CONTROLLERS.get(spec.name) is spec
 
 
 def per_spec(build):
