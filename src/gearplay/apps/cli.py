@@ -9,6 +9,7 @@ Subcommands::
     gearplay compare SCENARIO --controllers a,b,c [--set k=v ...] --out DIR
     gearplay bench [--quick] [--out FILE]
     gearplay study SCENARIO [--corners|--sweep K=..|--sobol N|--worst-case] [--draws N] [--require ..] --out DIR
+    gearplay tune SCENARIO --metric KEY [--keys K,..] [--stat worst|q95|mean] [--require ..] [--budget N] --out DIR
     gearplay compile [--engines E,..|all] [--controllers K,..|all] [--workers W]
     gearplay analyze SCENARIO --out DIR [--controller KIND] [--band F1:F2] [--set k=v ...]
     gearplay experiment SCENARIO --out DIR [--duration S]
@@ -304,6 +305,7 @@ _COMMANDS = {
     "compare": "gearplay.studies.comparison",
     "bench": "gearplay.apps.bench",
     "study": "gearplay.studies.command",
+    "tune": "gearplay.studies.tune",
     "precompile": "gearplay.apps.precompile",
     "analyze": "gearplay.apps.analyze",
 }
@@ -407,6 +409,31 @@ def build_parser() -> argparse.ArgumentParser:
     set_opt(sp)
     sp.add_argument("--out", required=True, metavar="DIR", type=path_arg)
     sp.set_defaults(func=_delegate("study"))
+
+    sp = sub.add_parser("tune", help="robust tuning of a controller's [controller.design] keys over the box (docs/tuning.md)")
+    sp.add_argument("scenario", metavar="SCENARIO", type=path_arg)
+    sp.add_argument("--controller", default=None, metavar="KIND", help="the kind to tune (default: the scenario's)")
+    sp.add_argument("--keys", default=None, metavar="K1,K2:LO:HI,..",
+                    help="design keys, optionally with a search range (default: every numeric key of the kind)")
+    sp.add_argument("--metric", required=True, metavar="KEY", help="the metric to minimise, e.g. load_tracking.rms_after_5s")
+    sp.add_argument("--stat", default="worst", choices=("worst", "q95", "mean"), help="over the set of plants (default worst)")
+    sp.add_argument("--require", action="append", default=[], metavar="'KEY<=V'",
+                    help="a constraint on every plant of the set (repeatable)")
+    sp.add_argument("--draws", type=int, default=2, metavar="N", help="draws of the box in the first set (default 2)")
+    sp.add_argument("--budget", type=int, default=1000, metavar="RUNS", help="runs of the tuning loop (default 1000)")
+    sp.add_argument("--check-draws", type=int, default=200, metavar="N",
+                    help="fresh draws the untuned and tuned designs are checked on (default 200)")
+    sp.add_argument("--rounds", type=int, default=4, metavar="R", help="at most R rounds of tune + worst-case search (default 4)")
+    sp.add_argument("--tolerance", type=float, default=0.05, metavar="TOL",
+                    help="stop when the worst case found is within TOL of the set's worst (default 0.05)")
+    sp.add_argument("--seed", type=int, default=None, metavar="S")
+    sp.add_argument("--workers", type=int, default=None, metavar="W")
+    sp.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on a Dask distributed cluster")
+    sp.add_argument("--resume", action="store_true", help="continue the tune journaled in --out")
+    sp.add_argument("--quiet", action="store_true", help="no progress and no report")
+    set_opt(sp)
+    sp.add_argument("--out", required=True, metavar="DIR", type=path_arg)
+    sp.set_defaults(func=_delegate("tune"))
 
     sp = sub.add_parser("experiment", help="design an identification experiment and simulate its log (docs/identification.md)")
     sp.add_argument("scenario", metavar="SCENARIO", help="the drive's rough values: built-in name or TOML file")
