@@ -13,7 +13,9 @@ The loop (what MATLAB's ``systune`` does with uncertain parameters; docs/tuning.
    ``--draws`` draws (default 2) of the box;
 2. tune: CMA-ES (the ``cma`` package, seeded through its ``randn``) over the keys' search ranges
    (:mod:`gearplay.studies.tune_space`) minimises the ``--stat`` of ``--metric`` over the set,
-   log-transformed, plus 10 x the relative violation of each ``--require`` on its worst plant;
+   log-transformed, among the designs that meet every ``--require`` on every plant of the set;
+   a design that does not is ranked after all those that do, by the sum over the requirements of
+   log(1 + relative violation) on their worst plants (Deb's rule as one number);
 3. search: the study's worst-case search (:func:`gearplay.studies.search.worst_case`) looks for
    the box's worst plant of the tuned design (the same per-plant score);
 4. stop when that worst case is within ``--tolerance`` (5 %) of the set's worst, or after
@@ -37,14 +39,15 @@ import numpy as np
 from gearplay.studies.plans import PlanError, Requirement
 from gearplay.studies.tune_space import TuneKey, design_scenario
 
-__all__ = ["main", "TuneProblem", "TUNE_FILES", "MAX_ALL_CORNERS", "PENALTY"]
+__all__ = ["main", "TuneProblem", "TUNE_FILES", "MAX_ALL_CORNERS", "INFEASIBLE", "FAILED"]
 
 #: What tune writes into --out.
 TUNE_FILES = ("tuned.toml", "tune.json", "convergence.png", "tune.html")
 #: Boxes of at most this many fields put all their corners into the set; larger ones the two diagonal corners.
 MAX_ALL_CORNERS = 3
-#: Weight of a requirement's relative violation in the search objective (log units of the metric).
-PENALTY = 10.0
+#: Search objective of a design (or a plant) that violates a requirement: this plus the log(1 + relative violations).
+#: Above any transformed metric, so a design that meets every requirement beats any that does not.
+INFEASIBLE = 1e3
 #: Search objective of a design whose run failed on some plant (plus the number of failed plants).
 FAILED = 1e6
 #: The per-plant score column the worst-case search maximises.
@@ -107,9 +110,11 @@ class TuneProblem:
     def transform(self, v: float) -> float:
         return math.log(max(v, 1e-300)) if self.log else v
 
-    def tolerance(self, ref: float, tol: float) -> float:
-        """A relative tolerance ``tol`` of the metric, in score units at ``ref``."""
-        return math.log1p(tol) if self.log else tol * abs(ref)
+    def tolerance(self, score: float, tol: float) -> float:
+        """A relative tolerance ``tol`` of the metric (or of a violation), in score units at ``score``."""
+        if score >= INFEASIBLE or self.log:
+            return math.log1p(tol)
+        return tol * abs(score)
 
 
 # ----------------------------------------------------------------------------
@@ -123,13 +128,13 @@ def _value(row: dict, key: str):
 
 
 def _violation(req: Requirement, v) -> float:
-    """Relative violation of ``req`` by value ``v`` (0 when met; inf when the run has no value)."""
+    """log(1 + relative violation) of ``req`` by value ``v`` (0 when met; inf when the run has no value)."""
     if v is None:
         return math.inf
     if req.passes(v):
         return 0.0
     scale = abs(req.value) if req.value != 0 else 1.0
-    return max(abs(v - req.value) / scale, 1e-12)
+    return max(math.log1p(abs(v - req.value) / scale), 1e-12)
 
 
 def _stat(values: list, stat: str) -> float:
@@ -158,9 +163,10 @@ def evaluate(problem: TuneProblem, rows: list) -> dict:
     Returns
     -------
     dict
-        ``f`` (the search objective: transformed ``stat`` of the metric + :data:`PENALTY` x the sum
-        of each requirement's worst relative violation; :data:`FAILED` + the number of failed plants
-        if a run failed), ``objective`` (the stat, None if a run failed), ``failed``, ``feasible``
+        ``f`` (the search objective: the transformed ``stat`` of the metric if every requirement
+        holds on every plant, else :data:`INFEASIBLE` + the sum of each requirement's worst
+        log(1 + relative violation); :data:`FAILED` + the number of failed plants if a run failed),
+        ``objective`` (the stat, None if a run failed), ``failed``, ``feasible``
         (every requirement met on every plant) and ``requirements`` (worst value, plants passed).
     """
     vals = [_value(r, problem.metric) for r in rows]
@@ -171,17 +177,18 @@ def evaluate(problem: TuneProblem, rows: list) -> dict:
         return {"f": FAILED + failed, "objective": None, "failed": failed, "feasible": False, "requirements": reqs}
     obj = _stat(vals, problem.stat)
     viol = sum(max(_violation(q, _value(row, q.key)) for row in rows) for q in problem.requirements)
-    return {"f": problem.transform(obj) + PENALTY * min(viol, 1e3), "objective": obj, "failed": 0, "feasible": feasible,
+    f = problem.transform(obj) if viol == 0 else INFEASIBLE + viol
+    return {"f": f, "objective": obj, "failed": 0, "feasible": feasible,
             "requirements": reqs}
 
 
 def plant_score(problem: TuneProblem, row: dict):
-    """The score of one plant (the worst-case search maximises it): transformed metric + penalties; None if failed."""
+    """The score of one plant (the worst-case search maximises it): as :func:`evaluate`'s ``f``; None if failed."""
     v = _value(row, problem.metric)
     if v is None:
         return None
     viol = sum(_violation(q, _value(row, q.key)) for q in problem.requirements)
-    return problem.transform(v) + PENALTY * min(viol, 1e3)
+    return problem.transform(v) if viol == 0 else INFEASIBLE + viol
 
 
 # ----------------------------------------------------------------------------
@@ -268,8 +275,8 @@ def plan_budget(budget: int, n_set: int, dims: int, box_dims: int, rounds: int) 
     """How ``--budget`` runs are spent: the population, the worst-case search of each round, the rounds' shares.
 
     Each round's worst-case search gets about budget / (4 rounds) runs (at least 4 per box field,
-    :func:`gearplay.studies.search.de_budget`); of the rest the first round may spend half, each
-    later round an equal share of the other half.
+    :func:`gearplay.studies.search.de_budget`); of the rest the first round may spend 60 %, each
+    later round an equal share of the other 40 %.
 
     Raises
     ------
@@ -286,7 +293,7 @@ def plan_budget(budget: int, n_set: int, dims: int, box_dims: int, rounds: int) 
         raise PlanError(f"--budget: must be >= {minimum} runs here (got {budget}): the {n_set} plants of the set "
                         f"for the untuned design and one generation of {lam} designs, and a {search}-run worst-case search")
     tuning = budget - rounds * search
-    first = max(n_set * (1 + lam), tuning // 2) if rounds > 1 else tuning
+    first = max(n_set * (1 + lam), (6 * tuning) // 10) if rounds > 1 else tuning
     later = max(0, (tuning - first) // (rounds - 1)) if rounds > 1 else 0
     return {"budget": budget, "popsize": lam, "search_target": target, "search_runs": search, "first_round": first,
             "later_rounds": later, "rounds": rounds}
@@ -298,6 +305,16 @@ def plan_budget(budget: int, n_set: int, dims: int, box_dims: int, rounds: int) 
 def _candidate(problem, runs, cand: dict, plants: list) -> dict:
     ev = evaluate(problem, runs.on_set(cand["design"], plants))
     return dict(cand, **ev)
+
+
+def _generation(rnd: int, gen: int, n_runs: int, best: dict, evs: list) -> dict:
+    """The history entry of one generation: the best so far, the generation's best (meeting the requirements) and median."""
+    ok = [e["objective"] for e in evs if e["objective"] is not None]
+    feasible = [e["objective"] for e in evs if e["feasible"]]
+    return {"round": rnd + 1, "generation": gen + 1, "runs": n_runs, "best_f": best["f"], "best_objective": best["objective"],
+            "best_feasible": best["feasible"], "generation_best": min(feasible) if feasible else None,
+            "generation_median": float(np.median(ok)) if ok else None, "generation_feasible": len(feasible),
+            "generation_size": len(evs)}
 
 
 def tune_round(problem, runs, plants: list, start: dict, others: list, allowed: int, sigma: float, seed: int,
@@ -323,16 +340,12 @@ def tune_round(problem, runs, plants: list, start: dict, others: list, allowed: 
         xs = [np.clip(np.asarray(x, dtype=float), 0.0, 1.0) for x in es.ask()]
         designs = [problem.design(x) for x in xs]
         rows = runs.rows([(d, p, None) for d in designs for p in plants])
-        fs = []
-        for j, (x, d) in enumerate(zip(xs, designs)):
-            ev = evaluate(problem, rows[j * m:(j + 1) * m])
-            fs.append(ev["f"])
+        evs = [evaluate(problem, rows[j * m:(j + 1) * m]) for j in range(len(xs))]
+        for x, d, ev in zip(xs, designs, evs):
             if ev["f"] < best["f"]:
                 best = dict(ev, design=d, u=[float(v) for v in x], label=f"round {rnd + 1}")
-        es.tell(xs, fs)
-        history.append({"round": rnd + 1, "generation": gen + 1, "runs": runs.next, "best_f": best["f"],
-                        "best_objective": best["objective"], "best_feasible": best["feasible"],
-                        "generation_best_f": min(fs), "generation_median_f": float(np.median(fs))})
+        es.tell(xs, [ev["f"] for ev in evs])
+        history.append(_generation(rnd, gen, runs.next, best, evs))
         gen += 1
     return dict(best, generations=gen)
 
@@ -359,7 +372,7 @@ def _round_record(problem, runs, best, plants, wc, tol) -> dict:
     scores = [plant_score(problem, r) for r in runs.on_set(best["design"], plants)]
     s_set = max((s for s in scores), default=None) if all(s is not None for s in scores) else None
     conv = (wc["score"] is not None and s_set is not None
-            and wc["score"] <= s_set + problem.tolerance(math.exp(s_set) if problem.log else s_set, tol))
+            and wc["score"] <= s_set + problem.tolerance(s_set, tol))
     return {"set_size": len(plants), "design": best["design"], "f": best["f"], "objective": best["objective"],
             "feasible": best["feasible"], "generations": best.get("generations", 0), "set_worst_score": s_set,
             "worst_case": wc, "converged": bool(conv), "runs": runs.next}
@@ -483,7 +496,7 @@ def _settings(problem, o, seed, budget) -> dict:
     return {"keys": [k.as_dict() for k in problem.keys], "box": [list(b) for b in problem.box], "metric": problem.metric,
             "stat": problem.stat, "requirements": [r.text for r in problem.requirements], "draws": o["draws"],
             "seed": seed, "check_draws": o["check_draws"], "check_seed": seed + 1, "tolerance": o["tolerance"],
-            "budget": budget, "log_objective": problem.log, "penalty": PENALTY,
+            "budget": budget, "log_objective": problem.log, "infeasible": INFEASIBLE,
             "optimiser": f"cma {_cma_version()} CMA-ES, popsize {budget['popsize']}, normalised keys, bounds [0, 1]"}
 
 

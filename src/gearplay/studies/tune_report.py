@@ -7,7 +7,6 @@ files are the same whatever executed the runs (workers, Dask, a resume).
 from __future__ import annotations
 
 import html
-import math
 
 from gearplay.textio import atomic_write_text, fmt_num, json_dumps
 
@@ -63,18 +62,24 @@ def convergence_figure(path, doc: dict) -> None:
     ax = fig.subplots()
     h = doc["history"]
     log = doc["settings"]["log_objective"]
-    shown = (lambda f: math.exp(f) if log and f < 700 else f)
-    cap = lambda v: v if v < 1e5 else float("nan")  # failed designs are not drawn
+    nan = float("nan")
     if h:
         runs = [e["runs"] for e in h]
-        ax.plot(runs, [cap(shown(e["generation_median_f"])) for e in h], ".", color="0.6", label="generation median")
-        ax.plot(runs, [cap(shown(e["generation_best_f"])) for e in h], "o", ms=3, color="C0", label="generation best")
-        ax.step(runs, [cap(shown(e["best_f"])) for e in h], where="post", color="C3", lw=1.8, label="best so far (set of the round)")
+        ax.plot(runs, [nan if e["generation_median"] is None else e["generation_median"] for e in h], ".", color="0.6",
+                label="generation median")
+        ax.plot(runs, [nan if e["generation_best"] is None else e["generation_best"] for e in h], "o", ms=3, color="C0",
+                label="generation best" + (" (meeting the requirements)" if doc["requirements"] else ""))
+        ax.step(runs, [e["best_objective"] if e["best_feasible"] or not doc["requirements"] else nan for e in h],
+                where="post", color="C3", lw=1.8, label="best so far, on the round's set")
+        bad = [(e["runs"], e["best_objective"]) for e in h if doc["requirements"] and not e["best_feasible"]
+               and e["best_objective"] is not None]
+        if bad:
+            ax.plot(*zip(*bad), "x", color="C3", label="best so far misses a requirement")
     for k, r in enumerate(doc["rounds"]):
         ax.axvline(r["runs"], color="k", ls=":", lw=0.8)
-        s = r["worst_case"]["score"]
-        if s is not None:
-            ax.plot([r["runs"]], [shown(s)], "v", color="C1", ms=8, label="worst case found in the box" if k == 0 else None)
+        v = r["worst_case"]["metric"]
+        if v is not None:
+            ax.plot([r["runs"]], [v], "v", color="C1", ms=8, label="worst plant found in the box (end of a round)" if k == 0 else None)
     before = doc["before"]["set"]["objective"]
     if before is not None:
         ax.axhline(before, color="C2", ls="--", lw=1.2, label=f"untuned, {doc['stat']} on the final set")
@@ -83,8 +88,7 @@ def convergence_figure(path, doc: dict) -> None:
         ax.axhline(after, color="C3", ls="--", lw=1.2, label=f"tuned, {doc['stat']} on the final set")
     ax.set_yscale("log" if log else "linear")
     ax.set_xlabel("runs")
-    pen = " + penalty" if doc["requirements"] else ""
-    ax.set_ylabel(f"{doc['stat']} of {doc['metric']}{pen}")
+    ax.set_ylabel(f"{doc['stat']} of {doc['metric']}")
     ax.set_title(f"gearplay tune: {doc['controller']} on {doc['scenario']} ({len(doc['rounds'])} rounds, {doc['stopped']})")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize="small")

@@ -8,12 +8,13 @@ For each tuned key, in this order:
 2. a key with a range hint of its own (``backlash_compensation``: [0, 2 beta], beta the nominal
    backlash; the declared [0, 10] rad is no search range);
 3. the declared range ``DesignKey.lo .. hi`` when it is bounded and not huge;
-4. a huge or unbounded declared range (hi / lo > 1e4, or lo = 0 and hi > 1e3 x the default):
+4. a huge or unbounded declared range (hi / lo > 1e4, or lo = 0 and hi > 1e3 x the default, or
+   lo = 0 and no default):
    d / 10 .. 10 d around the value ``d`` the design uses for this scenario (the scenario's own
    ``[controller.design]`` value, the registry default, or what the design derives: pid's
    ``speed_bandwidth`` from :func:`gearplay.control.pid.design_pid`, ``speed_filter`` f_s / 20,
    hybrid-smc's from :func:`gearplay.control.hybrid_design.design_hybrid`), cut to the declared
-   range. Without such a value the key needs ``--keys name:LO:HI``.
+   range. Without such a value the key needs ``--keys name:LO:HI`` (the default set leaves it out).
 
 A range with lo > 0 and hi / lo >= 10 (a decade or more) is searched in log scale, any other
 linearly. The optimiser works on u in [0, 1]^D: x = lo (hi / lo)^u (log) or lo + u (hi - lo).
@@ -91,15 +92,32 @@ def _design_object(sc):
     return None
 
 
+def _keeper(sc, which: int):
+    if sc.controller.kind != "keeper":
+        return None
+    from gearplay.control.keeper import keeper_gains
+
+    return keeper_gains(sc)[which]
+
+
+#: The defaults the designs derive where no design object holds them (their registry docs say how).
+_DERIVED = {
+    "speed_filter": lambda sc: sc.controller.sample_rate / 20.0 if sc.controller.sample_rate else None,
+    "design_torque": lambda sc: sc.controller.torque_limit,
+    "gap_tolerance": lambda sc: 1e-9 * max(1.0, sc.nominal.backlash),
+    "coast_tolerance": lambda sc: 0.01 * sc.nominal.backlash / sc.nominal.gear_ratio,
+    "position_gain": lambda sc: _keeper(sc, 0),
+    "speed_gain": lambda sc: _keeper(sc, 1),
+}
+
+
 def derived_value(sc, key) -> Optional[float]:
     """The value the design uses for ``key`` (a :class:`~gearplay.control.spec.DesignKey`) in ``sc``, or None."""
     v = sc.controller.option(key.name, None)
     if v is None:
         v = key.default
-    if v is None and key.name == "speed_filter" and sc.controller.sample_rate:
-        v = sc.controller.sample_rate / 20.0
-    if v is None and key.name == "design_torque":
-        v = sc.controller.torque_limit
+    if v is None and key.name in _DERIVED:
+        v = _DERIVED[key.name](sc)
     if v is None:
         v = getattr(_design_object(sc), key.name, None)
     if v is None or isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
@@ -118,7 +136,7 @@ def _is_huge(lo, hi, d) -> bool:
         return True
     if lo > 0:
         return hi / lo > HUGE_RATIO
-    return d is not None and d > 0 and hi > 1e3 * d
+    return d is None or d <= 0 or hi > 1e3 * d
 
 
 def _auto_range(sc, k, d) -> tuple[float, float, str]:
@@ -193,9 +211,7 @@ def tune_keys(sc, text: Optional[str]) -> tuple:
 
     spec = spec_of(sc.controller.kind)
     items = _parse_items(text, spec)
-    if not items:
-        raise PlanError(f"--controller {spec.name}: has no numeric design keys to tune")
-    out, seen = [], set()
+    out, seen, skipped = [], set(), []
     for name, rng, item in items:
         k = _lookup(name, spec)
         if name in seen:
@@ -206,12 +222,21 @@ def tune_keys(sc, text: Optional[str]) -> tuple:
             lo, hi = _explicit(k, item, *rng)
             origin = "--keys"
         else:
-            lo, hi, origin = _auto_range(sc, k, d)
+            try:
+                lo, hi, origin = _auto_range(sc, k, d)
+            except PlanError:
+                if text is not None:
+                    raise
+                skipped.append(name)  # the default set: a key without a search range is left out
+                continue
         if k.lo_open and lo <= k.lo:
             lo = k.lo + 0.01 * ((d if d is not None and d > k.lo else hi) - k.lo)
         if not lo < hi:
             raise PlanError(f"--keys {name}: empty search range [{fmt_num(lo)}, {fmt_num(hi)}]; give one: --keys {name}:LO:HI")
         out.append(TuneKey(name, float(lo), float(hi), lo > 0 and hi / lo >= 10.0, d, k.type is int, origin))
+    if not out:
+        raise PlanError(f"--keys: {spec.name} has no numeric design key with a search range"
+                        + (f" ({', '.join(skipped)}: give NAME:LO:HI)" if skipped else ""))
     return tuple(out)
 
 
