@@ -499,13 +499,22 @@ def test_comparison_rows_come_from_gearplay_compare_or_say_why_not(monkeypatch):
 def test_realistic_section_rows_and_verdicts():
     """The report's realistic section: hybrid-smc and pid on each realistic case, a verdict per target."""
     from gearplay.apps.paper.realistic import CASES, TARGETS, run_realistic, target_rows
+    from gearplay.scenario import load_scenario
+    from gearplay.sim.run import simulate
 
     res = run_realistic(6.0)
     assert set(res) == set(CASES) and all(set(v) == {"hybrid-smc", "pid"} for v in res.values())
     rows = target_rows(res)
-    n = sum(len(t) for t in TARGETS.values()) + 4  # + the two 3x-below-pid rows of both Test 1 cases
+    n = sum(len(t) for t in TARGETS.values()) + 2  # + the two rows against the tuned pid of realistic-test1
     assert len(rows) == n
-    assert {r[-1] for r in rows} <= {"met", "not met"}
+    assert all(r[-1] in ("met", "not met") or r[-1].startswith(("met: ", "not met: ")) for r in rows)
+    # the comparison is against the shipped tuned pid, and says who is lower
+    cmp = [r for r in rows if "3x below realistic-test1-pid" in r[1]]
+    assert len(cmp) == 2 and not any("3x below pid" in r[1] for r in rows)
+    tuned = load_scenario("realistic-test1-pid", {"simulation.duration": 6.0})
+    assert res["realistic-test1"]["pid"] == metrics(simulate(tuned))
+    h, p = (res["realistic-test1"][k]["load_tracking"]["rms_after_5s"] for k in ("hybrid-smc", "pid"))
+    assert cmp[0][-1].startswith("met: ") == (3 * h <= p) and ("tuned pid is" in cmp[0][-1]) == (h > p)
     # a verdict is the comparison it names
     r0 = next(r for r in rows if r[0] == "realistic-test1" and r[1].startswith("rms after 5 s ["))
     v = res["realistic-test1"]["hybrid-smc"]["load_tracking"]["rms_after_5s"]

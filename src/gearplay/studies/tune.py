@@ -312,7 +312,8 @@ def _generation(rnd: int, gen: int, n_runs: int, best: dict, evs: list) -> dict:
     ok = [e["objective"] for e in evs if e["objective"] is not None]
     feasible = [e["objective"] for e in evs if e["feasible"]]
     return {"round": rnd + 1, "generation": gen + 1, "runs": n_runs, "best_f": best["f"], "best_objective": best["objective"],
-            "best_feasible": best["feasible"], "generation_best": min(feasible) if feasible else None,
+            "best_feasible": best["feasible"], "best_requirements": [r["worst"] for r in best["requirements"]],
+            "generation_best": min(feasible) if feasible else None,
             "generation_median": float(np.median(ok)) if ok else None, "generation_feasible": len(feasible),
             "generation_size": len(evs)}
 
@@ -327,10 +328,11 @@ def tune_round(problem, runs, plants: list, start: dict, others: list, allowed: 
 
     t0, m, lam = runs.next, len(plants), popsize(len(problem.keys))
     best = None
-    for cand in [start] + others:
-        c = _candidate(problem, runs, cand, plants)
+    starts = [_candidate(problem, runs, cand, plants) for cand in [start] + others]
+    for c in starts:
         if best is None or c["f"] < best["f"]:
             best = c
+    history.append(_generation(rnd, -1, runs.next, best, starts))  # generation 0: where the round starts
     rng = np.random.default_rng([seed, rnd])
     es = cma.CMAEvolutionStrategy(list(start["u"]), sigma, {
         "bounds": [0.0, 1.0], "popsize": lam, "seed": math.nan, "verbose": -9,
@@ -494,7 +496,8 @@ def _nominal_check(problem) -> None:
 
 def _settings(problem, o, seed, budget) -> dict:
     return {"keys": [k.as_dict() for k in problem.keys], "box": [list(b) for b in problem.box], "metric": problem.metric,
-            "stat": problem.stat, "requirements": [r.text for r in problem.requirements], "draws": o["draws"],
+            "stat": problem.stat, "requirements": [r.text for r in problem.requirements],
+            "requirement_bounds": [r.value for r in problem.requirements], "draws": o["draws"],
             "seed": seed, "check_draws": o["check_draws"], "check_seed": seed + 1, "tolerance": o["tolerance"],
             "budget": budget, "log_objective": problem.log, "infeasible": INFEASIBLE,
             "optimiser": f"cma {_cma_version()} CMA-ES, popsize {budget['popsize']}, normalised keys, bounds [0, 1]"}

@@ -57,9 +57,11 @@ def convergence_figure(path, doc: dict) -> None:
 
     from gearplay.results.plot import save_figure
 
-    fig = Figure(figsize=(8.0, 4.5), layout="constrained")
+    reqs = doc["requirements"]
+    fig = Figure(figsize=(8.0, 6.5 if reqs else 4.5), layout="constrained")
     FigureCanvasAgg(fig)
-    ax = fig.subplots()
+    axes = fig.subplots(2 if reqs else 1, 1, sharex=True, squeeze=False, height_ratios=[3, 2] if reqs else None)[:, 0]
+    ax = axes[0]
     h = doc["history"]
     log = doc["settings"]["log_objective"]
     nan = float("nan")
@@ -69,8 +71,8 @@ def convergence_figure(path, doc: dict) -> None:
                 label="generation median")
         ax.plot(runs, [nan if e["generation_best"] is None else e["generation_best"] for e in h], "o", ms=3, color="C0",
                 label="generation best" + (" (meeting the requirements)" if doc["requirements"] else ""))
-        ax.step(runs, [e["best_objective"] if e["best_feasible"] or not doc["requirements"] else nan for e in h],
-                where="post", color="C3", lw=1.8, label="best so far, on the round's set")
+        ax.plot(runs, [e["best_objective"] if e["best_feasible"] or not doc["requirements"] else nan for e in h],
+                drawstyle="steps-post", color="C3", lw=1.8, label="best so far, on the round's set")
         bad = [(e["runs"], e["best_objective"]) for e in h if doc["requirements"] and not e["best_feasible"]
                and e["best_objective"] is not None]
         if bad:
@@ -87,12 +89,31 @@ def convergence_figure(path, doc: dict) -> None:
     if after is not None:
         ax.axhline(after, color="C3", ls="--", lw=1.2, label=f"tuned, {doc['stat']} on the final set")
     ax.set_yscale("log" if log else "linear")
-    ax.set_xlabel("runs")
+    if reqs:
+        _requirement_panel(axes[1], doc)
+    axes[-1].set_xlabel("runs")
     ax.set_ylabel(f"{doc['stat']} of {doc['metric']}")
     ax.set_title(f"gearplay tune: {doc['controller']} on {doc['scenario']} ({len(doc['rounds'])} rounds, {doc['stopped']})")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize="small")
     save_figure(fig, path)
+
+
+def _requirement_panel(ax, doc: dict) -> None:
+    """Each requirement's worst value over the set for the best design so far, as a ratio to its bound."""
+    h = doc["history"]
+    for j, text in enumerate(doc["requirements"]):
+        bound = doc["settings"]["requirement_bounds"][j]
+        ys = [e["best_requirements"][j] / bound if e["best_requirements"][j] is not None and bound else float("nan")
+              for e in h]
+        ax.plot([e["runs"] for e in h], ys, drawstyle="steps-post", marker="o", ms=3, color=f"C{4 + j}", lw=1.6,
+                label=f"{text}: worst on the set / bound")
+    ax.axhline(1.0, color="k", lw=1.0, ls="--", label="bound")
+    ax.set_yscale("log")
+    ax.set_ylabel("best so far: worst / bound")
+    ax.set_title("requirements (met below the dashed line, for <=)", fontsize="medium")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize="small")
 
 
 def _rows(doc: dict) -> list:

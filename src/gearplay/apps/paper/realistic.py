@@ -4,6 +4,11 @@
 and friction (``elastic-test1/2``) seen through 2^16 / 2^18-count encoders, one sample of delay and a
 0.2 ms current loop (docs/realism.md). hybrid-smc and pid run each of them, and the motor-encoder-only
 variant of Test 1; every target is a threshold on a :func:`gearplay.results.measures.metrics` value.
+
+The pid of a case is its default tuning, except where a tuned baseline is shipped
+(:data:`TUNED_PID`: ``realistic-test1-pid``, the pid ``gearplay tune`` finds over realistic-test1's
+box at the same impact limit, with its own choice of encoder; benchmarks/tune_baseline.py): there
+the report compares hybrid-smc with that pid and says which one is lower, by how much.
 """
 
 from __future__ import annotations
@@ -12,7 +17,7 @@ from gearplay.results.measures import metrics
 from gearplay.scenario.load import load_scenario
 from gearplay.textio import fmt_num
 
-__all__ = ["CASES", "TARGETS", "run_realistic", "target_rows", "worst_step"]
+__all__ = ["CASES", "TARGETS", "TUNED_PID", "run_realistic", "target_rows", "comparison_rows", "worst_step"]
 
 #: case -> (built-in, overrides)
 CASES = {
@@ -21,6 +26,8 @@ CASES = {
     "realistic-test2": ("realistic-test2", {}),
 }
 KINDS = ("hybrid-smc", "pid")
+#: case -> the built-in of its tuned pid baseline (the pid column of that case)
+TUNED_PID = {"realistic-test1": "realistic-test1-pid"}
 
 
 def worst_step(m, key):
@@ -56,16 +63,50 @@ def run_realistic(duration: float, simulate=None) -> dict:
     """{case: {kind: metrics}} for :data:`CASES` x hybrid-smc, pid, each ``duration`` seconds."""
     if simulate is None:
         from gearplay import simulate
+    from gearplay.scenario.load import builtin_scenarios
+
     out: dict = {}
     for case, (name, ov) in CASES.items():
         for kind in KINDS:
-            sc = load_scenario(name, {**ov, "controller.kind": kind, "simulation.duration": duration})
+            tuned = TUNED_PID.get(case) if kind == "pid" else None
+            if tuned in builtin_scenarios():
+                sc = load_scenario(tuned, {"simulation.duration": duration})
+            else:
+                sc = load_scenario(name, {**ov, "controller.kind": kind, "simulation.duration": duration})
             out.setdefault(case, {})[kind] = metrics(simulate(sc))
     return out
 
 
+def _who_wins(h, p) -> str:
+    """The verdict of hybrid-smc's value ``h`` against the tuned pid's ``p`` (lower is better)."""
+    if h is None or p is None:
+        return "not met: a run has no value"
+    if h <= 0 or p <= 0:
+        return "met" if h <= p else "not met: the tuned pid is lower"
+    if 3.0 * h <= p:
+        return f"met: hybrid-smc {p / h:.3g}x below the tuned pid"
+    if h <= p:
+        return f"not met: hybrid-smc lower, but only {p / h:.3g}x"
+    return f"not met: the tuned pid is {h / p:.3g}x below hybrid-smc"
+
+
+def comparison_rows(results: dict) -> list:
+    """Rows (case, target, bound, hybrid-smc, pid, verdict): hybrid-smc 3x below the *tuned* pid, where one is shipped."""
+    rows = []
+    for case, tuned in TUNED_PID.items():
+        got = results.get(case)
+        if not got:
+            continue
+        targets = TARGETS[case]
+        for label, get in ((f"rms after 5 s, 3x below {tuned}", targets[0][1]),
+                           (f"max impact, 3x below {tuned}", targets[2][1])):
+            h, p = get(got["hybrid-smc"]), get(got["pid"])
+            rows.append([case, label, "hybrid x 3 <= pid", fmt_num(h, 3, none="-"), fmt_num(p, 3, none="-"), _who_wins(h, p)])
+    return rows
+
+
 def target_rows(results: dict) -> list:
-    """Rows (case, target, bound, hybrid-smc, pid, verdict) of the targets; also the 3x-better-than-pid rows."""
+    """Rows (case, target, bound, hybrid-smc, pid, verdict) of the targets, then :func:`comparison_rows`."""
     rows = []
     for case, targets in TARGETS.items():
         got = results.get(case)
@@ -75,9 +116,4 @@ def target_rows(results: dict) -> list:
             h, p = get(got["hybrid-smc"]), get(got["pid"])
             ok = h is not None and h <= bound
             rows.append([case, label, f"<= {bound:g}", fmt_num(h, 3, none="-"), fmt_num(p, 3, none="-"), "met" if ok else "not met"])
-        if case.startswith("realistic-test1"):
-            for label, get in (("rms after 5 s, 3x below pid", targets[0][1]), ("max impact, 3x below pid", targets[2][1])):
-                h, p = get(got["hybrid-smc"]), get(got["pid"])
-                ok = h is not None and p is not None and 3.0 * h <= p
-                rows.append([case, label, "hybrid x 3 <= pid", fmt_num(h, 3, none="-"), fmt_num(p, 3, none="-"), "met" if ok else "not met"])
-    return rows
+    return rows + comparison_rows(results)

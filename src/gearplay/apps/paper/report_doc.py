@@ -201,7 +201,9 @@ def _realistic(doc: Document, st: Study) -> None:
     doc.paragraph("The paper's tests on the Table 2 drive with an elastic mesh (5000 N m/rad, damping ratio 0.05) and "
                   "Coulomb / static friction, seen through 2^16 / 2^18-count encoders with one sample of delay and a 0.2 ms "
                   "current loop, 10 kHz, |T_m| <= 0.4 N m: the controllers see only encoder angles (docs/realism.md). "
-                  "Targets are for hybrid-smc; pid is its default tuning.")
+                  "Targets are for hybrid-smc. The pid of realistic-test1 is the built-in realistic-test1-pid: the pid "
+                  "`gearplay tune` finds for the worst rms over the box at impact <= 0.1 rad/s, with its own choice of "
+                  "encoder (benchmarks/tune_baseline.py, docs/tuning.md); the other cases' pid is its default tuning.")
     doc.table(["case", "target", "bound", "hybrid-smc", "pid", "hybrid-smc verdict"], target_rows(st.realistic))
 
 
