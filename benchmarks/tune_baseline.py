@@ -75,8 +75,12 @@ def builtin_text(which: str, doc: dict, a) -> str:
         f"# max_impact_velocity <= {a.impact:g} rad/s on every plant of the set; encoder chosen: {which}.",
         f"# worst rms after 5 s on the set: untuned {b_['set']['objective']:.4g} -> tuned {a_['set']['objective']:.4g} rad;",
         f"# on {a_['check']['draws']} fresh draws: {b_['check']['objective']:.4g} -> {a_['check']['objective']:.4g} rad.",
-        "",
     ]
+    imp = a_["check"]["requirements"][0]
+    if not imp["met"]:
+        head.append(f"# No design found meets the impact limit: worst impact on the fresh draws {imp['worst']:.3g} rad/s "
+                    f"({imp['passed']}/{imp['plants']} pass); benchmarks/tune_pareto.py shows the whole front.")
+    head.append("")
     return "\n".join(head) + tomli_w.dumps(data)
 
 

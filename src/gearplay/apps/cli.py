@@ -335,6 +335,59 @@ def _delegate(name: str):
 # ----------------------------------------------------------------------------
 # parser and entry point
 # ----------------------------------------------------------------------------
+def _add_study_parser(sub, set_opt) -> None:
+    """``gearplay study`` (docs/studies.md)."""
+    sp = sub.add_parser("study", help="robustness studies: Monte Carlo, corners, sweeps, Sobol', worst case (docs/studies.md)")
+    sp.add_argument("scenario", metavar="SCENARIO", type=path_arg)
+    kind = sp.add_argument_group("study kind (default: Monte Carlo over [uncertainty])")
+    kind.add_argument("--corners", action="store_true", help="all 2^k corners of the box, ranked")
+    kind.add_argument("--force", action="store_true", help="allow --corners with more than 12 fields")
+    kind.add_argument("--sweep", action="append", default=[], metavar="KEY=A:B:N|KEY=V1,V2",
+                      help="a grid axis, e.g. plant.backlash=0.02:0.2:10 (repeatable: a grid)")
+    kind.add_argument("--sobol", type=int, default=None, metavar="N", help="Sobol' indices from N (D + 2) runs (N a power of 2)")
+    kind.add_argument("--worst-case", action="store_true", help="differential-evolution search of the box for the worst --metric")
+    sp.add_argument("--draws", type=int, default=None, metavar="N", help="Monte Carlo draws / worst-case budget")
+    sp.add_argument("--seed", type=int, default=None, metavar="S")
+    sp.add_argument("--metric", default=None, metavar="KEY", help="the study metric (default load_tracking.rms_after_5s)")
+    sp.add_argument("--require", action="append", default=[], metavar="'KEY<=V'", help="a pass criterion (repeatable)")
+    sp.add_argument("--resume", action="store_true", help="continue the study journaled in --out")
+    sp.add_argument("--workers", type=int, default=None, metavar="W")
+    sp.add_argument("--backend", default="threads", choices=("threads", "processes"), help="local workers (default threads)")
+    sp.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on a Dask distributed cluster")
+    sp.add_argument("--quiet", action="store_true", help="no progress and no report")
+    set_opt(sp)
+    sp.add_argument("--out", required=True, metavar="DIR", type=path_arg)
+    sp.set_defaults(func=_delegate("study"))
+
+
+def _add_tune_parser(sub, set_opt) -> None:
+    """``gearplay tune`` (docs/tuning.md)."""
+    sp = sub.add_parser("tune", help="robust tuning of a controller's [controller.design] keys over the box (docs/tuning.md)")
+    sp.add_argument("scenario", metavar="SCENARIO", type=path_arg)
+    sp.add_argument("--controller", default=None, metavar="KIND", help="the kind to tune (default: the scenario's)")
+    sp.add_argument("--keys", default=None, metavar="K1,K2:LO:HI,..",
+                    help="design keys, optionally with a search range (default: every numeric key of the kind)")
+    sp.add_argument("--metric", required=True, metavar="KEY", help="the metric to minimise, e.g. load_tracking.rms_after_5s")
+    sp.add_argument("--stat", default="worst", choices=("worst", "q95", "mean"), help="over the set of plants (default worst)")
+    sp.add_argument("--require", action="append", default=[], metavar="'KEY<=V'",
+                    help="a constraint on every plant of the set (repeatable)")
+    sp.add_argument("--draws", type=int, default=2, metavar="N", help="draws of the box in the first set (default 2)")
+    sp.add_argument("--budget", type=int, default=1000, metavar="RUNS", help="runs of the tuning loop (default 1000)")
+    sp.add_argument("--check-draws", type=int, default=200, metavar="N",
+                    help="fresh draws the untuned and tuned designs are checked on (default 200)")
+    sp.add_argument("--rounds", type=int, default=4, metavar="R", help="at most R rounds of tune + worst-case search (default 4)")
+    sp.add_argument("--tolerance", type=float, default=0.05, metavar="TOL",
+                    help="stop when the worst case found is within TOL of the set's worst (default 0.05)")
+    sp.add_argument("--seed", type=int, default=None, metavar="S")
+    sp.add_argument("--workers", type=int, default=None, metavar="W")
+    sp.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on a Dask distributed cluster")
+    sp.add_argument("--resume", action="store_true", help="continue the tune journaled in --out")
+    sp.add_argument("--quiet", action="store_true", help="no progress and no report")
+    set_opt(sp)
+    sp.add_argument("--out", required=True, metavar="DIR", type=path_arg)
+    sp.set_defaults(func=_delegate("tune"))
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(
         prog="gearplay",
@@ -388,52 +441,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="also write the markdown table to FILE (default: print only)")
     sp.set_defaults(func=_delegate("bench"))
 
-    sp = sub.add_parser("study", help="robustness studies: Monte Carlo, corners, sweeps, Sobol', worst case (docs/studies.md)")
-    sp.add_argument("scenario", metavar="SCENARIO", type=path_arg)
-    kind = sp.add_argument_group("study kind (default: Monte Carlo over [uncertainty])")
-    kind.add_argument("--corners", action="store_true", help="all 2^k corners of the box, ranked")
-    kind.add_argument("--force", action="store_true", help="allow --corners with more than 12 fields")
-    kind.add_argument("--sweep", action="append", default=[], metavar="KEY=A:B:N|KEY=V1,V2",
-                      help="a grid axis, e.g. plant.backlash=0.02:0.2:10 (repeatable: a grid)")
-    kind.add_argument("--sobol", type=int, default=None, metavar="N", help="Sobol' indices from N (D + 2) runs (N a power of 2)")
-    kind.add_argument("--worst-case", action="store_true", help="differential-evolution search of the box for the worst --metric")
-    sp.add_argument("--draws", type=int, default=None, metavar="N", help="Monte Carlo draws / worst-case budget")
-    sp.add_argument("--seed", type=int, default=None, metavar="S")
-    sp.add_argument("--metric", default=None, metavar="KEY", help="the study metric (default load_tracking.rms_after_5s)")
-    sp.add_argument("--require", action="append", default=[], metavar="'KEY<=V'", help="a pass criterion (repeatable)")
-    sp.add_argument("--resume", action="store_true", help="continue the study journaled in --out")
-    sp.add_argument("--workers", type=int, default=None, metavar="W")
-    sp.add_argument("--backend", default="threads", choices=("threads", "processes"), help="local workers (default threads)")
-    sp.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on a Dask distributed cluster")
-    sp.add_argument("--quiet", action="store_true", help="no progress and no report")
-    set_opt(sp)
-    sp.add_argument("--out", required=True, metavar="DIR", type=path_arg)
-    sp.set_defaults(func=_delegate("study"))
-
-    sp = sub.add_parser("tune", help="robust tuning of a controller's [controller.design] keys over the box (docs/tuning.md)")
-    sp.add_argument("scenario", metavar="SCENARIO", type=path_arg)
-    sp.add_argument("--controller", default=None, metavar="KIND", help="the kind to tune (default: the scenario's)")
-    sp.add_argument("--keys", default=None, metavar="K1,K2:LO:HI,..",
-                    help="design keys, optionally with a search range (default: every numeric key of the kind)")
-    sp.add_argument("--metric", required=True, metavar="KEY", help="the metric to minimise, e.g. load_tracking.rms_after_5s")
-    sp.add_argument("--stat", default="worst", choices=("worst", "q95", "mean"), help="over the set of plants (default worst)")
-    sp.add_argument("--require", action="append", default=[], metavar="'KEY<=V'",
-                    help="a constraint on every plant of the set (repeatable)")
-    sp.add_argument("--draws", type=int, default=2, metavar="N", help="draws of the box in the first set (default 2)")
-    sp.add_argument("--budget", type=int, default=1000, metavar="RUNS", help="runs of the tuning loop (default 1000)")
-    sp.add_argument("--check-draws", type=int, default=200, metavar="N",
-                    help="fresh draws the untuned and tuned designs are checked on (default 200)")
-    sp.add_argument("--rounds", type=int, default=4, metavar="R", help="at most R rounds of tune + worst-case search (default 4)")
-    sp.add_argument("--tolerance", type=float, default=0.05, metavar="TOL",
-                    help="stop when the worst case found is within TOL of the set's worst (default 0.05)")
-    sp.add_argument("--seed", type=int, default=None, metavar="S")
-    sp.add_argument("--workers", type=int, default=None, metavar="W")
-    sp.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on a Dask distributed cluster")
-    sp.add_argument("--resume", action="store_true", help="continue the tune journaled in --out")
-    sp.add_argument("--quiet", action="store_true", help="no progress and no report")
-    set_opt(sp)
-    sp.add_argument("--out", required=True, metavar="DIR", type=path_arg)
-    sp.set_defaults(func=_delegate("tune"))
+    _add_study_parser(sub, set_opt)
+    _add_tune_parser(sub, set_opt)
 
     sp = sub.add_parser("experiment", help="design an identification experiment and simulate its log (docs/identification.md)")
     sp.add_argument("scenario", metavar="SCENARIO", help="the drive's rough values: built-in name or TOML file")
