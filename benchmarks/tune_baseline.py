@@ -27,8 +27,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 BUILTIN = ROOT / "src" / "gearplay" / "scenarios" / "realistic-test1-pid.toml"
-KEYS = {"load": "speed_bandwidth,position_factor,speed_filter",
-        "motor": "speed_bandwidth,position_factor,speed_filter,backlash_compensation"}
+#: speed_filter down to 5 Hz: its default range (f_s / 200 .. f_s / 2 = 50 .. 5000 Hz) leaves out the 20 Hz
+#: that the grid of benchmarks/tune_pid.py found best with the load encoder
+KEYS = {"load": "speed_bandwidth,position_factor,speed_filter:5:5000",
+        "motor": "speed_bandwidth,position_factor,speed_filter:5:5000,backlash_compensation"}
 SETS = {"load": [], "motor": ["--set", "sensors.load_encoder=false"]}
 
 

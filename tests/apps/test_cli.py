@@ -96,7 +96,7 @@ def test_scenarios_lists_builtins(capsys):
     out = capsys.readouterr().out.splitlines()
     lines = {line.split()[0]: line for line in out}
     assert set(lines) == {"paper-test1", "paper-test2", "drive-n10", "physical-test1", "physical-test2",
-                          "elastic-test1", "elastic-test2", "elastic-drive-n10", "realistic-test1", "realistic-test1-pid",
+                          "elastic-test1", "elastic-test2", "elastic-drive-n10", "realistic-test1", "realistic-test1-pid", "realistic-test1-pid-free",
                           "realistic-test2"}
     assert "5.1" in lines["paper-test1"] and "5.3" in lines["paper-test2"]
 

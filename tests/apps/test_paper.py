@@ -503,13 +503,17 @@ def test_realistic_section_rows_and_verdicts():
     from gearplay.sim.run import simulate
 
     res = run_realistic(6.0)
-    assert set(res) == set(CASES) and all(set(v) == {"hybrid-smc", "pid"} for v in res.values())
+    assert set(res) == set(CASES) and all(set(v) - {"pid-free"} == {"hybrid-smc", "pid"} for v in res.values())
+    assert "pid-free" in res["realistic-test1"] and "pid-free" not in res["realistic-test2"]
     rows = target_rows(res)
-    n = sum(len(t) for t in TARGETS.values()) + 2  # + the two rows against the tuned pid of realistic-test1
+    n = sum(len(t) for t in TARGETS.values()) + 3  # + the rows against the two tuned pids of realistic-test1
     assert len(rows) == n
+    free = next(r for r in rows if "realistic-test1-pid-free" in r[1])
+    hf, pf = (res["realistic-test1"][k]["load_tracking"]["rms_after_5s"] for k in ("hybrid-smc", "pid-free"))
+    assert ("tuned pid is" in free[-1]) == (hf > pf)
     assert all(r[-1] in ("met", "not met") or r[-1].startswith(("met: ", "not met: ")) for r in rows)
     # the comparison is against the shipped tuned pid, and says who is lower
-    cmp = [r for r in rows if "3x below realistic-test1-pid" in r[1]]
+    cmp = [r for r in rows if "3x below realistic-test1-pid" in r[1] and "-free" not in r[1]]
     assert len(cmp) == 2 and not any("3x below pid" in r[1] for r in rows)
     tuned = load_scenario("realistic-test1-pid", {"simulation.duration": 6.0})
     assert res["realistic-test1"]["pid"] == metrics(simulate(tuned))

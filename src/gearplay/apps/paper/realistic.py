@@ -17,7 +17,7 @@ from gearplay.results.measures import metrics
 from gearplay.scenario.load import load_scenario
 from gearplay.textio import fmt_num
 
-__all__ = ["CASES", "TARGETS", "TUNED_PID", "run_realistic", "target_rows", "comparison_rows", "worst_step"]
+__all__ = ["CASES", "TARGETS", "TUNED_PID", "TUNED_PID_FREE", "run_realistic", "target_rows", "comparison_rows", "worst_step"]
 
 #: case -> (built-in, overrides)
 CASES = {
@@ -28,6 +28,8 @@ CASES = {
 KINDS = ("hybrid-smc", "pid")
 #: case -> the built-in of its tuned pid baseline (the pid column of that case)
 TUNED_PID = {"realistic-test1": "realistic-test1-pid"}
+#: case -> the built-in of its rms-optimal tuned pid (no impact limit; benchmarks/tune_pareto.py), run as "pid-free"
+TUNED_PID_FREE = {"realistic-test1": "realistic-test1-pid-free"}
 
 
 def worst_step(m, key):
@@ -60,7 +62,9 @@ TARGETS = {
 
 
 def run_realistic(duration: float, simulate=None) -> dict:
-    """{case: {kind: metrics}} for :data:`CASES` x hybrid-smc, pid, each ``duration`` seconds."""
+    """{case: {kind: metrics}} for :data:`CASES` x hybrid-smc, pid, each ``duration`` seconds.
+
+    A case with a :data:`TUNED_PID_FREE` built-in also has ``"pid-free"``: that pid's metrics."""
     if simulate is None:
         from gearplay import simulate
     from gearplay.scenario.load import builtin_scenarios
@@ -74,6 +78,9 @@ def run_realistic(duration: float, simulate=None) -> dict:
             else:
                 sc = load_scenario(name, {**ov, "controller.kind": kind, "simulation.duration": duration})
             out.setdefault(case, {})[kind] = metrics(simulate(sc))
+        free = TUNED_PID_FREE.get(case)
+        if free in builtin_scenarios():
+            out[case]["pid-free"] = metrics(simulate(load_scenario(free, {"simulation.duration": duration})))
     return out
 
 
@@ -91,16 +98,22 @@ def _who_wins(h, p) -> str:
 
 
 def comparison_rows(results: dict) -> list:
-    """Rows (case, target, bound, hybrid-smc, pid, verdict): hybrid-smc 3x below the *tuned* pid, where one is shipped."""
+    """Rows (case, target, bound, hybrid-smc, pid, verdict): hybrid-smc 3x below the *tuned* pid, where one is shipped.
+
+    Against the pid tuned at hybrid-smc's impact limit (:data:`TUNED_PID`: rms and impact), and, where
+    the case has one, against the rms-optimal pid (:data:`TUNED_PID_FREE`: rms), which may win."""
     rows = []
     for case, tuned in TUNED_PID.items():
         got = results.get(case)
         if not got:
             continue
         targets = TARGETS[case]
-        for label, get in ((f"rms after 5 s, 3x below {tuned}", targets[0][1]),
-                           (f"max impact, 3x below {tuned}", targets[2][1])):
-            h, p = get(got["hybrid-smc"]), get(got["pid"])
+        checks = [(f"rms after 5 s, 3x below {tuned}", targets[0][1], "pid"),
+                  (f"max impact, 3x below {tuned}", targets[2][1], "pid")]
+        if "pid-free" in got:
+            checks.append((f"rms after 5 s, 3x below {TUNED_PID_FREE[case]} (no impact limit)", targets[0][1], "pid-free"))
+        for label, get, other in checks:
+            h, p = get(got["hybrid-smc"]), get(got[other])
             rows.append([case, label, "hybrid x 3 <= pid", fmt_num(h, 3, none="-"), fmt_num(p, 3, none="-"), _who_wins(h, p)])
     return rows
 

@@ -203,7 +203,10 @@ def _realistic(doc: Document, st: Study) -> None:
                   "current loop, 10 kHz, |T_m| <= 0.4 N m: the controllers see only encoder angles (docs/realism.md). "
                   "Targets are for hybrid-smc. The pid of realistic-test1 is the built-in realistic-test1-pid: the pid "
                   "`gearplay tune` finds for the worst rms over the box at impact <= 0.1 rad/s, with its own choice of "
-                  "encoder (benchmarks/tune_baseline.py, docs/tuning.md); the other cases' pid is its default tuning.")
+                  "encoder (benchmarks/tune_baseline.py, docs/tuning.md); no pid found meets that limit, and the one found pays "
+                  "for slower impacts with a much larger rms, so the report also compares with realistic-test1-pid-free, the "
+                  "pid tuned for the worst rms with no impact limit (benchmarks/tune_pareto.py, docs/robustness.md), which "
+                  "may win on rms. The other cases' pid is its default tuning.")
     doc.table(["case", "target", "bound", "hybrid-smc", "pid", "hybrid-smc verdict"], target_rows(st.realistic))
 
 
