@@ -233,3 +233,23 @@ def test_plant_params_messages_name_the_field():
         with pytest.raises(ValueError, match=rf"^plant\.{field}: "):
             PlantParams(**{**base, **changes})
     assert dataclasses.replace(PlantParams(**base), mesh_damping=0.5).mesh_damping == 0.5
+
+
+@pytest.mark.parametrize("field, value", [("gear_ratio", "1e3"), ("mesh_damping", "rigid"), ("backlash", {"x": 1.0}),
+                                          ("motor_inertia", None), ("restitution", True), ("load_static", [0.1]),
+                                          ("contact", 3.0)])
+def test_plant_params_built_in_code_with_a_wrong_type_name_the_field(field, value):
+    """Fuzz campaign, issue 18: dataclasses.replace(plant, gear_ratio="1e3") raised TypeError ('>' not supported
+    between str and int) out of __post_init__; it is the one-line ValueError naming the field."""
+    base = PlantParams(**PLANT)
+    with pytest.raises(ValueError, match=rf"^plant\.{field}: must be a (number|string), got ") as info:
+        dataclasses.replace(base, **{field: value})
+    assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("value", ["1", None, {"x": 1.0}, False])
+def test_coefficient_bounds_built_in_code_with_a_wrong_type_name_the_field(value):
+    from gearplay.model.params import paper_table4_bounds
+
+    with pytest.raises(ValueError, match=r"^controller\.bounds\.da_1: must be a number, got "):
+        dataclasses.replace(paper_table4_bounds(), da_1=value)

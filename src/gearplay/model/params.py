@@ -24,6 +24,7 @@ numbers) although section 3 defines them with a minus sign; see
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, fields, replace
 
 __all__ = [
@@ -36,6 +37,11 @@ __all__ = [
 ]
 
 CONTACT_MODELS = ("rigid", "paper", "elastic")  # the built-ins; gearplay.model.contact.CONTACTS holds every registered one
+
+
+def _is_number(v) -> bool:
+    """True for a real number (int, float, numpy scalar), False for a bool, a string, a table, None."""
+    return isinstance(v, numbers.Real) and not isinstance(v, bool)
 
 
 @dataclass(frozen=True)
@@ -109,7 +115,15 @@ class PlantParams:
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)
-            if isinstance(v, float) and not math.isfinite(v):
+            if f.name == "contact":
+                if not isinstance(v, str):
+                    raise ValueError(f"plant.contact: must be a string, got {v!r}"[:200])
+                continue
+            if v is None and f.name in ("motor_static", "load_static"):
+                continue
+            if not _is_number(v):  # a part built in code: a string or a table here would fail below untidily
+                raise ValueError(f"plant.{f.name}: must be a number, got {v!r}"[:200])
+            if not math.isfinite(v):
                 raise ValueError(f"plant.{f.name}: must be finite, got {v}")
         checks = {
             "motor_inertia": self.motor_inertia > 0,
@@ -263,6 +277,8 @@ class CoefficientBounds:
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)
+            if not _is_number(v):
+                raise ValueError(f"controller.bounds.{f.name}: must be a number, got {v!r}"[:200])
             if not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"controller.bounds.{f.name}: must be finite and >= 0, got {v}")
 
