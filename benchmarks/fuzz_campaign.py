@@ -204,6 +204,18 @@ def report(res: dict) -> str:
     lines += ["", "| family | " + " | ".join(fc.CLASSES) + " |", "| --- |" + " ---: |" * len(fc.CLASSES)]
     for f in sorted({f for f, _ in fam}):
         lines.append(f"| {f} | " + " | ".join(str(fam[(f, c)]) for c in fc.CLASSES) + " |")
+    ok = [dict(kv.split("=") for kv in r["detail"].split()) for r in recs if r["cls"] == "ok" and r["detail"]]
+    if ok:
+        lines += ["", f"What the {len(ok)} finished library runs exercised (each checked against every invariant):", "",
+                  "| | runs |", "| --- | ---: |"]
+        for field in ("engine", "contact", "kind"):
+            for v, c in sorted(collections.Counter(o[field] for o in ok).items()):
+                lines.append(f"| {field} = {v} | {c} |")
+        lines += [f"| with contact rows | {sum(int(o['contact_rows']) > 0 for o in ok)} |",
+                  f"| with events | {sum(int(o['events']) > 0 for o in ok)} |",
+                  f"| passive (energy checked) | {sum(o['passive'] == '1' for o in ok)} |",
+                  f"| measurement / actuation chain | {sum(o['chain'] == '1' for o in ok)} |",
+                  f"| friction | {sum(o['friction'] == '1' for o in ok)} |"]
     keys = collections.Counter(k for r in recs for k, _ in r["keys"][1:])
     secs = [r["seconds"] for r in recs]
     lines += ["", f"{len(keys)} distinct keys fuzzed; slowest case {max(secs, default=0):.2f} s, median "
@@ -225,6 +237,7 @@ def main(argv=None) -> int:
     ap.add_argument("--cli-share", type=float, default=0.04, help="share of cases run through the CLI")
     ap.add_argument("--case", type=int, default=None, help="run this one case and print it")
     ap.add_argument("--out", default=None, help="write the markdown report here (else print it)")
+    ap.add_argument("--json", default=None, help="write every case and its class here (JSON lines)")
     ap.add_argument("--log", default=None, help="the worker's stderr goes here (default: discarded)")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -241,6 +254,10 @@ def main(argv=None) -> int:
     res = campaign(args.cases, args.seed, limit=args.limit, cli_share=args.cli_share, first=args.first,
                    progress=max(1, args.cases // 20), log=log)
     text = report(res)
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            for r in res["records"]:
+                fh.write(json.dumps(r) + "\n")
     if args.out:
         with open(args.out, "w", encoding="utf-8") as fh:
             fh.write(text)

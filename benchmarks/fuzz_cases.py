@@ -40,6 +40,8 @@ PATHS = ("loader", "toml", "code", "cli")
 DURATION = (0.05, 0.5)
 #: the most control samples / output rows a valid case may ask for (the work keys are drawn so)
 WORK = 2e5
+#: the same on the scipy reference engine (slow: one solve_ivp call per control sample)
+WORK_REFERENCE = 2e3
 #: integer keys of the schema
 INT_KEYS = {"sensors.delay", "sensors.motor_counts", "sensors.load_counts", "simulation.max_events",
             "simulation.seed", "uncertainty.draws"}
@@ -169,17 +171,22 @@ def _base(rng, sc) -> list:
 
 def _bound_work(keys: list, sc) -> list:
     """Shorten the duration (or slow the rates) so that a valid case asks for at most :data:`WORK`
-    control samples and output rows; values that are not finite positive numbers are left alone (they are
-    rejected anyway)."""
+    control samples and output rows (:data:`WORK_REFERENCE` and 2 s on the scipy reference engine). A case
+    the loader refuses for its sample counts (over 1e8 control samples, 2e7 output rows) is left as it is,
+    and so are values that are not finite numbers in the key's range (they are rejected anyway)."""
     vals = dict((k, v) for k, v in keys)
+    ranges = numeric_ranges()
 
     def num(k, default):
         v = vals.get(k, default)
-        return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) else default
+        ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+        return float(v) if ok and ranges[k][0] <= v <= ranges[k][1] else None
 
-    dur = num("simulation.duration", sc.simulation.duration)
+    dur = num("simulation.duration", keys[0][1])
     rate = num("controller.sample_rate", sc.controller.sample_rate)
     out = num("simulation.output_rate", sc.simulation.output_rate)
+    if dur is None or rate is None or out is None:
+        return keys
     fuzzed = {k for k, _ in keys[1:]}
     extra = []
     if "simulation.duration" in fuzzed and dur > 2.0:  # a long in-range duration: slow rates keep it cheap
@@ -189,9 +196,15 @@ def _bound_work(keys: list, sc) -> list:
         if "simulation.output_rate" not in fuzzed:
             extra.append(["simulation.output_rate", 0.001])
             out = 0.001
-    work = max(dur * max(rate, 0.0), dur * max(out, 0.0))
-    if dur > 0 and work > WORK and "simulation.duration" not in fuzzed:
-        keys[0][1] = float(WORK / max(rate, out))
+    reference = vals.get("simulation.engine", sc.simulation.engine) == "reference"
+    limit, longest = (WORK_REFERENCE, 2.0) if reference else (WORK, math.inf)
+    if dur * rate > 1e8 or dur * out > 2e7:  # refused by the loader's sample-count checks: cheap
+        return keys + extra
+    if max(dur * rate, dur * out) > limit or dur > longest:
+        short = float(min(limit / max(rate, out), longest))
+        for entry in keys:
+            if entry[0] == "simulation.duration":
+                entry[1] = short
     return keys + extra
 
 
@@ -245,15 +258,19 @@ def draw_case(seed: int, index: int, *, cli_share: float = 0.04) -> dict:
     sc = _builtin(name)
     r = rng.random()
     path = "cli" if r < cli_share else ("loader" if r < 0.38 else ("toml" if r < 0.55 else "code"))
-    family = "passive" if rng.random() < 0.12 else "fuzz"
+    r = rng.random()
+    family = "passive" if r < 0.12 else ("valid" if r < 0.35 else "fuzz")
     keys = _base(rng, sc)
+    kind = sc.controller.kind
     if family == "passive":
         keys += _passive(rng, sc)
+        kind = "none"
         n_fuzz = int(rng.choice([0, 1], p=[0.7, 0.3]))
+    elif family == "valid":  # several keys at once, every value inside its range or on an edge
+        n_fuzz = int(rng.choice([2, 3, 4, 5]))
     else:
         n_fuzz = int(rng.choice([1, 2, 3, 4], p=[0.5, 0.3, 0.12, 0.08]))
-    kind = sc.controller.kind
-    if family == "fuzz" and rng.random() < 0.2:  # another kind, so that every kind's design keys are drawn
+    if family != "passive" and rng.random() < 0.2:  # another kind, so that every kind's design keys are drawn
         kind = ENUM_KEYS["controller.kind"][int(rng.integers(len(ENUM_KEYS["controller.kind"])))]
         keys.append(["controller.kind", kind])
     pool = keys_of(kind, sc.sensors is not None, path)
@@ -262,7 +279,10 @@ def draw_case(seed: int, index: int, *, cli_share: float = 0.04) -> dict:
         key = pool[int(rng.integers(len(pool)))]
         if j == 0 and design and rng.random() < 0.25:  # the kind's design keys, more often than 1 in ~90
             key = design[int(rng.integers(len(design)))]
-        value = draw_value(rng, key, "inside" if family == "passive" else None)
+        where = None
+        if family != "fuzz":
+            where = "inside" if family == "passive" or rng.random() < 0.8 else "edge"
+        value = draw_value(rng, key, where)
         if key.endswith("[]"):
             key, value = _list_value(sc, key, value, rng)
         elif ".<field>" in key:
@@ -301,10 +321,13 @@ def build_toml(case: dict, folder: str):
     import tomli_w
 
     from gearplay.scenario import builtin_path, load_scenario
+    from gearplay.scenario.load import _switch_kind
     from gearplay.scenario.overrides import apply_overrides
 
     raw = tomllib.loads(builtin_path(case["scenario"]).read_text(encoding="utf-8"))
-    data = apply_overrides(raw, dict((k, v) for k, v in case["keys"]))
+    overrides = dict((k, v) for k, v in case["keys"])
+    raw = _switch_kind(raw, overrides)  # a file written for the new kind, as the loader reads an override of it
+    data = apply_overrides(raw, overrides)
     try:
         text = tomli_w.dumps(data)
     except (TypeError, ValueError, OverflowError):  # not representable as TOML (an int beyond 64 bits): load the data
@@ -400,7 +423,17 @@ def classify_result(result, metrics) -> tuple[str, str]:
     from gearplay.results.invariants import violations
 
     bad = violations(result, metrics)
-    return ("nonsense", "; ".join(bad)) if bad else ("ok", "")
+    return ("nonsense", "; ".join(bad)) if bad else ("ok", coverage(result))
+
+
+def coverage(result) -> str:
+    """What an ok run exercised: ``engine=... contact=... rows=... contact_rows=... passive=0/1``."""
+    from gearplay.results.invariants import is_passive
+
+    p = result.scenario.plant
+    return (f"engine={result.engine} contact={p.contact} kind={result.scenario.controller.kind} "
+            f"rows={result.t.size} contact_rows={int((result.plant_mode != 0).sum())} events={result.events_raw.shape[0]} "
+            f"passive={int(is_passive(result))} chain={int(result.scenario.has_chain)} friction={int(p.has_friction)}")
 
 
 def run_case(case: dict) -> tuple[str, str]:

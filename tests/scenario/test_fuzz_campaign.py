@@ -87,7 +87,7 @@ def test_campaign_1000_cases_through_the_worker():
 def test_cases_are_reproducible_and_cover_every_key_and_path():
     a = [fc.draw_case(3, i) for i in range(1500)]
     assert a[:50] == [fc.draw_case(3, i) for i in range(50)]
-    assert {c["path"] for c in a} == set(fc.PATHS) and {c["family"] for c in a} == {"fuzz", "passive"}
+    assert {c["path"] for c in a} == set(fc.PATHS) and {c["family"] for c in a} == {"fuzz", "valid", "passive"}
     drawn = {k.split("[")[0] for c in a for k, _ in c["keys"]}
     documented = {k.replace("[]", "") for k in fc.numeric_ranges()} | set(fc.ENUM_KEYS)
     documented = {k for k in documented if ".<field>" not in k}
@@ -130,7 +130,7 @@ def _with(res, col: str, rows, value=None, add=None):
 
 def test_classifier_passes_valid_runs(contact_run, passive_run):
     for res in (contact_run, passive_run):
-        assert fc.classify_result(res, gearplay.metrics(res)) == ("ok", "")
+        assert fc.classify_result(res, gearplay.metrics(res))[0] == "ok"
 
 
 def test_classifier_says_nonsense_for_nan_and_inf(contact_run):

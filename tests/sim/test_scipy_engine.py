@@ -407,3 +407,43 @@ def test_other_controllers_sampled(kind):
     b = simulate(sc, engine="reference")
     assert len(b.events) >= 1
     assert_same_run(a, b, t_tol=1e-9, rtol=1e-9, atol=1e-11)
+
+
+# the fuzz campaign's hang (issue 18, docs/reliability.md): free teeth (no input) pressed together by the
+# motor's damping bounce with e = 1e-4; each flight (w^2 / 2a ~ 1e-23 rad) is below the gap event's rounding
+# guard, so each impact is found only once the teeth are through the flank by the guard, at ~6.6e-7 rad/s,
+# above stick_velocity = 2.75e-7: impacts 1.6e-8 s apart, milliseconds each, that the event budget of
+# 200,000 would end only after ~20 minutes. The run stops with the one-line error in about a second.
+_ZENO = {"simulation.duration": 0.163, "controller.kind": "none", "disturbance.kind": "none",
+         "simulation.initial_state": [3.1412956910381666, 4.690083512930003, 0.7669783189687007, 1.424451655655219],
+         "controller.sample_rate": 0.0, "plant.restitution": 0.00010174288292870126, "plant.motor_damping": 0.2500315445807226,
+         "plant.stick_velocity": 2.753670103588032e-07, "simulation.engine": "reference"}
+
+
+@pytest.mark.parametrize("friction", [{}, {"plant.load_coulomb": 2.0913190736981193e-10}], ids=["ideal", "friction"])
+def test_unresolvable_bounce_chatter_stops_with_one_line(friction):
+    import time
+
+    from gearplay.scenario import load_scenario
+
+    t0 = time.perf_counter()
+    with pytest.raises(SimulationError, match=r"^simulation stopped at t = 0\.0683\d+ s: the teeth chatter \(200 bounces") as info:
+        simulate(load_scenario("physical-test1", {**_ZENO, **friction}))
+    assert "\n" not in str(info.value) and "state (theta_m, omega_m, theta_l, omega_l) = (" in str(info.value)
+    assert time.perf_counter() - t0 < 20.0
+
+
+@pytest.mark.parametrize("e", [0.5, 0.8])
+def test_resolved_bounce_sequences_still_run_to_rest(e):
+    """A bounce sequence the engine resolves (the load pushed onto its flank by a constant load torque, no
+    controller) decays by e at each impact, ends in contact and is not stopped by the chatter watch; the
+    compiled engine sees the same impacts (up to the last one, at stick_velocity)."""
+    from gearplay.scenario import load_scenario
+
+    ov = {"simulation.duration": 3.0 if e > 0.6 else 1.0, "controller.kind": "none", "disturbance.kind": "constant",
+          "disturbance.amplitude": 0.0, "disturbance.offset": 0.5, "controller.sample_rate": 0.0, "plant.restitution": e}
+    res = {eng: simulate(load_scenario("physical-test1", {**ov, "simulation.engine": eng})) for eng in ("reference", "compiled")}
+    v = [abs(ev["relative_velocity"]) for ev in res["reference"].events if ev["type"] == "impact"]
+    assert len(v) > 15 and res["reference"].events[-1]["type"] == "contact"
+    assert np.allclose(np.array(v[1:]) / np.array(v[:-1]), e, rtol=0.01)
+    assert abs(len(v) - sum(ev["type"] == "impact" for ev in res["compiled"].events)) <= 1  # the last, plastic one

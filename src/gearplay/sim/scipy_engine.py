@@ -121,8 +121,8 @@ from gearplay.results.result import Result, SimulationError
 from gearplay.layout import (EV_COLS, EVT_CONTACT, EVT_FLIP, EVT_IMPACT, EVT_SEPARATION, OUT_CMODE, OUT_COLS, OUT_PMODE,
                              OUT_S, OUT_T, OUT_THM, OUT_TL, OUT_TORQUE, OUT_TZOH, OUT_X1D, OUT_X3D, STATUS_EVENT_BUDGET,
                              STATUS_NONFINITE, STATUS_STEP_BUDGET, X_SIZE)
-from gearplay.sim.scipy_parts import (_TOL_SPEED, _TOL_TORQUE, _PackedController, _Plant, _UserController, _indicator,
-                                      budgeted, drive)
+from gearplay.sim.scipy_parts import (_TOL_SPEED, _TOL_TORQUE, BounceWatch, _PackedController, _Plant, _UserController,
+                                      _indicator, budgeted, drive)
 
 __all__ = ["simulate_reference", "METHOD", "RTOL", "ATOL"]
 
@@ -163,6 +163,7 @@ class _Run:
         self.rate = float(sc.controller.sample_rate)
         self._h_hint = 1e-4
         self._chatter = 0
+        self._bounces = BounceWatch(self.pl.e)
         self._t_sup = -math.inf
         self._stuck = 0
         self._t_last = math.nan
@@ -227,6 +228,7 @@ class _Run:
         pl = self.pl
         xa, vrel, eloss, bounced = pl.impact(x, sigma)
         self._record(t, EVT_IMPACT, sigma, vrel, eloss, bounced)
+        self._bounces.see(self.events, t, x)
         self.x = xa
         if bounced:
             self.mode = 0

@@ -43,6 +43,48 @@ def budgeted(rhs, t0, fail):
     return f
 
 
+#: an unresolved bounce (:class:`BounceWatch`): at most this long after the previous bounce [s, relative to 1 + |t|] ...
+ZENO_DT = 1e-6
+#: ... and this many in a row stop the run
+ZENO_MAX = 200
+
+
+class BounceWatch:
+    """Stops a run whose teeth chatter in bounces the event functions cannot resolve.
+
+    After a bounce with separation speed w = e |v| the free flight rises w^2 / (2 a) above the flank; when
+    that is below the rounding guard of the gap event (``_EPS_GAP``) the flight is never seen, and the
+    next impact is found only once the teeth have gone through the flank by the guard, at a speed
+    ~ sqrt(2 a g) that restitution cannot bring below ``stick_velocity``: a Zeno sequence of impacts
+    ~1e-8 s apart that would take the whole event budget at milliseconds per event. An impact is
+    *unresolved* if it bounced, follows a bounce on the same flank within :data:`ZENO_DT` and is faster
+    than twice the separation speed that bounce left (a resolved flight returns at that speed);
+    :data:`ZENO_MAX` of them in a row raise the one-line :class:`SimulationError`.
+    """
+
+    def __init__(self, restitution: float):
+        self.e = float(restitution)
+        self.count = 0
+
+    def see(self, events: list, t: float, x) -> None:
+        """After the impact ``events[-1]`` (recorded at time ``t``, state ``x`` just before it)."""
+        from gearplay.layout import EVT_IMPACT
+        from gearplay.results.result import SimulationError
+
+        ev = events[-1]
+        prev = events[-2] if len(events) > 1 else None
+        unresolved = (ev[5] and prev is not None and prev[1] == EVT_IMPACT and prev[5] and prev[2] == ev[2]
+                      and ev[0] - prev[0] < ZENO_DT * (1.0 + abs(ev[0])) and abs(ev[3]) > 2.0 * self.e * abs(prev[3]))
+        self.count = self.count + 1 if unresolved else 0
+        if self.count > ZENO_MAX:
+            state = ", ".join(f"{v:.6g}" for v in x[:4])
+            raise SimulationError(
+                f"simulation stopped at t = {t:.9g} s: the teeth chatter ({ZENO_MAX} bounces in a row less than "
+                f"{ZENO_DT:g} s apart whose flights are below the reference engine's resolution: a Zeno sequence; "
+                f"a larger plant.stick_velocity or a smaller plant.restitution ends it); state (theta_m, omega_m, "
+                f"theta_l, omega_l) = ({state})")
+
+
 # ----------------------------------------------------------------------------
 # the plant, written again from the plant.py docstring equations
 # ----------------------------------------------------------------------------

@@ -309,6 +309,7 @@ class _RRun(_Run):
         pl = self.pl
         xa, vrel, eloss, bounced = pl.impact(x, s)
         self._record(t, EVT_IMPACT, s, vrel, eloss, bounced)
+        self._bounces.see(self.events, t, x)
         self.x = xa
         if bounced:
             self.mode = 0
