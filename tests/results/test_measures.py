@@ -533,3 +533,23 @@ def test_every_metric_key_is_documented():
     missing = [k for k in keys if f"`{k}`" not in doc]
     assert not missing, f"not in docs/metrics.md: {missing}"
     assert "motor_torque.hf_rms" in keys
+
+
+@pytest.mark.parametrize("scale", [1.0, 1e200])
+def test_rms_of_a_huge_but_finite_run_is_a_number(scale):
+    """Fuzz campaign, issue 18: a diverging loop left theta_l ~ 1e156 and T_m ~ 1e161 (finite); the sums of
+    squares overflowed and the rms came out None, as if the run held NaN or inf. The rms is the peak-scaled
+    one then: finite, and the same relative value as at an ordinary scale."""
+    A, P = 0.03, 2.0
+    r = crafted(
+        20.0,
+        theta_l=lambda t: scale * A * np.sin(2 * np.pi * t / P),
+        torque=lambda t: scale * 0.4 * np.sin(2 * np.pi * t),
+        sliding=lambda t: scale * 0.5 * np.cos(2 * np.pi * t),
+    )
+    m = metrics(r)
+    assert m["load_tracking"]["rms"] == pytest.approx(scale * A / math.sqrt(2), rel=1e-3)
+    assert m["load_tracking"]["rms_after_5s"] == pytest.approx(scale * A / math.sqrt(2), rel=1e-3)
+    assert m["motor_torque"]["rms"] == pytest.approx(scale * 0.4 / math.sqrt(2), rel=1e-3)
+    assert m["sliding"]["rms_after_5s"] == pytest.approx(scale * 0.5 / math.sqrt(2), rel=1e-3)
+    json.dumps(m, allow_nan=False)

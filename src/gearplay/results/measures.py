@@ -101,8 +101,16 @@ def _series_stats(data, t_late):
             nan if nan_sl else msl, sw)
 
 
-def _rms_of(sum_sq, n):
-    return finite_or_none(math.sqrt(sum_sq / n)) if n > 0 else None
+def _rms_of(sum_sq, n, peak=None, values=None):
+    """sqrt(sum_sq / n); if the sum of squares overflowed while the series' maximum ``peak`` is finite
+    (a diverging run with values beyond ~1e154), the rms of ``values()`` scaled by the peak, which
+    cannot overflow (rms <= peak)."""
+    if n <= 0:
+        return None
+    if math.isinf(sum_sq) and peak is not None and math.isfinite(peak) and peak > 0 and values is not None:
+        v = np.asarray(values(), dtype=float) / peak
+        return finite_or_none(peak * math.sqrt(float(np.mean(v * v))))
+    return finite_or_none(math.sqrt(sum_sq / n))
 
 
 def _actual_torque(result) -> np.ndarray:
@@ -338,6 +346,10 @@ def metrics(result, *, settle_band: float = 0.02) -> dict:
     t = result.t
     n = int(t.size)
     se, me, sel, mel, nl, mT, sT, tv, ssl, msl, switches = _series_stats(result.data, TRANSIENT)
+    late = t >= TRANSIENT
+
+    def err():
+        return result.theta_l - result.x3d
     dur = _duration(result)
     intervals = backlash_intervals(result)
     impacts = _impacts(result)
@@ -348,14 +360,14 @@ def metrics(result, *, settle_band: float = 0.02) -> dict:
         "duration": dur,
         "n_samples": int(t.size),
         "load_tracking": {
-            "rms": _rms_of(se, n),
+            "rms": _rms_of(se, n, me, err),
             "max_abs": finite_or_none(me) if n else None,
-            "rms_after_5s": _rms_of(sel, nl),
+            "rms_after_5s": _rms_of(sel, nl, mel, lambda: err()[late]),
             "max_abs_after_5s": finite_or_none(mel) if nl else None,
         },
         "motor_torque": {
             "peak_abs": finite_or_none(mT) if n else None,
-            "rms": _rms_of(sT, n),
+            "rms": _rms_of(sT, n, mT, lambda: result.torque),
             "total_variation": finite_or_none(tv),
             "total_variation_per_s": finite_or_none(tv / dur) if dur > 0 else None,
             "hf_rms": hf_rms(_actual_torque(result), result.scenario.simulation.output_rate),
@@ -368,7 +380,7 @@ def metrics(result, *, settle_band: float = 0.02) -> dict:
         "max_impact_velocity": max((abs(i["relative_velocity"]) for i in impacts), default=0.0),
         "impact_energy_lost": float(sum(i["energy_lost"] for i in impacts)),
         "sliding": {
-            "rms_after_5s": _rms_of(ssl, nl),
+            "rms_after_5s": _rms_of(ssl, nl, msl, lambda: result.sliding[late]),
             "max_abs_after_5s": finite_or_none(msl) if nl else None,
         },
         "controller_mode_switches": switches,
