@@ -466,15 +466,10 @@ def set_text(key: str, value) -> str:
         v = "true" if value else "false"
     elif isinstance(value, float):
         v = "nan" if math.isnan(value) else ("inf" if value == math.inf else ("-inf" if value == -math.inf else repr(value)))
-    elif isinstance(value, (list, dict)):
-        import tomli_w
-
-        try:
-            v = tomli_w.dumps({"v": value}).partition("=")[2].strip()
-        except (TypeError, ValueError):
-            v = json.dumps(value)
-        if isinstance(value, dict):
-            v = "{ " + ", ".join(f"{k} = {set_text('k', x).partition('=')[2]}" for k, x in value.items()) + " }"
+    elif isinstance(value, list):
+        v = "[" + ", ".join(set_text("k", x).partition("=")[2] for x in value) + "]"
+    elif isinstance(value, dict):
+        v = "{ " + ", ".join(f"{k} = {set_text('k', x).partition('=')[2]}" for k, x in value.items()) + " }"
     elif isinstance(value, str):
         v = json.dumps(value)
     else:

@@ -93,9 +93,11 @@ def test_cases_are_reproducible_and_cover_every_key_and_path():
     documented = {k for k in documented if ".<field>" not in k}
     assert documented - drawn == set()
     assert {c["scenario"] for c in a} == set(gearplay.scenario.builtin_scenarios())
-    vals = [v for c in a for k, v in c["keys"][1:] if k == "plant.backlash"]
+    vals = [v for c in a for k, v in c["keys"][1:] if k.startswith("plant.")]
     assert any(isinstance(v, float) and math.isnan(v) for v in vals) and any(isinstance(v, str) for v in vals)
-    assert any(v == 0.0 for v in vals) and any(isinstance(v, float) and 0 < v < 10 for v in vals)
+    assert any(v == math.inf for v in vals) and any(isinstance(v, float) and v < 0 for v in vals)
+    backlash = [v for c in a for k, v in c["keys"][1:] if k == "plant.backlash"]
+    assert any(v == 0.0 for v in backlash) and any(isinstance(v, float) and 0 < v < 10 for v in backlash)
 
 
 # ----------------------------------------------------------------------------

@@ -322,3 +322,25 @@ def test_stuck_pair_breaks_away_when_no_gear_torque_is_admissible(contact):
         slips = _events(r, "slip", 2)
         assert len(slips) == 1 and slips[0]["time"] == pytest.approx(t_star, abs=1e-6)
         assert np.all(r.x[r.t < t_star] == 0.0) and r.omega_m[-1] < 0.0
+
+
+# fuzz campaign, issue 18 (docs/reliability.md): a paper pair with friction that entered contact on the torque
+# rule (sigma omega_m < 0) was watched by the speed exit only, already true: the reference engine entered and left
+# contact at one instant, every ~6e-7 s, and took minutes to exhaust the event budget; the compiled engine holds
+# the contact. Now the paper pair leaves on speed only if it entered on speed (as gearplay.model.contact.pair).
+@pytest.mark.parametrize("x0, extra", [
+    ([-2.383299706388389, 2.7054530710328306, -0.5970791368132136, -1.4827394483587546], {}),  # torque entry
+    ([0.1, 0.2, 0.0, 0.0], {"simulation.duration": 3.0, "plant.motor_coulomb": 0.01}),  # speed entry, re-contact
+    ([0.1, 0.2, 0.0, 0.0], {"simulation.duration": 3.0, "plant.load_coulomb": 0.05, "plant.motor_coulomb": 0.0}),
+], ids=["torque-entry", "speed-entry", "speed-entry-load-friction"])
+def test_paper_pair_with_friction_reference_matches_compiled(x0, extra):
+    import gearplay
+    from gearplay.scenario import load_scenario
+
+    ov = {"simulation.duration": 0.0525, "controller.kind": "none", "disturbance.kind": "none", "controller.sample_rate": 0.0,
+          "plant.motor_coulomb": 0.000594796230987998, "plant.motor_damping": 0.0, "plant.contact": "paper",
+          "simulation.initial_state": x0, **extra}
+    ref, comp = (gearplay.simulate(load_scenario("paper-test2", {**ov, "simulation.engine": e})) for e in ("reference", "compiled"))
+    assert [(e["type"], e["side"]) for e in ref.events] == [(e["type"], e["side"]) for e in comp.events]
+    assert len(ref.events) <= 6
+    assert np.abs(ref.x - comp.x).max() < 1e-9

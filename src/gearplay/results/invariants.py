@@ -60,7 +60,7 @@ def _finite_checks(result) -> list[str]:
         bad = ~np.isfinite(col)
         if bad.any():
             k = _first(bad)
-            out.append(f"finite: {name} is {col[k]} at row {k} (t = {data[k, 0]:.9g} s)")
+            out.append(f"finite: {name} is {col[k]} at row {k} (t = {result.t[k]:.9g} s)")
     ev = result.events_raw
     if ev.size and not np.all(np.isfinite(ev)):
         out.append(f"finite: {int((~np.isfinite(ev)).any(axis=1).sum())} event row(s) hold NaN or inf")
@@ -84,10 +84,10 @@ def _time_checks(result) -> list[str]:
 def _gap_checks(result) -> list[str]:
     p = result.scenario.plant
     N, beta = p.gear_ratio, p.backlash
-    x = result.x
-    gap = x[:, 0] - N * x[:, 2]
+    thm, wm, thl, wl = result.theta_m, result.omega_m, result.theta_l, result.omega_l
+    gap = thm - N * thl
     mode = result.plant_mode
-    scale = np.abs(x[:, 0]) + N * np.abs(x[:, 2])
+    scale = np.abs(thm) + N * np.abs(thl)
     tol = GAP_TOL[0] + GAP_TOL[1] * beta + GAP_TOL[2] * scale
     contact = mode != 0
     out = []
@@ -108,8 +108,8 @@ def _gap_checks(result) -> list[str]:
         k = _first(bad)
         out.append(f"gap: contact row {k} (t = {result.t[k]:.9g} s, flank {mode[k]:+.0f}) has gap {gap[k]:.9g}, "
                    f"not on the flank +/-{beta:.9g}")
-    v = x[:, 1] - N * x[:, 3]
-    vtol = SPEED_TOL[0] + SPEED_TOL[1] * (np.abs(x[:, 1]) + N * np.abs(x[:, 3]))
+    v = wm - N * wl
+    vtol = SPEED_TOL[0] + SPEED_TOL[1] * (np.abs(wm) + N * np.abs(wl))
     bad = contact & (np.abs(v) > vtol)
     if bad.any():
         k = _first(bad)
@@ -145,10 +145,9 @@ def is_passive(result) -> bool:
 def mechanical_energy(result) -> np.ndarray:
     """1/2 J_m omega_m^2 + 1/2 J_l omega_l^2 (+ 1/2 k d^2 of an engaged elastic mesh) [J] per row."""
     p = result.scenario.plant
-    x = result.x
-    e = 0.5 * p.motor_inertia * x[:, 1] ** 2 + 0.5 * p.load_inertia * x[:, 3] ** 2
+    e = 0.5 * p.motor_inertia * result.omega_m ** 2 + 0.5 * p.load_inertia * result.omega_l ** 2
     if p.contact == "elastic":
-        d = np.maximum(np.abs(x[:, 0] - p.gear_ratio * x[:, 2]) - p.backlash, 0.0) / p.gear_ratio  # load side
+        d = np.maximum(np.abs(result.gap) - p.backlash, 0.0) / p.gear_ratio  # load side
         e = e + 0.5 * p.mesh_stiffness * d ** 2
     return e
 

@@ -71,21 +71,12 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from gearplay.layout import (
-    EVT_CONTACT,
-    EVT_FLIP,
-    EVT_IMPACT,
-    EVT_SEPARATION,
-    EVT_SLIP,
-    EVT_STICK,
-    STATUS_NONFINITE,
-    STATUS_STEP_BUDGET,
-)
+from gearplay.layout import (EVT_CONTACT, EVT_FLIP, EVT_IMPACT, EVT_SEPARATION, EVT_SLIP, EVT_STICK, STATUS_NONFINITE,
+                             STATUS_STEP_BUDGET)
 from gearplay.model.config import Scenario
 from gearplay.results.result import Result
 from gearplay.sim.scipy_engine import ATOL, METHOD, RTOL, _Run
-from gearplay.sim.scipy_parts import drive
-from gearplay.sim.scipy_parts import _PackedController, _Plant, _UserController
+from gearplay.sim.scipy_parts import _PackedController, _Plant, _UserController, drive
 
 __all__ = ["simulate_realistic_reference"]
 
@@ -208,8 +199,8 @@ class _RRun(_Run):
     def __init__(self, sc: Scenario, ctl, method=METHOD, rtol=RTOL, atol=ATOL):
         super().__init__(sc, ctl, method, rtol, atol)
         self.pl = _RPlant(sc)
-        self.dm = 0
-        self.dl = 0
+        self.dm = self.dl = 0
+        self.aux = 0  # 1 while a paper pair leaves on speed (s omega_m > 0 at entry), 0 on torque (gearplay.model.contact.pair)
         self._same_t = 0
 
     # -- events recorded --------------------------------------------------------------
@@ -238,8 +229,9 @@ class _RRun(_Run):
                 self._stick_slip(t, -1, tl, dl, dl2)
         self.dm, self.dl = dm2, dl2
 
-    def _pair_rest(self, t, x, u, s):
-        """(mode, dm, dl) of the pair on flank s at rest (rigid / paper contact); x is put on the flank."""
+    def _pair_rest(self, t, x, u, s, rigid=False):
+        """(mode, dm, dl) of the pair on flank s at rest (rigid / paper contact; ``rigid``: the paper pair whose
+        wall held at omega_m = 0, now under the rigid rule); x is put on the flank."""
         pl = self.pl
         N = pl.N
         x[:] = pl.on_flank([x[0], 0.0], s)
@@ -264,14 +256,15 @@ class _RRun(_Run):
         dm = _resolve(tm, pl.Fsm, 0.0, 0, pl.fr_m)
         dl = _resolve(tl, pl.Fsl, 0.0, 0, pl.fr_l)
         am, al = pl.body_acc(t, x, u, 0, dm, dl)
-        if no_gap or (not pl.paper and s * (am - N * al) > 0.0):  # free, they would push into each other
+        if no_gap or ((rigid or not pl.paper) and s * (am - N * al) > 0.0):  # free, they would push into each other
             return s, p, p
         return 0, dm, dl
 
-    def _pair_event(self, t, x, u, s):
+    def _pair_event(self, t, x, u, s, rigid=False):
         """A stuck pair breaks, or a slipping pair comes to rest, on flank s."""
         before = self.dm
-        mode, dm, dl = self._pair_rest(t, x, u, s)
+        mode, dm, dl = self._pair_rest(t, x, u, s, rigid)
+        self.aux = 0
         torque = u - self.pl.TL(t) / self.pl.N
         if mode == -s:  # no play: the pair left flank s for flank -s
             self._record(t, EVT_FLIP, mode)
@@ -289,6 +282,7 @@ class _RRun(_Run):
         """After a plastic impact on flank s (the bodies at the common speed omega_m)."""
         pl = self.pl
         w = x[1]
+        self.aux = int(pl.paper and s * w > 0.0)
         if w == 0.0 and pl.fr:
             mode, dm, dl = self._pair_rest(t, x, u, s)
         else:
@@ -324,6 +318,15 @@ class _RRun(_Run):
         pl = self.pl
         s = self.mode
         self.x = x = pl.on_flank(x, s)
+        if pl.paper and self.aux:  # the speed rule at omega_m = 0: the wall holds if the free motion pushes into it
+            self.aux = 0
+            tm, tl = pl.applied(t, x, u, 0)
+            dm, dl = (_resolve(tm, pl.Fsm, 0.0, 0, pl.fr_m), _resolve(tl, pl.Fsl, 0.0, 0, pl.fr_l)) if pl.fr else (self.dm, self.dl)
+            am, al = pl.body_acc(t, x, u, 0, dm, dl)
+            if s * (am - pl.N * al) > 0.0:
+                if pl.fr:
+                    self._pair_event(t, x, u, s, rigid=True)
+                return
         if pl.beta == 0.0:
             self._record(t, EVT_FLIP, -s)
             self.mode = -s
@@ -400,7 +403,7 @@ class _RRun(_Run):
                     return
                 p = _sgn(w) or s
                 if (pl.paper and s * w > 0.0) or s * pl.pair_tg(t, w, u, p) >= 0.0:
-                    self.mode, self.dm, self.dl = s, p, p
+                    self.mode, self.dm, self.dl, self.aux = s, p, p, int(pl.paper and s * w > 0.0)
                     return
                 break
         self.mode = 0
@@ -499,7 +502,7 @@ class _RRun(_Run):
         def rhs(t, y):
             return np.array([y[1], pl.pair_acc(t, y[1], u_of(t, full(y)), p)])
 
-        if pl.paper:
+        if pl.paper and self.aux:
             def ex(t, y):
                 return -s * y[1] - _TOL_V
         else:
@@ -508,7 +511,7 @@ class _RRun(_Run):
                 return -s * pl.pair_tg(t, y[1], u, p) - pl.torque_guard(t, u)
         ex.direction = 1.0
         evs.append((ex, ("exit",)))
-        if pl.fr and not pl.paper:
+        if pl.fr and not (pl.paper and self.aux):
             def pstop(t, y):
                 return -p * y[1] - _TOL_V
 
