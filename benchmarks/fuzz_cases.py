@@ -42,6 +42,8 @@ DURATION = (0.05, 0.5)
 WORK = 2e5
 #: the same on the scipy reference engine (slow: one solve_ivp call per control sample)
 WORK_REFERENCE = 2e3
+#: ... and at most this many periods of an elastic mesh (its steps follow the mesh)
+MESH_PERIODS = 100
 #: integer keys of the schema
 INT_KEYS = {"sensors.delay", "sensors.motor_counts", "sensors.load_counts", "simulation.max_events",
             "simulation.seed", "uncertainty.draws"}
@@ -208,6 +210,30 @@ def _bound_work(keys: list, sc) -> list:
     return keys + extra
 
 
+def _bound_stiff_reference(keys: list, name: str) -> list:
+    """On the scipy reference engine the steps follow an elastic mesh's period too: a valid case simulates at most
+    :data:`MESH_PERIODS` periods of the mesh (a 120 kHz mesh for 0.2 s costs the reference engine minutes:
+    docs/reliability.md)."""
+    import gearplay.scenario
+
+    try:
+        sc = gearplay.scenario.load_scenario(name, dict((k, v) for k, v in keys))
+    except Exception:  # noqa: BLE001 - an invalid case is left as it is (the run refuses it)
+        return keys
+    p = sc.plant
+    if sc.simulation.engine != "reference" or p.contact != "elastic":
+        return keys
+    n2 = p.gear_ratio ** 2
+    mu = p.load_inertia * n2 * p.motor_inertia / (p.load_inertia + n2 * p.motor_inertia)
+    f = math.sqrt(p.mesh_stiffness / mu) / (2 * math.pi)
+    longest = max(MESH_PERIODS / f, 1e-6)
+    if sc.simulation.duration > longest:
+        for entry in keys:
+            if entry[0] == "simulation.duration":
+                entry[1] = float(longest)
+    return keys
+
+
 def _passive(rng, sc) -> list:
     """A case with no input: kind none, no load torque, a random initial state inside the play."""
     p = sc.plant
@@ -290,7 +316,7 @@ def draw_case(seed: int, index: int, *, cli_share: float = 0.04) -> dict:
             fields = UNCERTAIN_FIELD.get(sec, UNCERTAIN_FIELD["plant"])
             key = key.replace("<field>", fields[int(rng.integers(len(fields)))])
         keys.append([key, value])
-    keys = _bound_work(keys, sc)
+    keys = _bound_stiff_reference(_bound_work(keys, sc), name)
     return {"index": index, "seed": seed, "path": path, "scenario": name, "family": family, "keys": keys}
 
 
