@@ -60,7 +60,12 @@ def _check(case: dict) -> None:
     t0 = time.perf_counter()
     cls, detail = _run_in_process(case)
     if time.perf_counter() - t0 > HANG_S:
-        cls, detail = "hang", f"took {time.perf_counter() - t0:.1f} s"
+        # the first run of a case may compile its loop (tens of seconds on a cold numba cache, as in CI):
+        # time it again, compiled; only a second slow run is a hang
+        t0 = time.perf_counter()
+        cls, detail = _run_in_process(case)
+        if time.perf_counter() - t0 > HANG_S:
+            cls, detail = "hang", f"took {time.perf_counter() - t0:.1f} s (compiled)"
     event(f"{case['path']}: {cls}")
     assert cls in ("ok", "rejected"), f"{cls}: {detail}\n{fuzz_campaign.reproducer(case)}"
 
