@@ -8,7 +8,7 @@ the kind's block of ``C``. The design and its reasoning: docs/hybrid-smc.md.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 from gearplay.control.registry import CONTROLLERS
 from gearplay.textio import fmt_num
@@ -50,6 +50,8 @@ class HybridDesign:
     contact_margin: float  # gear torque the contact clamp keeps [N m, load side]
     load_torque_bound: float  # |T_L| bound of the bounds, d_b J_l [N m]
     coast_friction: float = 0.0  # F_c,l / J_l of the nominal load [rad/s^2] (step profile's coast)
+    mesh_weight: float = 0.0  # w = N^2 J_m / (N^2 J_m + J_l) of an elastic nominal mesh; 0: rigid
+    mesh_damping_gain: float = 0.0  # g_v [N m s/rad] on the motor-side relative speed (active damping)
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -334,6 +336,71 @@ def design_hybrid(sc) -> HybridDesign:
         load_torque_bound=tl_max,
     )
     check_finite_design(d, "hybrid-smc", "controller")
-    return d
+    return mesh_terms(d, nom, _opt(c, "mesh_damping"))
+
+
+#: default target damping ratio of the mesh mode under the mesh-aware contact law
+MESH_DAMPING = 0.5
+
+
+def rigid_law_mesh_damping(d: HybridDesign, nom) -> tuple:
+    """(zeta_n, zeta_eff): the mesh mode's own damping ratio and what the rigid contact law leaves of it.
+
+    Inside its boundary layer (the switching term adds K s) the rigid law feeds the load speed back
+    with k_v = J N (lambda + 2 K) = 3 J N omega_b [N m s/rad]; the load's share of the mesh twist
+    speed, omega_l = omega_c - (mu / J_l) q', turns that into positive feedback of q' through the
+    motor: zeta_eff = zeta_n - k_v mu / (2 J_l N J_m omega_n) (docs/hybrid-smc.md, 'Elastic mesh';
+    tests/control/test_hybrid_design.py checks it against the eigenvalues of the linear loop). (0, 0)
+    for rigid teeth.
+    """
+    k = nom.mesh_stiffness
+    if not (k > 0 and math.isfinite(k)):
+        return 0.0, 0.0
+    N = nom.gear_ratio
+    m1 = N * N * nom.motor_inertia
+    mu = m1 * nom.load_inertia / (m1 + nom.load_inertia)
+    wn = math.sqrt(k / mu)
+    zeta_n = nom.mesh_damping / (2.0 * math.sqrt(k * mu))
+    kv = 3.0 * (nom.motor_inertia + nom.load_inertia / N**2) * N * d.bandwidth
+    return zeta_n, zeta_n - kv * mu / (2.0 * nom.load_inertia * N * nom.motor_inertia * wn)
+
+
+def mesh_terms(d: HybridDesign, nom, zeta_target) -> HybridDesign:
+    """The design with the contact law's mesh terms for an elastic nominal model (unchanged if rigid,
+    or if ``zeta_target`` is 0, or if it is None and the rigid law leaves the mesh mode stable:
+    :func:`rigid_law_mesh_damping`).
+
+    Notes
+    -----
+    In contact, with q = theta_m / N - theta_l the load-side mesh deflection, mu = N^2 J_m J_l /
+    (N^2 J_m + J_l) and w = N^2 J_m / (N^2 J_m + J_l), the rigid-body (centre-of-mass) motion
+    theta_c = theta_l + w (q - sigma beta / N) obeys the rigid model exactly (the mesh force is
+    internal), while the mesh mode obeys::
+
+        mu q'' + (c + mu g_v / J_m) q' + k (q - sigma beta / N) = mu u_ad / (N J_m) + ...
+
+    The contact law therefore tracks theta_c, not theta_l (a load-position loop closed through the
+    mesh feeds the load's share of q' back and removes the mesh's own damping: the limit cycle of
+    docs/robustness.md, 'Resonant drives'), and adds u_ad = -g_v (omega_m - N omega_l) with
+    g_v = 2 (zeta_t - zeta_n) omega_n J_m, omega_n = sqrt(k / mu), zeta_n = c / (2 sqrt(k mu)): the
+    mesh mode gets the damping ratio zeta_t (Szabat & Orlowska-Kowalska 2007: two-mass state
+    feedback of the shaft twist speed). In the gap the mesh does not exist and neither term acts.
+    """
+    k = nom.mesh_stiffness
+    if not (k > 0 and math.isfinite(k)):  # as packed into K_KMESH: 0 for rigid teeth
+        return d
+    if zeta_target is None:
+        zn, zeff = rigid_law_mesh_damping(d, nom)
+        zeta_target = MESH_DAMPING if zeff < 0.0 else 0.0
+    zeta_target = float(zeta_target)
+    if zeta_target == 0.0:
+        return d
+    N = nom.gear_ratio
+    m1 = N * N * nom.motor_inertia
+    mu = m1 * nom.load_inertia / (m1 + nom.load_inertia)
+    wn = math.sqrt(k / mu)
+    zeta_n = nom.mesh_damping / (2.0 * math.sqrt(k * mu))
+    g = 2.0 * max(zeta_target - zeta_n, 0.0) * wn * nom.motor_inertia
+    return replace(d, mesh_weight=m1 / (m1 + nom.load_inertia), mesh_damping_gain=g)
 
 

@@ -129,8 +129,10 @@ from gearplay.layout import R_KIND, R_NLEVELS, R_X3D0, CL, CSL, PR_AREF, PR_CDAM
     H_MARGIN,  # contact-keeping gear torque of the clamp [N m, load side]
     H_TLIM,  # planned torque limit, enforced inside the law [N m]
     H_TLMAX,  # |T_L| bound of the uncertainty bounds [N m]
+    H_MW,  # mesh weight w = N^2 J_m / (N^2 J_m + J_l) of an elastic nominal mesh; 0: rigid
+    H_GAD,  # active mesh damping g_v [N m s/rad, motor-side relative speed]
 ) = CL.block("hybrid-smc", "wb phic kb kg a_b v_max v_min phib alpha t_h t_s t_p a_acc J_lo J_hi P_J P_B r_ls "
-                           "margin t_lim tl_max", uses=("nominal", "profile"))
+                           "margin t_lim tl_max mesh_w g_ad", uses=("nominal", "profile"))
 
 # --- CS: the kind's discrete state ---------------------------------------------------------
 (S_TL, S_DM, S_WM, S_WL, S_U, S_ON, S_INIT, S_LAST, S_VR, S_DPREV, S_TJ, S_TB, S_P11, S_P12, S_P22, S_HEAD,
@@ -162,6 +164,8 @@ def pack_hybrid(sc, C, CS) -> None:
     C[H_MARGIN] = d.contact_margin
     C[H_TLIM] = d.torque
     C[H_TLMAX] = d.load_torque_bound
+    C[H_MW] = d.mesh_weight
+    C[H_GAD] = d.mesh_damping_gain
     C[H_JLO] = d.motor_inertia_range[0]
     C[H_JHI] = d.motor_inertia_range[1]
     nom = sc.nominal
@@ -320,6 +324,17 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
     # contact law in load coordinates (motor side = N x load side)
     el = x[2] - x3r
     dl = x[3] - v3r
+    on = 0.0
+    if cmode == CM:
+        on = float(gap_side(C, x))
+    w = C[H_MW]
+    last = CS[S_LAST]
+    if w > 0.0 and on != 0.0 and not (CS[S_HEAD] == 1.0 and on == -last):
+        # elastic mesh in contact: track the rigid-body motion theta_l + w (q - on beta / N), not the load
+        # (hybrid_design.mesh_terms); once a flank change is under way (teeth still engaged) the load
+        # alone, as in free motion
+        el += w * (x[0] / N - x[2] - on * beta / N)
+        dl += w * (x[1] / N - x[3])
     sl = dl + lam * el
     kc = C[K_DAC] * abs(x[1]) + C[K_DC]  # eq 27 gain [rad/s^2, motor side]
     # boundary layer phi = kc / K: inside it the switching term adds at most K s
@@ -336,21 +351,19 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
         need_p = need + Jl * (ap - a3r) + Bl * (vp - v3r)
     else:
         need_p = need
-    last = CS[S_LAST]
     th = C[H_TH]
     # "small need": the coasting tolerance, widened by what the bounds say the
     # need of a coasting load may be off by (|Delta a_2| J_l |omega_l|)
     ts = C[H_TS] + 2.0 * Jl * C[K_DA2] * abs(x[3])
-    on = 0.0
-    if cmode == CM:
-        on = float(gap_side(C, x))
     # wanted flank: a large need now decides; a small one lets the preview
     # decide (cross while the load needs almost nothing); inside the dead band
     # |need|, |need_p| <= T_h the reference flank is kept (hysteresis).
     # While the motor is on its way to a flank (heading known), that flank is
     # kept unless the need now is large and opposite, or now and ahead agree
     # that the other flank is wanted: a crossing is not reversed half-way.
-    if on == 0.0 and CS[S_HEAD] == 1.0:
+    # (an elastic mesh stays engaged for a few samples after a flank change was commanded: the teeth
+    # are still on flank -last, the crossing is under way)
+    if CS[S_HEAD] == 1.0 and (on == 0.0 or (w > 0.0 and on == -last)):
         q = last * need
         if q <= -ts or (q < -th and last * need_p < -th):
             sig = -last
@@ -378,6 +391,8 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
     if on == sig or landing:
         # --- contact-mode law -------------------------------------------------
         u = J * N * a3s + B * x[1] + TL / N
+        if on == sig and C[H_GAD] > 0.0:
+            u -= C[H_GAD] * (x[1] - N * x[3])  # active damping of the mesh mode (0: rigid nominal model)
         # torque at which the predicted gear torque is sig * margin (u0: the
         # motor decelerates like the free load); never pull the teeth apart
         u0 = x[1] * (Bm - Jm * Bl / Jl) - Jm * N / Jl * TL + sig * C[H_MARGIN] * N * J / Jl
@@ -407,6 +422,22 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
     wdl = -(Bl * x[3] + TL) / Jl
     u = Jm * (sig * arel + N * wdl) + Bm * x[1] + CS[S_DM]
     return _clip(u, C[H_TLIM]), sb, x1d, x3d
+
+
+@njit
+def _left_flank(C, CS, u, on):
+    """True if the torque ``u`` applied over the last sample, in contact on flank ``on``, lay beyond
+    the contact law's clamp (the torque that keeps the gear torque at the contact margin) by more
+    than that margin again: only the backlash law gives such a torque, i.e. a change of flank was
+    commanded. The clamp is evaluated at the sample's start speed (``CS[S_WM]``)."""
+    N = C[K_N]
+    Jm = C[K_JM] + CS[S_TJ]
+    Bm = C[K_BM] + CS[S_TB]
+    Jl = C[K_JL]
+    J = Jm + Jl / (N * N)
+    mt = C[H_MARGIN] * N * J / Jl
+    u0 = CS[S_WM] * (Bm - Jm * C[K_BLD] / Jl) - Jm * N / Jl * CS[S_TL] + on * mt
+    return on * (u - u0) < -2.0 * mt
 
 
 @njit
@@ -514,7 +545,14 @@ def hybrid_post_sample(C, CS, t, x, u, cmode):
         if on != 0.0 and on == pon:
             Je = Jm + CS[S_TJ] + Jl / (N * N)
             Be = Bm + CS[S_TB] + Bl / (N * N)
-            meas = N * (u0 - Be * wbar - Je * wd)
+            if C[H_MW] > 0.0:
+                # elastic mesh: the rigid-body balance with each body's own speed and acceleration (the
+                # mesh force is internal; the motor's alone would carry the mesh mode into T_L_hat)
+                wlbar = 0.5 * (wl0 + x[3])
+                wld = (x[3] - wl0) / h
+                meas = N * (u0 - (Bm + CS[S_TB]) * wbar - (Jm + CS[S_TJ]) * wd) - Bl * wlbar - Jl * wld
+            else:
+                meas = N * (u0 - Be * wbar - Je * wd)
             CS[S_TL] += a * (meas - CS[S_TL])
         elif on == 0.0 and pon == 0.0:
             Jme = Jm + CS[S_TJ]
@@ -548,7 +586,10 @@ def hybrid_post_sample(C, CS, t, x, u, cmode):
     # reference flank: the contact flank, or in free motion the flank the motor
     # is heading for (once its relative speed exceeds half the landing speed)
     vr = x[1] - C[K_N] * x[3]
-    if on != 0.0:
+    if on != 0.0 and C[H_MW] > 0.0 and _left_flank(C, CS, u, on):
+        CS[S_LAST] = -on  # elastic mesh, still engaged: a flank change was commanded, the crossing is under way
+        CS[S_HEAD] = 1.0
+    elif on != 0.0:
         CS[S_LAST] = on
         CS[S_HEAD] = 0.0
     elif abs(vr) > 0.5 * C[H_VMAX]:

@@ -63,6 +63,10 @@ CONTROLLERS: dict[str, ControllerSpec] = {
                 DesignKey("step_profile", _B, True, "", "shape step references into torque-feasible profiles"),
                 DesignKey("design_torque", _F, None, "N m", "planned torque if controller.torque_limit is not set",
                           lo=1e-9, hi=1e6),
+                DesignKey("mesh_damping", _F, None, "",
+                          "damping ratio the mesh-aware contact law gives the mesh mode of an elastic nominal "
+                          "model; 0: the rigid contact law; default 0.5 where the rigid law would make the mode "
+                          "unstable, else 0 (docs/hybrid-smc.md)", lo=0.0, hi=2.0),
             ),
         ),
         ControllerSpec(
