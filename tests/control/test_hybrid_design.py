@@ -124,3 +124,60 @@ def test_pid_design_key_range():
     sc = make_scenario(controller=ControllerConfig(kind="pid", torque_limit=0.4, options=(("position_factor", 1e300),)))
     with pytest.raises(ValueError, match=r"^controller\.design\.position_factor: must be in \(1, 1e\+06\]"):
         design_pid(sc)
+
+
+# --- the observer bandwidth against the measurement scatter (issue 20, section 1) -----------------
+def _sc(**ov):
+    import gearplay
+
+    return gearplay.load_scenario("realistic-test1", overrides=ov)
+
+
+def test_noise_bandwidth_follows_the_scatter_law():
+    from gearplay.control.hybrid_design import SPEED_SCATTER, measurement_scatter, noise_bandwidth
+
+    sc = _sc()
+    q_m, q_l = 2 * math.pi / 65536, 2 * math.pi / 262144
+    assert measurement_scatter(sc) == pytest.approx(q_m**2 / 12 + 16 * q_l**2 / 12, rel=1e-12)
+    assert measurement_scatter(_sc(**{"sensors.load_encoder": False})) == pytest.approx(q_m**2 / 12, rel=1e-12)
+    v = measurement_scatter(sc)
+    L = noise_bandwidth(sc, 0.01)
+    # sigma_y sqrt(h L^3) = v_land / 15
+    assert math.sqrt(v * 1e-4 * L**3) == pytest.approx(0.01 / SPEED_SCATTER, rel=1e-12)
+    # L ~ h^(-1/3): doubling the rate raises it by 2^(1/3); 4x the counts' step by 4^(2/3)
+    assert noise_bandwidth(_sc(**{"controller.sample_rate": 20000.0}), 0.01) == pytest.approx(2 ** (1 / 3) * L, rel=1e-12)
+    noisy = _sc(**{"sensors.motor_noise": 1e-3})
+    assert noise_bandwidth(noisy, 0.01) < L / 3
+    exact = _sc(**{"sensors.motor_counts": 0, "sensors.load_counts": 0})
+    assert noise_bandwidth(exact, 0.01) == math.inf
+
+
+def test_the_built_ins_keep_their_observer_and_coarse_sensing_slows_it():
+    sc = _sc()
+    ws = 2 * math.pi * 10000.0
+    assert design_hybrid(sc).observer_bandwidth == ws / 500  # 142.6 > 125.7: unchanged
+    from gearplay.control.hybrid_design import noise_bandwidth
+
+    coarse = _sc(**{"sensors.motor_counts": 16384})
+    L = design_hybrid(coarse).observer_bandwidth
+    assert L == pytest.approx(noise_bandwidth(coarse, 0.01)) and L < ws / 500
+    fast = _sc(**{"controller.sample_rate": 20000.0})
+    assert design_hybrid(fast).observer_bandwidth < 2 * math.pi * 20000.0 / 500
+    # the key still wins
+    assert design_hybrid(_sc(**{"controller.design.observer_bandwidth": 300.0})).observer_bandwidth == 300.0
+
+
+@pytest.mark.parametrize("ov", [{"controller.sample_rate": 20000.0}, {"sensors.motor_counts": 16384},
+                                {"sensors.motor_noise": 2 * math.pi / 65536, "sensors.load_noise": 2 * math.pi / 262144}],
+                         ids=["20kHz", "14-bit-motor", "1-count-noise"])
+def test_envelope_points_the_scatter_cap_brings_inside_the_targets(ov):
+    """Each failed a target with the ws / 500 observer (benchmarks/envelope.py: 20 kHz impact 0.063,
+    hf 0.024; 14-bit motor impact 0.17; 1 count of noise hf 0.014)."""
+    import gearplay
+    from gearplay.results.measures import flatten_metrics
+
+    m = flatten_metrics(gearplay.metrics(gearplay.simulate(_sc(**{"simulation.duration": 30.0, **ov}))))
+    assert m["load_tracking.rms_after_5s"] <= 2e-3
+    assert m["load_tracking.max_abs_after_5s"] <= 1e-2
+    assert m["max_impact_velocity"] <= 0.05
+    assert m["motor_torque.hf_rms"] <= 0.025 * 0.4

@@ -206,15 +206,60 @@ def _check_disturbance_bounds(c, b) -> None:
 COAST_MARGIN_SENSED = 1.3
 
 
-def _loop_rates(c, senses: bool, ws: float) -> tuple:
+def _loop_rates(c, senses: bool, ws: float, l_noise: float = math.inf) -> tuple:
     """(observer bandwidth, gap bandwidth K_b) [1/s]: the design keys or their defaults, ws = 2 pi f_s.
 
     Exact state: ws / 50 and ws / 20. Measured feedback ([sensors]): the observer
-    (gearplay.control.observer) at ws / 500 and the landing at ws / 200, below the observer.
+    (gearplay.control.observer) at ws / 500, at most ``l_noise`` (:func:`noise_bandwidth`), and the
+    landing at ws / 200, below the observer.
     """
-    lobs = float(_opt(c, "observer_bandwidth") or (ws / 500.0 if senses else ws / 50.0))
+    lobs = float(_opt(c, "observer_bandwidth") or (min(ws / 500.0, l_noise) if senses else ws / 50.0))
     kb = float(_opt(c, "gap_bandwidth") or (ws / 200.0 if senses else ws / 20.0))
     return lobs, kb
+
+
+#: the observer's scatter of the relative speed is kept below landing_speed / SPEED_SCATTER
+SPEED_SCATTER = 15.0
+
+
+def measurement_scatter(sc) -> float:
+    """sigma_y^2 [rad^2, motor side]: the variance of one reading of the gap delta = theta_m - N theta_l.
+
+    Quantisation as uniform noise q^2 / 12 (q = 2 pi / counts; 0 for an exact angle) plus the
+    encoders' Gaussian noise, the load's scaled by N^2; without a load encoder the motor's alone.
+    """
+    s = sc.sensors
+    if s is None:
+        return 0.0
+    N = sc.nominal.gear_ratio
+
+    def var(counts, noise):
+        q = 2.0 * math.pi / counts if counts else 0.0
+        return q * q / 12.0 + noise * noise
+
+    v = var(s.motor_counts, s.motor_noise)
+    if s.load_encoder:
+        v += N * N * var(s.load_counts, s.load_noise)
+    return v
+
+
+def noise_bandwidth(sc, v_land: float) -> float:
+    """The largest observer bandwidth L [1/s] whose relative-speed scatter stays below v_land / 15.
+
+    Notes
+    -----
+    A reading scatter of variance sigma_y^2 per sample h, through an observer of bandwidth L,
+    scatters the speed estimate by about sigma_v = sigma_y sqrt(h L^3); sigma_v <= v_land / 15 gives
+    L = (v_land / 15)^(2/3) / (sigma_y^2 h)^(1/3). The landing plans speeds of v_land: a scatter
+    of that order lands at random speeds (measured on realistic-test1 at 20 kHz, 2^12-2^14-count
+    motor encoders and 0.5-3 counts of noise: docs/robustness.md, 'The envelope'); the built-ins'
+    own encoders give L above ws / 500, which stays.
+    """
+    v = measurement_scatter(sc)
+    h = 1.0 / sc.controller.sample_rate
+    if not v > 0.0:
+        return math.inf
+    return (v_land / SPEED_SCATTER) ** (2.0 / 3.0) / (v * h) ** (1.0 / 3.0)
 
 
 def design_hybrid(sc) -> HybridDesign:
@@ -263,7 +308,7 @@ def design_hybrid(sc) -> HybridDesign:
     if not 0 < eta <= 1:
         raise ValueError(f"controller.design.torque_margin: must be in (0, 1], got {eta}")
 
-    lobs, kb = _loop_rates(c, sc.senses, ws)
+    lobs, kb = _loop_rates(c, sc.senses, ws, noise_bandwidth(sc, float(_opt(c, "landing_speed"))) if sc.senses else math.inf)
     kg = kb / 4.0
     # worst-case input gains of the bounds (fall back to half the nominal one)
     bb_min = nom.b_b - b.db_b

@@ -48,7 +48,8 @@ CONTROLLERS: dict[str, ControllerSpec] = {
                 DesignKey("bandwidth", _F, None, "1/s", "contact bandwidth; default 1 / planned crossing time",
                           lo=1e-6, hi=1e9),
                 DesignKey("observer_bandwidth", _F, None, "1/s",
-                          "default 2 pi f_s / 50 (exact state), 2 pi f_s / 500 with [sensors] (the observer)",
+                          "default 2 pi f_s / 50 (exact state); with [sensors] (the observer) 2 pi f_s / 500, at most the "
+                          "bandwidth whose relative-speed scatter is landing_speed / 15",
                           lo=1e-6, hi=1e9),
                 DesignKey("gap_bandwidth", _F, None, "1/s", "default 2 pi f_s / 20", lo=1e-6, hi=1e9),
                 DesignKey("landing_speed", _F, 0.01, "rad/s", "impact speed limit of the landing (motor side)",

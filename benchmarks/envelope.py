@@ -1,0 +1,198 @@
+"""The operating envelope of issue 20 (section 1): hybrid-smc and the tuned pid along each axis.
+
+Each axis moves one property of ``realistic-test1`` (30 s runs of its sine, the scenario's own
+design: no ``[controller.design]`` entry for hybrid-smc) away from the built-in value; the other
+properties stay at the built-in's. The controller keeps the built-in's nominal model (as the
+studies do: :func:`gearplay.studies.uncertainty.keep_nominal`), except on the axes that change
+what the designer knows (control rate, torque limit; gap, mesh and friction are the drive's own
+design data, so there the nominal model moves with the plant). The pid is the built-in
+``realistic-test1-pid-free`` (the rms-optimal pid ``gearplay tune`` found: motor encoder, backlash
+compensation), with the same change.
+
+Targets (issue 20, after 5 s): both encoders rms <= max(2e-3 rad, 5 load counts), max <= 1e-2
+rad, impact <= 0.05 rad/s, hf_rms <= 2.5 % of the torque limit; motor encoder only rms <= 5e-3,
+max <= 2e-2, impact <= 0.1.
+
+Run::
+
+    .venv/bin/python benchmarks/envelope.py            # runs (about 3 min on 2 cores), envelope.json
+    .venv/bin/python benchmarks/envelope.py --replot   # figures + table from envelope.json
+
+Writes ``benchmarks/envelope.json``, ``docs/figures/envelope_<axis>.png`` and prints the markdown
+table of docs/robustness.md ("The envelope").
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from dataclasses import replace
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+OUT = os.path.join(HERE, "envelope.json")
+FIG = os.path.join(HERE, "..", "docs", "figures")
+BASE = "realistic-test1"
+PID = "realistic-test1-pid-free"
+DURATION = 30.0
+TAU = 2 * math.pi
+MU = 4.0**2 * 0.02 * 0.165 / (4.0**2 * 0.02 + 0.165)  # load-side reduced inertia of the drive [kg m^2]
+
+
+def _mesh(f_hz, zeta=0.05):
+    k = MU * (TAU * f_hz) ** 2
+    return {"plant.mesh_stiffness": k, "plant.mesh_damping": 2 * zeta * math.sqrt(k * MU)}
+
+
+def _noise(n):
+    return {"sensors.motor_noise": n * TAU / 65536, "sensors.load_noise": n * TAU / 262144}
+
+
+def _friction(x, ratio=1.5, tlim=0.4, N=4.0):
+    return {"plant.motor_coulomb": x * tlim, "plant.load_coulomb": x * N * tlim,
+            "plant.motor_static": ratio * x * tlim, "plant.load_static": ratio * x * N * tlim}
+
+
+#: axis -> (label, unit, [(value, overrides, keep_nominal)])
+AXES = {
+    "rate": ("control rate", "Hz", [(f, {"controller.sample_rate": float(f)}, False) for f in (1000, 2000, 5000, 10000, 20000)]),
+    "motor_counts": ("motor encoder", "bits", [(b, {"sensors.motor_counts": 2**b}, True) for b in (12, 14, 16, 18, 20, 22)]),
+    "load_counts": ("load encoder", "bits (0: none)", [(b, {"sensors.load_counts": 2**b}, True) for b in (14, 16, 18, 20, 22, 24)]
+                    + [(0, {"sensors.load_encoder": False}, True)]),
+    "delay": ("delay", "samples", [(d, {"sensors.delay": d}, True) for d in (0, 1, 2, 3)]),
+    "lag": ("current loop", "ms", [(t * 1e3, {"actuator.lag": t}, True) for t in (2e-5, 1e-4, 2e-4, 5e-4, 1e-3)]),
+    "rate_limit": ("torque rate limit", "N m/s", [(r, {"actuator.rate_limit": r}, True) for r in (100.0, 300.0, 1000.0, 1e4)]),
+    "noise": ("encoder noise", "counts rms", [(n, _noise(n), True) for n in (0.0, 0.5, 1.0, 2.0, 3.0)]),
+    "mesh": ("mesh contact mode", "Hz (0: rigid)", [(f, _mesh(f), False) for f in (10, 30, 100, 300, 1000)]
+             + [(0, {"rigid": True}, False)]),
+    "mesh_zeta": ("mesh damping ratio", "", [(z, _mesh(34.2, z), False) for z in (0.01, 0.05, 0.1, 0.3)]),
+    "friction": ("Coulomb friction", "% of the torque limit", [(100 * x, _friction(x), False) for x in (0.0, 0.025, 0.05, 0.1, 0.15)]),
+    "breakaway": ("breakaway / Coulomb", "", [(r, _friction(0.05, r), False) for r in (1.0, 1.5, 2.0)]),
+    "gap": ("gap beta", "rad", [(b, {"plant.backlash": b}, False) for b in (0.01, 0.03, 0.1, 0.3, 0.5)]),
+    "inertia": ("true inertias / model", "", [(1 + e, {"plant.motor_inertia": 0.02 * (1 + e), "plant.load_inertia": 0.165 * (1 + e)}, True)
+                                               for e in (-0.35, -0.15, 0.0, 0.15, 0.35)]),
+    "damping": ("true dampings / model", "", [(1 + e, {"plant.motor_damping": 0.002 * (1 + e), "plant.load_damping": 0.007 * (1 + e)}, True)
+                                               for e in (-0.5, 0.0, 0.5)]),
+}
+KEYS = ("load_tracking.rms_after_5s", "load_tracking.max_abs_after_5s", "max_impact_velocity", "motor_torque.hf_rms")
+CONTROLLERS = (("hybrid-smc", BASE), ("pid (tuned)", PID))
+
+
+def _scenario(name, overrides, keep):
+    import gearplay
+    from gearplay.studies.uncertainty import keep_nominal
+
+    base = gearplay.load_scenario(name, overrides={"simulation.duration": DURATION})
+    if overrides.get("rigid"):  # rigid teeth: the file's mesh keys go (an override cannot remove a key)
+        return replace(base, plant=base.plant.replace(contact="rigid", mesh_stiffness=0.0, mesh_damping=0.0))
+    if keep:
+        # the controller keeps the built-in's model; the plant moves
+        sc = gearplay.load_scenario(name, overrides={"simulation.duration": DURATION, **overrides})
+        return replace(keep_nominal(base), plant=sc.plant, sensors=sc.sensors, actuator=sc.actuator)
+    return gearplay.load_scenario(name, overrides={"simulation.duration": DURATION, **overrides})
+
+
+def targets(sc) -> dict:
+    """The issue's targets for this scenario's sensing (KEYS order), None where there is none."""
+    s = sc.sensors
+    motor_only = s is not None and not s.load_encoder
+    lim = sc.controller.torque_limit
+    if motor_only:
+        return dict(zip(KEYS, (5e-3, 2e-2, 0.1, None)))
+    q = TAU / s.load_counts if (s is not None and s.load_counts) else 0.0
+    return dict(zip(KEYS, (max(2e-3, 5 * q), 1e-2, 0.05, 0.025 * lim)))
+
+
+def run() -> dict:
+    import gearplay
+    from gearplay.results.measures import flatten_metrics
+
+    jobs, where = [], []
+    for axis, (_, _, points) in AXES.items():
+        for value, ov, keep in points:
+            for label, name in CONTROLLERS:
+                jobs.append(_scenario(name, ov, keep))
+                where.append((axis, value, label))
+    res = gearplay.simulate_batch(jobs, workers=2)
+    out: dict = {}
+    for (axis, value, label), sc, m in zip(where, jobs, res):
+        row = {"value": value, "targets": targets(sc)}
+        if isinstance(m, dict):
+            f = flatten_metrics(m)
+            row.update({k: f.get(k) for k in KEYS})
+        else:
+            row["error"] = str(m)
+        out.setdefault(axis, {}).setdefault(label, []).append(row)
+    with open(OUT, "w") as fh:
+        json.dump(out, fh, indent=1)
+    return out
+
+
+def _passes(row) -> bool:
+    return "error" not in row and all(t is None or (row[k] is not None and row[k] <= t)
+                                      for k, t in row["targets"].items())
+
+
+def plot(data) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    os.makedirs(FIG, exist_ok=True)
+    names = {"load_tracking.rms_after_5s": "rms after 5 s [rad]", "load_tracking.max_abs_after_5s": "max after 5 s [rad]",
+             "max_impact_velocity": "max impact [rad/s]", "motor_torque.hf_rms": "hf_rms [N m]"}
+    for axis, (label, unit, _) in AXES.items():
+        fig, axs = plt.subplots(1, 4, figsize=(13, 3.1))
+        for ctrl, marker in (("hybrid-smc", "o-"), ("pid (tuned)", "s--")):
+            rows = data[axis][ctrl]
+            xs = list(range(len(rows)))
+            for ax, k in zip(axs, KEYS):
+                ys = [r.get(k) if r.get(k) is not None else float("nan") for r in rows]
+                ax.semilogy(xs, [max(y, 1e-9) for y in ys], marker, label=ctrl)
+                if ctrl == "hybrid-smc":
+                    tg = [r["targets"][k] if r["targets"][k] is not None else float("nan") for r in rows]
+                    ax.plot(xs, tg, "k:", lw=1, label="target (hybrid-smc's sensing)")
+                ax.set_xticks(xs, [f"{r['value']:g}" for r in rows], fontsize=8)
+                ax.set_title(names[k], fontsize=9)
+                ax.grid(True, alpha=0.3)
+        for ax in axs:
+            ax.set_xlabel(f"{label} [{unit}]" if unit else label, fontsize=8)
+        axs[0].legend(fontsize=7)
+        fig.suptitle(f"realistic-test1 (30 s): {label}", fontsize=10)
+        fig.tight_layout()
+        fig.savefig(os.path.join(FIG, f"envelope_{axis}.png"), dpi=90)
+        plt.close(fig)
+
+
+def table(data) -> str:
+    lines = ["| axis | values | hybrid-smc meets every target at | worst hybrid-smc rms / max / impact / hf | pid (tuned) meets at |",
+             "|---|---|---|---|---|"]
+    for axis, (label, unit, _) in AXES.items():
+        h, p = data[axis]["hybrid-smc"], data[axis]["pid (tuned)"]
+        vals = ", ".join(f"{r['value']:g}" for r in h)
+        ok_h = ", ".join(f"{r['value']:g}" for r in h if _passes(r)) or "none"
+        ok_p = ", ".join(f"{r['value']:g}" for r in p if _passes(r)) or "none"
+        worst = " / ".join(f"{max((r.get(k) or 0.0) for r in h):.2g}" for k in KEYS)
+        lines.append(f"| {label} [{unit}] | {vals} | {ok_h} | {worst} | {ok_p} |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--replot", action="store_true", help="figures and table from envelope.json")
+    args = ap.parse_args(argv)
+    if args.replot:
+        with open(OUT) as fh:
+            data = json.load(fh)
+    else:
+        data = run()
+    plot(data)
+    print(table(data))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
