@@ -105,7 +105,8 @@ def targets(sc) -> dict:
     return dict(zip(KEYS, (max(2e-3, 5 * q), 1e-2, 0.05, 0.025 * lim)))
 
 
-def run() -> dict:
+def run(out_path=OUT) -> dict:
+    """Every point of every axis for both controllers; written to ``out_path`` (None: not written)."""
     import gearplay
     from gearplay.results.measures import flatten_metrics
 
@@ -125,12 +126,13 @@ def run() -> dict:
         else:
             row["error"] = str(m)
         out.setdefault(axis, {}).setdefault(label, []).append(row)
-    with open(OUT, "w") as fh:
-        json.dump(out, fh, indent=1)
+    if out_path is not None:
+        with open(out_path, "w") as fh:
+            json.dump(out, fh, indent=1)
     return out
 
 
-def _passes(row) -> bool:
+def passes(row) -> bool:
     return "error" not in row and all(t is None or (row[k] is not None and row[k] <= t)
                                       for k, t in row["targets"].items())
 
@@ -173,8 +175,8 @@ def table(data) -> str:
     for axis, (label, unit, _) in AXES.items():
         h, p = data[axis]["hybrid-smc"], data[axis]["pid (tuned)"]
         vals = ", ".join(f"{r['value']:g}" for r in h)
-        ok_h = ", ".join(f"{r['value']:g}" for r in h if _passes(r)) or "none"
-        ok_p = ", ".join(f"{r['value']:g}" for r in p if _passes(r)) or "none"
+        ok_h = ", ".join(f"{r['value']:g}" for r in h if passes(r)) or "none"
+        ok_p = ", ".join(f"{r['value']:g}" for r in p if passes(r)) or "none"
         worst = " / ".join(f"{max((r.get(k) or 0.0) for r in h):.2g}" for k in KEYS)
         lines.append(f"| {label} [{unit}] | {vals} | {ok_h} | {worst} | {ok_p} |")
     return "\n".join(lines)

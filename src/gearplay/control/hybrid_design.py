@@ -405,7 +405,10 @@ def rigid_law_mesh_damping(d: HybridDesign, nom) -> tuple:
     m1 = N * N * nom.motor_inertia
     mu = m1 * nom.load_inertia / (m1 + nom.load_inertia)
     wn = math.sqrt(k / mu)
-    zeta_n = nom.mesh_damping / (2.0 * math.sqrt(k * mu))
+    sq = math.sqrt(k * mu)
+    if not (wn > 0 and sq > 0 and math.isfinite(wn) and math.isfinite(sq)):
+        return 0.0, 0.0  # a mesh too soft or too stiff to have a mode in floating point
+    zeta_n = nom.mesh_damping / (2.0 * sq)
     kv = 3.0 * (nom.motor_inertia + nom.load_inertia / N**2) * N * d.bandwidth
     return zeta_n, zeta_n - kv * mu / (2.0 * nom.load_inertia * N * nom.motor_inertia * wn)
 
@@ -429,7 +432,8 @@ def mesh_terms(d: HybridDesign, nom, zeta_target) -> HybridDesign:
     docs/robustness.md, 'Resonant drives'), and adds u_ad = -g_v (omega_m - N omega_l) with
     g_v = 2 (zeta_t - zeta_n) omega_n J_m, omega_n = sqrt(k / mu), zeta_n = c / (2 sqrt(k mu)): the
     mesh mode gets the damping ratio zeta_t (Szabat & Orlowska-Kowalska 2007: two-mass state
-    feedback of the shaft twist speed). In the gap the mesh does not exist and neither term acts.
+    feedback of the shaft twist speed), at most 0.5 J_m / h (sampled-data bound). In the gap the
+    mesh does not exist and neither term acts.
     """
     k = nom.mesh_stiffness
     if not (k > 0 and math.isfinite(k)):  # as packed into K_KMESH: 0 for rigid teeth
@@ -444,8 +448,14 @@ def mesh_terms(d: HybridDesign, nom, zeta_target) -> HybridDesign:
     m1 = N * N * nom.motor_inertia
     mu = m1 * nom.load_inertia / (m1 + nom.load_inertia)
     wn = math.sqrt(k / mu)
-    zeta_n = nom.mesh_damping / (2.0 * math.sqrt(k * mu))
+    sq = math.sqrt(k * mu)
+    if not (wn > 0 and sq > 0 and math.isfinite(wn) and math.isfinite(sq)):
+        return d
+    zeta_n = nom.mesh_damping / (2.0 * sq)
     g = 2.0 * max(zeta_target - zeta_n, 0.0) * wn * nom.motor_inertia
+    # sampled: the damping torque held over a sample removes g h / J_m of the twist speed; keep it
+    # below half of it (a stiff mesh at a slow rate would otherwise be over-corrected every sample)
+    g = min(g, 0.5 * nom.motor_inertia / d.sample_period)
     return replace(d, mesh_weight=m1 / (m1 + nom.load_inertia), mesh_damping_gain=g)
 
 

@@ -586,12 +586,13 @@ def hybrid_post_sample(C, CS, t, x, u, cmode):
     # reference flank: the contact flank, or in free motion the flank the motor
     # is heading for (once its relative speed exceeds half the landing speed)
     vr = x[1] - C[K_N] * x[3]
-    if on != 0.0 and C[H_MW] > 0.0 and _left_flank(C, CS, u, on):
-        CS[S_LAST] = -on  # elastic mesh, still engaged: a flank change was commanded, the crossing is under way
-        CS[S_HEAD] = 1.0
-    elif on != 0.0:
+    if on != 0.0:
         CS[S_LAST] = on
         CS[S_HEAD] = 0.0
+        if C[H_MW] > 0.0:
+            if _left_flank(C, CS, u, on):
+                CS[S_LAST] = -on  # elastic mesh, still engaged: a flank change was commanded, the crossing is under way
+                CS[S_HEAD] = 1.0
     elif abs(vr) > 0.5 * C[H_VMAX]:
         CS[S_LAST] = 1.0 if vr > 0.0 else -1.0
         CS[S_HEAD] = 1.0

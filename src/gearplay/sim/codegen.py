@@ -151,7 +151,7 @@ def inline_clone(fn, _memo=None, inline=True, subs=None):
     else:
         import numba
 
-        out = numba.njit(nogil=True)(f2) if PLAIN else numba.njit(forceinline=inline, _nrt=False, nogil=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)(f2)
+        out = numba.njit(nogil=True)(f2) if PLAIN else numba.njit(forceinline=inline, _nrt=False, nogil=True)(f2)
     memo[key] = out
     return out
 
