@@ -398,19 +398,30 @@ def rigid_law_mesh_damping(d: HybridDesign, nom) -> tuple:
     tests/control/test_hybrid_design.py checks it against the eigenvalues of the linear loop). (0, 0)
     for rigid teeth.
     """
+    mode = mesh_mode(nom)
+    if mode is None:
+        return 0.0, 0.0
+    mu, wn, zeta_n = mode
+    N = nom.gear_ratio
+    kv = 3.0 * (nom.motor_inertia + nom.load_inertia / N**2) * N * d.bandwidth
+    return zeta_n, zeta_n - kv * mu / (2.0 * nom.load_inertia * N * nom.motor_inertia * wn)
+
+
+def mesh_mode(nom):
+    """(mu [kg m^2], omega_n [rad/s], zeta_n) of the nominal mesh mode in contact, load side:
+    mu = N^2 J_m J_l / (N^2 J_m + J_l), omega_n = sqrt(k / mu), zeta_n = c / (2 sqrt(k mu)); None for
+    rigid teeth (k = 0, as packed into K_KMESH) or a mesh too soft or too stiff to have a mode in
+    floating point."""
     k = nom.mesh_stiffness
     if not (k > 0 and math.isfinite(k)):
-        return 0.0, 0.0
-    N = nom.gear_ratio
-    m1 = N * N * nom.motor_inertia
+        return None
+    m1 = nom.gear_ratio * nom.gear_ratio * nom.motor_inertia
     mu = m1 * nom.load_inertia / (m1 + nom.load_inertia)
     wn = math.sqrt(k / mu)
     sq = math.sqrt(k * mu)
     if not (wn > 0 and sq > 0 and math.isfinite(wn) and math.isfinite(sq)):
-        return 0.0, 0.0  # a mesh too soft or too stiff to have a mode in floating point
-    zeta_n = nom.mesh_damping / (2.0 * sq)
-    kv = 3.0 * (nom.motor_inertia + nom.load_inertia / N**2) * N * d.bandwidth
-    return zeta_n, zeta_n - kv * mu / (2.0 * nom.load_inertia * N * nom.motor_inertia * wn)
+        return None
+    return mu, wn, nom.mesh_damping / (2.0 * sq)
 
 
 def mesh_terms(d: HybridDesign, nom, zeta_target) -> HybridDesign:
@@ -435,8 +446,8 @@ def mesh_terms(d: HybridDesign, nom, zeta_target) -> HybridDesign:
     feedback of the shaft twist speed), at most 0.5 J_m / h (sampled-data bound). In the gap the
     mesh does not exist and neither term acts.
     """
-    k = nom.mesh_stiffness
-    if not (k > 0 and math.isfinite(k)):  # as packed into K_KMESH: 0 for rigid teeth
+    mode = mesh_mode(nom)
+    if mode is None:
         return d
     if zeta_target is None:
         zn, zeff = rigid_law_mesh_damping(d, nom)
@@ -444,14 +455,8 @@ def mesh_terms(d: HybridDesign, nom, zeta_target) -> HybridDesign:
     zeta_target = float(zeta_target)
     if zeta_target == 0.0:
         return d
-    N = nom.gear_ratio
-    m1 = N * N * nom.motor_inertia
-    mu = m1 * nom.load_inertia / (m1 + nom.load_inertia)
-    wn = math.sqrt(k / mu)
-    sq = math.sqrt(k * mu)
-    if not (wn > 0 and sq > 0 and math.isfinite(wn) and math.isfinite(sq)):
-        return d
-    zeta_n = nom.mesh_damping / (2.0 * sq)
+    _, wn, zeta_n = mode
+    m1 = nom.gear_ratio * nom.gear_ratio * nom.motor_inertia
     g = 2.0 * max(zeta_target - zeta_n, 0.0) * wn * nom.motor_inertia
     # sampled: the damping torque held over a sample removes g h / J_m of the twist speed; keep it
     # below half of it (a stiff mesh at a slow rate would otherwise be over-corrected every sample)
