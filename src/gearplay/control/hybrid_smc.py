@@ -395,7 +395,7 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
             u -= C[H_GAD] * (x[1] - N * x[3])  # active damping of the mesh mode (0: rigid nominal model)
         # torque at which the predicted gear torque is sig * margin (u0: the
         # motor decelerates like the free load); never pull the teeth apart
-        u0 = x[1] * (Bm - Jm * Bl / Jl) - Jm * N / Jl * TL + sig * C[H_MARGIN] * N * J / Jl
+        u0 = _clamp_torque(C, x[1], Jm, Bm, TL, sig)
         if sig * (u - u0) < 0.0:
             u = u0
         return _clip(u, C[H_TLIM]), N * sl, x1d, x3d
@@ -425,19 +425,27 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
 
 
 @njit
-def _left_flank(C, CS, u, on):
-    """True if the torque ``u`` applied over the last sample, in contact on flank ``on``, lay beyond
-    the contact law's clamp (the torque that keeps the gear torque at the contact margin) by more
-    than that margin again: only the backlash law gives such a torque, i.e. a change of flank was
-    commanded. The clamp is evaluated at the sample's start speed (``CS[S_WM]``)."""
+def _clamp_torque(C, w, Jm, Bm, TL, sig):
+    """The contact law's clamp [N m]: the motor torque at which the rigid pair, at motor speed ``w``
+    with motor inertia / damping ``Jm``, ``Bm`` and load-side disturbance ``TL``, keeps the gear
+    torque at ``sig`` x the contact margin (the motor then decelerates like the free load)."""
     N = C[K_N]
-    Jm = C[K_JM] + CS[S_TJ]
-    Bm = C[K_BM] + CS[S_TB]
     Jl = C[K_JL]
     J = Jm + Jl / (N * N)
-    mt = C[H_MARGIN] * N * J / Jl
-    u0 = CS[S_WM] * (Bm - Jm * C[K_BLD] / Jl) - Jm * N / Jl * CS[S_TL] + on * mt
-    return on * (u - u0) < -2.0 * mt
+    return w * (Bm - Jm * C[K_BLD] / Jl) - Jm * N / Jl * TL + sig * C[H_MARGIN] * N * J / Jl
+
+
+@njit
+def _left_flank(C, CS, u, on):
+    """True if the torque ``u`` applied over the last sample, in contact on flank ``on``, lay beyond
+    the contact law's clamp by more than the contact margin again: only the backlash law gives such
+    a torque, i.e. a change of flank was commanded. The clamp is evaluated at the sample's start
+    speed (``CS[S_WM]``)."""
+    N = C[K_N]
+    Jm = C[K_JM] + CS[S_TJ]
+    J = Jm + C[K_JL] / (N * N)
+    mt = C[H_MARGIN] * N * J / C[K_JL]
+    return on * (u - _clamp_torque(C, CS[S_WM], Jm, C[K_BM] + CS[S_TB], CS[S_TL], on)) < -2.0 * mt
 
 
 @njit
@@ -494,10 +502,9 @@ def _parted_correction(C, CS, w0, u0, pon, N, Jm, Jl, Bm, Bl):
     """
     Jme = Jm + CS[S_TJ]
     Bme = Bm + CS[S_TB]
-    Je = Jme + Jl / (N * N)
     TL = CS[S_TL]
-    mT = C[H_MARGIN] * Je / Jme
-    uc = w0 * (Bme - Jme * Bl / Jl) - Jme * N / Jl * TL + pon * C[H_MARGIN] * N * Je / Jl
+    mT = C[H_MARGIN] * (Jme + Jl / (N * N)) / Jme
+    uc = _clamp_torque(C, w0, Jme, Bme, TL, pon)
     if pon * (u0 - uc) >= -1e-12 * (1.0 + abs(u0)):
         tstar = w0 * (Bme * Jl - Jme * Bl) / (N * Jme) - u0 * Jl / (N * Jme)
         tnew = tstar - pon * mT
