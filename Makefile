@@ -1,10 +1,12 @@
 # gearplay: the README's two commands.
 #   make demo  - create .venv, install, run the paper reproduction (results/paper)
-#   make test  - create/update .venv, install, run the default test set
+#   make test  - create/update .venv, install, run the default test set (two pytest workers: most of
+#                the time is numba compiling loops, which the workers share through numba's disk cache)
 PYTHON ?= python3
 VENV   ?= .venv
 BIN     = $(VENV)/bin
 STAMP   = $(VENV)/.gearplay-installed
+TEST_WORKERS ?= 2
 
 .PHONY: demo test install bench clean
 
@@ -22,7 +24,7 @@ demo: install
 	@echo "outputs: results/paper/report.html, results/paper/report.md, results/paper/test1/, results/paper/test2/"
 
 test: install
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(TEST_WORKERS)
 
 bench: install
 	$(BIN)/gearplay bench --out benchmarks/results.md

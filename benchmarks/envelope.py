@@ -178,7 +178,8 @@ def table(data) -> str:
         ok_h = ", ".join(f"{r['value']:g}" for r in h if passes(r)) or "none"
         ok_p = ", ".join(f"{r['value']:g}" for r in p if passes(r)) or "none"
         worst = " / ".join(f"{max((r.get(k) or 0.0) for r in h):.2g}" for k in KEYS)
-        lines.append(f"| {label} [{unit}] | {vals} | {ok_h} | {worst} | {ok_p} |")
+        name = f"{label} [{unit}]" if unit else label
+        lines.append(f"| {name} | {vals} | {ok_h} | {worst} | {ok_p} |")
     return "\n".join(lines)
 
 

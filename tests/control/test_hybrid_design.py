@@ -181,3 +181,50 @@ def test_envelope_points_the_scatter_cap_brings_inside_the_targets(ov):
     assert m["load_tracking.max_abs_after_5s"] <= 1e-2
     assert m["max_impact_velocity"] <= 0.05
     assert m["motor_torque.hf_rms"] <= 0.025 * 0.4
+
+
+def test_landing_floor_keeps_the_crossing_within_its_stretch_of_bang_bang():
+    from gearplay.control.hybrid_design import CROSSING_STRETCH, _landing_floor
+
+    for two_beta, a_acc, a_b in ((0.2, 20.0, 8.5), (0.02, 20.0, 8.5), (1.0, 20.0, 8.5), (0.06, 2.0, 0.5)):
+        kb = _landing_floor(two_beta, a_acc, a_b, 1e-5)
+        t0 = crossing_time(two_beta, a_acc, a_b, 1e-5, 1e300)
+        assert crossing_time(two_beta, a_acc, a_b, 1e-5, kb / 4) <= CROSSING_STRETCH * t0 * (1 + 1e-12)
+        # the smallest such: 1 % slower a landing stretches the crossing beyond it
+        assert crossing_time(two_beta, a_acc, a_b, 1e-5, 0.99 * kb / 4) > CROSSING_STRETCH * t0
+    assert _landing_floor(0.0, 20.0, 8.5, 1e-5) == 0.0
+
+
+def test_slow_rates_get_the_floors_and_the_built_ins_keep_their_rates():
+    """Below about 5 kHz the proportional ws / 200 and ws / 500 are below the floors of the crossing;
+    at 10 kHz (every built-in) and above they are not, so nothing there moves."""
+    from gearplay.control.hybrid_design import OBSERVER_SETTLE, _landing_floor
+
+    sc = _sc()
+    d = design_hybrid(sc)
+    ws = 2 * math.pi * 10000.0
+    assert (d.gap_bandwidth, d.observer_bandwidth) == (ws / 200, ws / 500)
+    floor = _landing_floor(0.2, 20.0, 8.5, 1e-5)
+    assert 250 < floor < ws / 200
+    slow = design_hybrid(_sc(**{"controller.sample_rate": 1000.0}))
+    assert slow.gap_bandwidth == pytest.approx(floor, rel=1e-12)
+    assert slow.observer_bandwidth == pytest.approx(1 / (OBSERVER_SETTLE * slow.crossing_time), rel=1e-12)
+    # the design keys still win
+    keyed = design_hybrid(_sc(**{"controller.sample_rate": 1000.0, "controller.design.gap_bandwidth": 31.0,
+                                 "controller.design.observer_bandwidth": 12.0}))
+    assert (keyed.gap_bandwidth, keyed.observer_bandwidth) == (31.0, 12.0)
+
+
+@pytest.mark.parametrize("rate", [1000.0, 2000.0])
+def test_envelope_slow_loops_meet_the_targets(rate):
+    """1 and 2 kHz failed with the proportional rates (benchmarks/envelope.py: rms 4.4e-3 / 1.8e-3 rad,
+    max 0.023 / 0.011 rad); with the crossing's floors they are inside every target."""
+    import gearplay
+    from gearplay.results.measures import flatten_metrics
+
+    m = flatten_metrics(gearplay.metrics(gearplay.simulate(_sc(**{"simulation.duration": 30.0,
+                                                                  "controller.sample_rate": rate}))))
+    assert m["load_tracking.rms_after_5s"] <= 2e-3
+    assert m["load_tracking.max_abs_after_5s"] <= 1e-2
+    assert m["max_impact_velocity"] <= 0.05
+    assert m["motor_torque.hf_rms"] <= 0.025 * 0.4

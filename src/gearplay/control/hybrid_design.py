@@ -206,16 +206,68 @@ def _check_disturbance_bounds(c, b) -> None:
 COAST_MARGIN_SENSED = 1.3
 
 
-def _loop_rates(c, senses: bool, ws: float, l_noise: float = math.inf) -> tuple:
+#: With measured feedback the landing is at least fast enough that the planned crossing takes at most
+#: this many times the full-torque (bang-bang) crossing of the play.
+CROSSING_STRETCH = 1.6
+#: With measured feedback the observer's time constant is at most this fraction of the planned crossing.
+OBSERVER_SETTLE = 0.1
+
+
+def _landing_floor(two_beta: float, a_acc: float, a_b: float, v_end: float) -> float:
+    """The smallest gap bandwidth K_b = 4 K_g [1/s] whose planned crossing (:func:`crossing_time`)
+    takes at most CROSSING_STRETCH times the bang-bang crossing of the play (K_g -> infinity).
+
+    The crossing time falls monotonically with K_g, so the floor is found by bisection in log K_g.
+    """
+    if not two_beta > 0:
+        return 0.0
+    t0 = crossing_time(two_beta, a_acc, a_b, v_end, 1e300)
+    if not (t0 > 0 and math.isfinite(t0)):
+        return 0.0
+    goal = CROSSING_STRETCH * t0
+    lo, hi = 1e-6, 1e9
+    if crossing_time(two_beta, a_acc, a_b, v_end, hi) > goal:
+        return 4.0 * hi
+    for _ in range(60):
+        mid = math.sqrt(lo * hi)
+        if crossing_time(two_beta, a_acc, a_b, v_end, mid) > goal:
+            lo = mid
+        else:
+            hi = mid
+    return 4.0 * hi
+
+
+def _loop_rates(c, senses: bool, ws: float, l_noise: float = math.inf, crossing=None) -> tuple:
     """(observer bandwidth, gap bandwidth K_b) [1/s]: the design keys or their defaults, ws = 2 pi f_s.
 
-    Exact state: ws / 50 and ws / 20. Measured feedback ([sensors]): the observer
-    (gearplay.control.observer) at ws / 500, at most ``l_noise`` (:func:`noise_bandwidth`), and the
-    landing at ws / 200, below the observer.
+    Exact state: ws / 50 and ws / 20. Measured feedback ([sensors]): the landing at ws / 200, but
+    at least :func:`_landing_floor` (the crossing stays within CROSSING_STRETCH of the bang-bang
+    one) and at most the exact-state ws / 20; the observer (gearplay.control.observer) at ws / 500,
+    but at least 1 / (OBSERVER_SETTLE t_c) (t_c the planned crossing at that landing) and at most
+    ws / 100, and in any case at most ``l_noise`` (:func:`noise_bandwidth`).
+
+    ``crossing`` = (2 beta, a_acc, a_b, v_creep) of the design; None: no floors. At the built-ins'
+    10 kHz and above the proportional rates are above both floors; below about 5 kHz they are not:
+    at 1 kHz ws / 200 = 31 1/s stretches each crossing of realistic-test1 to 6.3 times the bang-bang
+    one (docs/robustness.md, 'The envelope').
     """
-    lobs = float(_opt(c, "observer_bandwidth") or (min(ws / 500.0, l_noise) if senses else ws / 50.0))
-    kb = float(_opt(c, "gap_bandwidth") or (ws / 200.0 if senses else ws / 20.0))
-    return lobs, kb
+    lobs = _opt(c, "observer_bandwidth")
+    kb = _opt(c, "gap_bandwidth")
+    if not senses:
+        return float(lobs or ws / 50.0), float(kb or ws / 20.0)
+    if kb is None:
+        kb = ws / 200.0
+        if crossing is not None:
+            kb = max(kb, min(_landing_floor(*crossing), ws / 20.0))
+    kb = float(kb)
+    if lobs is None:
+        lobs = ws / 500.0
+        if crossing is not None:
+            t_c = crossing_time(crossing[0], crossing[1], crossing[2], crossing[3], kb / 4.0)
+            if t_c > 0:
+                lobs = max(lobs, min(1.0 / (OBSERVER_SETTLE * t_c), ws / 100.0))
+        lobs = min(lobs, l_noise)
+    return float(lobs), kb
 
 
 #: the observer's scatter of the relative speed is kept below landing_speed / SPEED_SCATTER
@@ -260,6 +312,20 @@ def noise_bandwidth(sc, v_land: float) -> float:
     if not v > 0.0:
         return math.inf
     return (v_land / SPEED_SCATTER) ** (2.0 / 3.0) / (v * h) ** (1.0 / 3.0)
+
+
+def _flank_hysteresis(c, nom, wb: float, v_creep: float, tl_max: float) -> float:
+    """T_h [N m, load side]: the design key, or a quarter of the T_L bound and at least four times
+    the change of the need that the velocity kick of a landing at creep speed causes
+    (J_l (lambda + K) m1 / (m1 + m2) v_creep / N, m1 = J_m, m2 = J_l / N^2)."""
+    t_h = _opt(c, "flank_hysteresis")
+    if t_h is None:
+        N = nom.gear_ratio
+        m1 = nom.motor_inertia
+        m2 = nom.load_inertia / N**2
+        kick = nom.load_inertia * 2.0 * wb * m1 / (m1 + m2) * v_creep / N
+        t_h = max(0.25 * tl_max, 4.0 * kick)
+    return float(t_h)
 
 
 def design_hybrid(sc) -> HybridDesign:
@@ -308,8 +374,6 @@ def design_hybrid(sc) -> HybridDesign:
     if not 0 < eta <= 1:
         raise ValueError(f"controller.design.torque_margin: must be in (0, 1], got {eta}")
 
-    lobs, kb = _loop_rates(c, sc.senses, ws, noise_bandwidth(sc, float(_opt(c, "landing_speed"))) if sc.senses else math.inf)
-    kg = kb / 4.0
     # worst-case input gains of the bounds (fall back to half the nominal one)
     bb_min = nom.b_b - b.db_b
     if bb_min <= 0:
@@ -326,22 +390,16 @@ def design_hybrid(sc) -> HybridDesign:
         raise ValueError(
             f"controller.design.creep_speed: must be > 0 and <= landing_speed = {fmt_num(v_land)} rad/s (got {fmt_num(v_creep)})"
         )
+    lobs, kb = _loop_rates(c, sc.senses, ws, noise_bandwidth(sc, v_land) if sc.senses else math.inf,
+                           crossing=(2 * beta, a_acc, a_b, v_creep))
+    kg = kb / 4.0
     t_c = crossing_time(2 * beta, a_acc, a_b, v_creep, kg)
     # with sensors the contact loop keeps the exact-state bandwidth (the slower landing lengthens the coast)
     t_w = crossing_time(2 * beta, a_acc, a_b, v_creep, ws / 80.0) if sc.senses else t_c
     wb = float(_opt(c, "bandwidth") or (1.0 / t_w if t_w > 0 else ws / 200.0))
     alpha = 1.0 - math.exp(-lobs * h)
     tl_max = b.d_b * nom.load_inertia  # |T_L| bound [N m]
-    t_h = _opt(c, "flank_hysteresis")
-    if t_h is None:
-        # a quarter of the T_L bound, and at least four times the change of the
-        # need that the velocity kick of a landing at creep speed causes
-        # (J_l (lambda + K) m1/(m1 + m2) v_creep / N)
-        m1 = nom.motor_inertia
-        m2 = nom.load_inertia / N**2
-        kick = nom.load_inertia * 2.0 * wb * m1 / (m1 + m2) * v_creep / N
-        t_h = max(0.25 * tl_max, 4.0 * kick)
-    t_h = float(t_h)
+    t_h = _flank_hysteresis(c, nom, wb, v_creep, tl_max)
     e_coast = _opt(c, "coast_tolerance")
     e_coast = float(0.01 * beta / N if e_coast is None else e_coast)
     t_s = 2.0 * nom.load_inertia * e_coast / (t_c * t_c) if t_c > 0 else 0.0

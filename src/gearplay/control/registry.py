@@ -48,10 +48,12 @@ CONTROLLERS: dict[str, ControllerSpec] = {
                 DesignKey("bandwidth", _F, None, "1/s", "contact bandwidth; default 1 / planned crossing time",
                           lo=1e-6, hi=1e9),
                 DesignKey("observer_bandwidth", _F, None, "1/s",
-                          "default 2 pi f_s / 50 (exact state); with [sensors] (the observer) 2 pi f_s / 500, at most the "
-                          "bandwidth whose relative-speed scatter is landing_speed / 15",
+                          "default 2 pi f_s / 50 (exact state); with [sensors] (the observer) 2 pi f_s / 500, at least "
+                          "10 / the planned crossing time (at most 2 pi f_s / 100), and at most the bandwidth whose "
+                          "relative-speed scatter is landing_speed / 15",
                           lo=1e-6, hi=1e9),
-                DesignKey("gap_bandwidth", _F, None, "1/s", "default 2 pi f_s / 20", lo=1e-6, hi=1e9),
+                DesignKey("gap_bandwidth", _F, None, "1/s", "default 2 pi f_s / 20; with [sensors] 2 pi f_s / 200, at least "
+                          "the landing whose crossing takes 1.6 x the bang-bang one (at most 2 pi f_s / 20)", lo=1e-6, hi=1e9),
                 DesignKey("landing_speed", _F, 0.01, "rad/s", "impact speed limit of the landing (motor side)",
                           lo=1e-9, hi=1e6),
                 DesignKey("creep_speed", _F, None, "rad/s", "default landing_speed / 1000", lo=1e-12, hi=1e6),
