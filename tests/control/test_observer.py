@@ -79,3 +79,37 @@ def test_realistic_test2_targets():
         assert s["settling_time_2pct"] is not None and s["settling_time_2pct"] <= 3.5
         assert s["overshoot_pct"] <= 5.0
         assert abs(s["steady_state_error"]) <= 2e-3
+
+
+@pytest.mark.parametrize("jm", [0.016, 0.0165])
+def test_a_lighter_motor_is_not_read_as_a_contact(jm):
+    """A motor 17.5-20 % lighter than the model (the box of realistic-test1; the controller keeps the model):
+    after braking, the disturbance estimate's memory of the inertia error looked like the mesh within one
+    count of the flank, the contact was declared early and the contact law pushed into the flank at 0.066
+    (0.026) rad/s -- the 8 failing draws of the issue's Monte Carlo. The threshold now covers the bounds'
+    inertia error times the recent drive torque."""
+    from dataclasses import replace
+
+    from gearplay.studies.uncertainty import keep_nominal
+
+    base = load_scenario("realistic-test1", {"simulation.duration": 2.0})
+    m = metrics(simulate(replace(keep_nominal(base), plant=base.plant.replace(motor_inertia=jm))))
+    assert m["max_impact_velocity"] <= 0.025
+
+
+def test_contact_threshold_follows_the_bounds_and_the_torque():
+    from gearplay.control import observer as ob
+
+    sc = load_scenario("realistic-test1")
+    ES = np.zeros(64)
+    ob.pack(sc, None, ES)
+    assert ES[ob.O_KJ] == pytest.approx(25.0 / 50.0)  # Delta b_b / b_b of the bounds
+    assert ES[ob.O_DENV] == pytest.approx(math.exp(-2 * math.pi * 10000.0 / 500 * 1e-4))
+
+
+def test_realistic_test2_holds_its_flank_at_rest():
+    """At a step's end the load's Coulomb friction holds it on either flank: a need inside that band keeps
+    the flank (measured: hf_rms 0.0248 -> 0.0169 N m, impacts 213 -> 154 over the 100 s)."""
+    m = metrics(simulate(load_scenario("realistic-test2")))
+    assert m["motor_torque"]["hf_rms"] <= 0.018
+    assert m["n_impacts"] <= 170

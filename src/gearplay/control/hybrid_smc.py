@@ -43,7 +43,9 @@ smooth (boundary-layer) switching term whose gain is the paper's bound
    ``coast_tolerance``, widened by the bounds) decides at once; a small one
    lets the need ``preview`` seconds ahead (the planned crossing time)
    decide, so that the crossing happens while the load coasts at almost no
-   error; inside a dead band T_h (hysteresis) the current flank is kept; a
+   error; inside a dead band T_h (hysteresis) the current flank is kept (widened by the
+   load's Coulomb friction F_c,l once the reference is at rest, the load too and within
+   0.01 beta / N of it: friction then holds the load on either flank); a
    crossing under way is not reversed unless the need now is large and
    opposite. In contact the torque is clamped so that the predicted gear
    torque stays at least a small margin on the wanted flank: the law never
@@ -352,6 +354,10 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
     else:
         need_p = need
     th = C[H_TH]
+    if v3r == 0.0 and abs(x[3]) * N <= C[H_VMAX] and abs(el) * N <= 0.01 * beta:
+        # the reference at rest (a step's or a move's end) and the load too: its Coulomb friction holds
+        # it on either flank, so a need within that band is no reason to change flanks
+        th += Jl * C[PR_CFRIC]
     # "small need": the coasting tolerance, widened by what the bounds say the
     # need of a coasting load may be off by (|Delta a_2| J_l |omega_l|)
     ts = C[H_TS] + 2.0 * Jl * C[K_DA2] * abs(x[3])

@@ -34,7 +34,10 @@ Mode changes:
   sigma delta >= beta, or sigma delta >= beta - tol (tol: one count of each encoder, motor side)
   and the motor feels the mesh (sigma w_m < -w_thr, below); without one
   when the motor feels the mesh -- the sudden deceleration at engagement, sigma w_m < -w_thr
-  (w_thr = 2 F_m,s + 0.1 % of the torque limit, above the motor's own friction) while the predicted
+  (w_thr = 2 F_m,s + 0.1 % of the torque limit, above the motor's own friction; with a load
+  encoder plus k_J T_env: k_J = Delta b_b / b_b the bounds' relative error of 1/J_m and T_env the
+  drive torque |T_bar - B_m omega_m| with a peak hold decaying at exp(-omega_o h) per sample, what
+  the free motor's inertia error can show in w_m) while the predicted
   gap is within the prediction's uncertainty m_u of the flank -- or when the predicted gap passes
   the flank by m_u. The pair takes the plastic-impact speed (J_m omega_m + J_l omega_l / N) / J.
 * contact -> gap: when the predicted gear torque T_g = J_l a_m / N + B_l omega_m / N - N w_p
@@ -95,13 +98,15 @@ from gearplay.layout import (
  O_FSL,  # nominal load breakaway friction [N m]
  O_TLMAX,  # the bounds' |T_L| bound [N m]
  O_ASLOW,  # filter coefficient of the external-torque estimate (motor only)
+ O_KJ,  # relative uncertainty of the motor's input gain (the bounds' Delta b_b / b_b)
+ O_DENV,  # per-sample decay of the drive-torque envelope, exp(-omega_o h / 3)
  # state at the base time (the reading's)
- B_THM, B_WM, B_WMD, B_THL, B_WL, B_WLD, B_WP, B_MODE, B_TM, B_OFF, B_INIT, B_TLH,
+ B_THM, B_WM, B_WMD, B_THL, B_WL, B_WLD, B_WP, B_MODE, B_TM, B_OFF, B_INIT, B_TLH, B_TENV,
  *_SAVED,  # a copy of the base state B_THM .. B_TLH while the delay is bridged
- ) = ESL.block("hybrid-observer", "lm1 lm2 lm3 ll1 ll2 ll3 lp1 lp2 lp3 a_o tol w_thr mu0 eps f_cl f_sl tl_max a_slow "
-                                  "thm wm wmd thl wl wld wp mode tm off init tlh "
-                                  + " ".join(f"saved{i}" for i in range(12)))
-_N_BASE = B_TLH - B_THM + 1
+ ) = ESL.block("hybrid-observer", "lm1 lm2 lm3 ll1 ll2 ll3 lp1 lp2 lp3 a_o tol w_thr mu0 eps f_cl f_sl tl_max a_slow k_j d_env "
+                                  "thm wm wmd thl wl wld wp mode tm off init tlh tenv "
+                                  + " ".join(f"saved{i}" for i in range(13)))
+_N_BASE = B_TENV - B_THM + 1
 B_SAVED = _SAVED[0]
 
 
@@ -176,6 +181,10 @@ def pack(sc, SN, ES) -> None:
     ES[O_FSL] = nom.load_breakaway
     ES[O_TLMAX] = d.load_torque_bound
     ES[O_ASLOW] = 1.0 - math.exp(-wo * h / 50.0)
+    from gearplay.model.config import resolved_bounds
+
+    ES[O_KJ] = min(resolved_bounds(sc).db_b / nom.b_b, 0.9) if nom.b_b > 0 else 0.0
+    ES[O_DENV] = math.exp(-wo * h)
 
 
 @njit
@@ -244,6 +253,7 @@ def _step(C, SN, ES, X, u, has_l):
         X[B_THM] += h * X[B_WM] + 0.5 * h * h * a
         X[B_WM] += h * a
         return
+    X[B_TENV] = max(abs(tb - C[K_BM] * X[B_WM]), X[B_TENV] * ES[O_DENV])
     a = (tb - C[K_BM] * X[B_WM] + X[B_WMD]) / C[K_JM]
     X[B_THM] += h * X[B_WM] + 0.5 * h * h * a
     X[B_WM] += h * a
@@ -302,7 +312,8 @@ def _correct(C, SN, ES, X, ym, yl, has_l):
     if has_l:
         # at the flank by the estimate, or within its tolerance and the motor feels the mesh
         # (a contact declared early would let the contact law push a free motor into the flank)
-        if s * delta >= beta or (s * delta >= beta - tol and s * X[B_WMD] < -ES[O_WTHR]):
+        thr = ES[O_WTHR] + ES[O_KJ] * X[B_TENV]  # above what the motor's inertia error can show
+        if s * delta >= beta or (s * delta >= beta - tol and s * X[B_WMD] < -thr):
             _to_contact(C, X, s)
         return
     # motor only: the mesh shows as a torque on the motor, -sigma T_e / N on flank sigma (the sudden
