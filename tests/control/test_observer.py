@@ -104,7 +104,7 @@ def test_contact_threshold_follows_the_bounds_and_the_torque():
     ES = np.zeros(64)
     ob.pack(sc, None, ES)
     assert ES[ob.O_KJ] == pytest.approx(25.0 / 50.0)  # Delta b_b / b_b of the bounds
-    assert ES[ob.O_DENV] == pytest.approx(math.exp(-2 * math.pi * 10000.0 / 500 * 1e-4))
+    assert ES[ob.O_DENV] == pytest.approx(math.exp(-2 * math.pi * 10000.0 / 500 * 1e-4 / 3))
 
 
 def test_realistic_test2_holds_its_flank_at_rest():

@@ -36,7 +36,8 @@ Mode changes:
   when the motor feels the mesh -- the sudden deceleration at engagement, sigma w_m < -w_thr
   (w_thr = 2 F_m,s + 0.1 % of the torque limit, above the motor's own friction; with a load
   encoder plus k_J T_env: k_J = Delta b_b / b_b the bounds' relative error of 1/J_m and T_env the
-  drive torque |T_bar - B_m omega_m| with a peak hold decaying at exp(-omega_o h) per sample, what
+  drive torque |T_bar - B_m omega_m| with a peak hold decaying at exp(-omega_o h / 3) per sample (about
+  as slowly as the estimate forgets a step of its disturbance), what
   the free motor's inertia error can show in w_m) while the predicted
   gap is within the prediction's uncertainty m_u of the flank -- or when the predicted gap passes
   the flank by m_u. The pair takes the plastic-impact speed (J_m omega_m + J_l omega_l / N) / J.
@@ -184,7 +185,7 @@ def pack(sc, SN, ES) -> None:
     from gearplay.model.config import resolved_bounds
 
     ES[O_KJ] = min(resolved_bounds(sc).db_b / nom.b_b, 0.9) if nom.b_b > 0 else 0.0
-    ES[O_DENV] = math.exp(-wo * h)
+    ES[O_DENV] = math.exp(-wo * h / 3.0)
 
 
 @njit
