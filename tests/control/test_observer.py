@@ -109,7 +109,28 @@ def test_contact_threshold_follows_the_bounds_and_the_torque():
 
 def test_realistic_test2_holds_its_flank_at_rest():
     """At a step's end the load's Coulomb friction holds it on either flank: a need inside that band keeps
-    the flank (measured: hf_rms 0.0248 -> 0.0169 N m, impacts 213 -> 154 over the 100 s)."""
+    the flank (measured: hf_rms 0.0248 -> 0.0169 N m, impacts 213 -> 154 over the 100 s; with the braking
+    flank kept through the profile's coast, 0.0105 N m and 123)."""
     m = metrics(simulate(load_scenario("realistic-test2")))
     assert m["motor_torque"]["hf_rms"] <= 0.018
     assert m["n_impacts"] <= 170
+
+
+def test_a_step_profile_keeps_its_braking_flank_through_the_coast():
+    """Draw 88 of the issue's realistic-test2 Monte Carlo (load 9 % light, its friction 11 % strong): in the
+    coast of the last step (0.75 rad) the load lagged the profile a little, the need turned positive, the
+    motor crossed back to the driving flank and then again to the braking one, and the step overshot by
+    19.6 %. The profile planned the crossing to the braking flank there, so that flank is kept."""
+    from dataclasses import replace
+
+    from gearplay.studies.uncertainty import keep_nominal
+
+    base = load_scenario("realistic-test2")
+    plant = base.plant.replace(load_coulomb=0.022276572611121224, load_damping=0.007180222480127135,
+                               load_inertia=0.15065991390805586, mesh_stiffness=4857.49154334932,
+                               motor_coulomb=0.003928199678187534, motor_damping=0.0022291549440988556,
+                               motor_inertia=0.02292918279702711)
+    m = metrics(simulate(replace(keep_nominal(base), plant=plant)))
+    for st in m["steps"]:
+        assert st["overshoot_pct"] <= 5.0
+        assert st["settling_time_2pct"] is not None and st["settling_time_2pct"] <= 3.0

@@ -308,6 +308,49 @@ def hybrid_supervise(C, CS, t, x):
 
 
 @njit
+def _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N, beta):
+    """(sig, T_h): the flank (+-1) the load should sit on -- need, preview, hysteresis, the crossing
+    under way, a step profile's braking phases (module docstring, item 3) -- and the dead band used."""
+    th = C[H_TH]
+    if v3r == 0.0 and abs(x[3]) * N <= C[H_VMAX] and abs(el) * N <= 0.01 * beta:
+        # the reference at rest (a step's or a move's end) and the load too: its Coulomb friction holds
+        # it on either flank, so a need within that band is no reason to change flanks
+        th += Jl * C[PR_CFRIC]
+    # "small need": the coasting tolerance, widened by what the bounds say the
+    # need of a coasting load may be off by (|Delta a_2| J_l |omega_l|)
+    ts = C[H_TS] + 2.0 * Jl * C[K_DA2] * abs(x[3])
+    # wanted flank: a large need now decides; a small one lets the preview
+    # decide (cross while the load needs almost nothing); inside the dead band
+    # |need|, |need_p| <= T_h the reference flank is kept (hysteresis).
+    # While the motor is on its way to a flank (heading known), that flank is
+    # kept unless the need now is large and opposite, or now and ahead agree
+    # that the other flank is wanted: a crossing is not reversed half-way.
+    # (an elastic mesh stays engaged for a few samples after a flank change was commanded: the teeth
+    # are still on flank -last, the crossing is under way)
+    if CS[S_HEAD] == 1.0 and (on == 0.0 or (w > 0.0 and on == -last)):
+        q = last * need
+        if q <= -ts or (q < -th and last * need_p < -th):
+            sig = -last
+        else:
+            sig = last
+    elif abs(need) >= ts:
+        sig = 1.0 if need > 0.0 else -1.0
+    elif abs(need_p) > th:
+        sig = 1.0 if need_p > 0.0 else -1.0
+    elif abs(need) > th:
+        sig = 1.0 if need > 0.0 else -1.0
+    elif last != 0.0:
+        sig = last
+    else:
+        sig = 1.0 if need_p >= 0.0 else -1.0
+    if C[PR_PROFILE] != 0.0 and int(R[R_KIND]) == STEPS and v3r * a3r < 0.0:
+        # a step profile's coast or deceleration: it planned the crossing to the braking flank here; a
+        # load that lags is caught up after the move, not by crossing back (two more crossings)
+        sig = 1.0 if a3r > 0.0 else -1.0
+    return sig, th
+
+
+@njit
 def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
     """Torque of the hybrid SMC; returns (u [N m], s, x1d, x3d)."""
     N = C[K_N]
@@ -353,38 +396,7 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
         need_p = need + Jl * (ap - a3r) + Bl * (vp - v3r)
     else:
         need_p = need
-    th = C[H_TH]
-    if v3r == 0.0 and abs(x[3]) * N <= C[H_VMAX] and abs(el) * N <= 0.01 * beta:
-        # the reference at rest (a step's or a move's end) and the load too: its Coulomb friction holds
-        # it on either flank, so a need within that band is no reason to change flanks
-        th += Jl * C[PR_CFRIC]
-    # "small need": the coasting tolerance, widened by what the bounds say the
-    # need of a coasting load may be off by (|Delta a_2| J_l |omega_l|)
-    ts = C[H_TS] + 2.0 * Jl * C[K_DA2] * abs(x[3])
-    # wanted flank: a large need now decides; a small one lets the preview
-    # decide (cross while the load needs almost nothing); inside the dead band
-    # |need|, |need_p| <= T_h the reference flank is kept (hysteresis).
-    # While the motor is on its way to a flank (heading known), that flank is
-    # kept unless the need now is large and opposite, or now and ahead agree
-    # that the other flank is wanted: a crossing is not reversed half-way.
-    # (an elastic mesh stays engaged for a few samples after a flank change was commanded: the teeth
-    # are still on flank -last, the crossing is under way)
-    if CS[S_HEAD] == 1.0 and (on == 0.0 or (w > 0.0 and on == -last)):
-        q = last * need
-        if q <= -ts or (q < -th and last * need_p < -th):
-            sig = -last
-        else:
-            sig = last
-    elif abs(need) >= ts:
-        sig = 1.0 if need > 0.0 else -1.0
-    elif abs(need_p) > th:
-        sig = 1.0 if need_p > 0.0 else -1.0
-    elif abs(need) > th:
-        sig = 1.0 if need > 0.0 else -1.0
-    elif last != 0.0:
-        sig = last
-    else:
-        sig = 1.0 if need_p >= 0.0 else -1.0
+    sig, th = _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N, beta)
     x1d = N * x3r + sig * beta
     delta = x[0] - N * x[2]
     d = beta - sig * delta
