@@ -228,3 +228,38 @@ def test_envelope_slow_loops_meet_the_targets(rate):
     assert m["load_tracking.max_abs_after_5s"] <= 1e-2
     assert m["max_impact_velocity"] <= 0.05
     assert m["motor_torque.hf_rms"] <= 0.025 * 0.4
+
+
+def test_moves_are_profiled_where_the_coast_is_long_against_them():
+    from gearplay.control.hybrid_design import MOVE_COAST_SHARE
+
+    p2p = {"reference.kind": "point-to-point", "reference.times": [0.0, 10.0], "reference.values": [0.3, 0.0],
+           "reference.transition": 1.0}
+    d = design_hybrid(_sc(**p2p))
+    assert d.move_profile and d.coast_time >= MOVE_COAST_SHARE * 1.0
+    assert not design_hybrid(_sc(**{**p2p, "reference.transition": 10.0})).move_profile  # 0.52 s < 1 s
+    assert not design_hybrid(_sc(**{**p2p, "controller.design.step_profile": False})).move_profile
+    assert not design_hybrid(_sc()).move_profile  # the sine
+    import gearplay
+
+    assert not design_hybrid(gearplay.load_scenario("drive-n10")).move_profile  # 0.047 s against 3 s
+
+
+@pytest.mark.parametrize("share", [0.3, 0.9])
+def test_moves_near_the_torque_limit_meet_the_step_targets(share):
+    """Quintic 1 s moves needing 30 / 90 % of the torque limit on the rigid pair overshot by 29 / 39 %
+    (the flank change mid-move leaves the load coasting at its peak speed); profiled, they meet the
+    overshoot, steady-state error and impact targets (docs/robustness.md)."""
+    import gearplay
+    from gearplay.results.measures import flatten_metrics
+
+    a = (share * 1.6 - 0.036) / (0.165 + 16 * 0.02)
+    A = a / (10 * 3**0.5 / 3)
+    sc = _sc(**{"reference.kind": "point-to-point", "reference.times": [0.0, 10.0], "reference.values": [A, 0.0],
+                "reference.transition": 1.0, "simulation.duration": 20.0})
+    m = gearplay.metrics(gearplay.simulate(sc))
+    for st in m["steps"]:
+        assert st["overshoot_pct"] <= 5.0
+        assert abs(st["steady_state_error"]) <= 2e-3
+        assert st["settling_time_2pct"] is not None and st["settling_time_2pct"] <= 2.7
+    assert m["max_impact_velocity"] <= 0.05

@@ -52,6 +52,7 @@ class HybridDesign:
     coast_friction: float = 0.0  # F_c,l / J_l of the nominal load [rad/s^2] (step profile's coast)
     mesh_weight: float = 0.0  # w = N^2 J_m / (N^2 J_m + J_l) of an elastic nominal mesh; 0: rigid
     mesh_damping_gain: float = 0.0  # g_v [N m s/rad] on the motor-side relative speed (active damping)
+    move_profile: bool = False  # point-to-point moves shaped too (the planned coast >= MOVE_COAST_SHARE T)
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -328,6 +329,23 @@ def _flank_hysteresis(c, nom, wb: float, v_creep: float, tl_max: float) -> float
     return float(t_h)
 
 
+#: A point-to-point move is shaped like a step once the planned coast is this share of its transition
+MOVE_COAST_SHARE = 0.1
+
+
+def _shapes_moves(sc, step_profile: bool, coast: float) -> bool:
+    """Whether point-to-point moves get the rest-to-rest profile with a coast (``step_profile`` on).
+
+    A quintic move accelerates, then decelerates: the flank change in between leaves the load
+    uncontrolled for one planned crossing at its peak speed. Where that is short against the move
+    (drive-n10: 0.047 s against 3 s) the quintic is tracked as it is; from a tenth of the transition
+    on (realistic-test1: a 0.52 s coast against 1 s moves) the move is planned accelerate / coast /
+    decelerate like a step, in the move's own time where the torque allows.
+    """
+    ref = sc.reference
+    return bool(step_profile and ref.kind == "point-to-point" and coast >= MOVE_COAST_SHARE * ref.transition)
+
+
 def design_hybrid(sc) -> HybridDesign:
     """The hybrid-smc gains of a scenario, from the nominal model, the bounds,
     the torque limit, the sample rate and the ``[controller.design]`` choices.
@@ -431,6 +449,7 @@ def design_hybrid(sc) -> HybridDesign:
         crossing_time=t_c,
         coast_time=t_c * (COAST_MARGIN_SENSED if sc.senses else 1.0),
         step_profile=bool(_opt(c, "step_profile")),
+        move_profile=_shapes_moves(sc, bool(_opt(c, "step_profile")), t_c * (COAST_MARGIN_SENSED if sc.senses else 1.0)),
         coast_damping=nom.load_damping / nom.load_inertia,
         coast_friction=nom.load_coulomb / nom.load_inertia,
         # the estimator's safety clamp: twice the range the bounds allow

@@ -79,7 +79,11 @@ smooth (boundary-layer) switching term whose gain is the paper's bound
    surely gives on the worst-case rigid inertia, and whose coast phase (free
    motion, the load's own damping) lasts one planned gap crossing: the flank
    change from driving to braking happens while the load needs no torque.
-   Smooth references (sine, point-to-point) are used as they are. The
+   A point-to-point move whose planned coast is at least a tenth of its
+   transition T gets the same profile, with the acceleration that fits it in T
+   (4 D / (T^2 - t_coast^2), at most a_ref); shorter coasts leave the quintic
+   as it is. During a profile's coast and deceleration the braking flank is
+   kept (item 3). The sine is used as it is. The
    metrics still compare the load with the raw reference.
 
 Everything is computed from the nominal model, the uncertainty bounds and
@@ -104,9 +108,9 @@ from __future__ import annotations
 import math
 
 from gearplay._jit import _bool, njit
-from gearplay.model.reference import STEPS, _level_index, load_reference
+from gearplay.model.reference import P2P, STEPS, _level_index, load_reference
 from gearplay.control.hybrid_design import design_hybrid
-from gearplay.layout import R_KIND, R_NLEVELS, R_X3D0, CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_H, PR_PROFILE, PR_TC, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_CMESH, K_GAPTOL, K_JL, K_JM, K_KMESH, K_N, LOG_S, LOG_X1D, XH_DM, XH_MODE, XH_TL
+from gearplay.layout import R_KIND, R_NLEVELS, R_TRANSITION, R_X3D0, CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_H, PR_PROFILE, PR_TC, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_CMESH, K_GAPTOL, K_JL, K_JM, K_KMESH, K_N, LOG_S, LOG_X1D, XH_DM, XH_MODE, XH_TL
 
 # --- C: the kind's block (after the header K_* and the shared step-profile block PR_*) ----
 (
@@ -159,7 +163,7 @@ def pack_hybrid(sc, C, CS) -> None:
     C[PR_AREF] = d.a_ref
     C[PR_TC] = d.coast_time
     C[PR_H] = d.sample_period
-    C[PR_PROFILE] = 1.0 if d.step_profile else 0.0
+    C[PR_PROFILE] = 2.0 if d.move_profile else (1.0 if d.step_profile else 0.0)
     C[PR_CDAMP] = d.coast_damping
     C[PR_CFRIC] = d.coast_friction
     C[H_AACC] = d.a_acc
@@ -254,14 +258,32 @@ def rest_to_rest(x0, x1, tau, a, tc, cdamp, afric):
 def shaped_reference(C, R, RT, RV, t):
     """The load reference the controller tracks: (x3r, v3r, a3r, raw x3d)."""
     x, v, a, side = load_reference(R, RT, RV, t, _bool(False))
-    if C[PR_PROFILE] == 0.0 or int(R[R_KIND]) != STEPS:
+    if not _profiled(C, R):
         return x, v, a, x
     n = int(R[R_NLEVELS])
     i = _level_index(t, RT, n)
     prev = R[R_X3D0] if i == 0 else RV[i - 1]
     t0 = 0.0 if i == 0 else RT[i]
-    xr, vr, ar = rest_to_rest(prev, RV[i], t - t0, C[PR_AREF], C[PR_TC], C[PR_CDAMP], C[PR_CFRIC])
+    acc = C[PR_AREF]
+    if int(R[R_KIND]) == P2P:
+        # in the move's own transition T where the torque allows: without friction the profile
+        # lasts T for a = 4 D / (T^2 - t_c^2)
+        T = R[R_TRANSITION]
+        tc = C[PR_TC]
+        D = abs(RV[i] - prev)
+        if T > tc and D > 0.0:
+            acc = min(acc, 4.0 * D / (T * T - tc * tc))
+    xr, vr, ar = rest_to_rest(prev, RV[i], t - t0, acc, C[PR_TC], C[PR_CDAMP], C[PR_CFRIC])
     return xr, vr, ar, x
+
+
+@njit
+def _profiled(C, R):
+    """True if the reference is shaped into rest-to-rest profiles: steps with ``step_profile`` on,
+    point-to-point moves too where the design says so (PR_PROFILE = 2)."""
+    kind = int(R[R_KIND])
+    prof = C[PR_PROFILE]
+    return prof != 0.0 and (kind == STEPS or (kind == P2P and prof == 2.0))
 
 
 @njit
@@ -343,7 +365,7 @@ def _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N, b
         sig = last
     else:
         sig = 1.0 if need_p >= 0.0 else -1.0
-    if C[PR_PROFILE] != 0.0 and int(R[R_KIND]) == STEPS and v3r * a3r < 0.0:
+    if _profiled(C, R) and v3r * a3r < 0.0:
         # a step profile's coast or deceleration: it planned the crossing to the braking flank here; a
         # load that lags is caught up after the move, not by crossing back (two more crossings)
         sig = 1.0 if a3r > 0.0 else -1.0

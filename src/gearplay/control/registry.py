@@ -63,7 +63,7 @@ CONTROLLERS: dict[str, ControllerSpec] = {
                 DesignKey("flank_hysteresis", _F, None, "N m", "load side; default 0.25 x the T_L bound",
                           lo=0.0, hi=1e6),
                 DesignKey("coast_tolerance", _F, None, "rad", "load side; default 0.01 beta / N", lo=0.0, hi=10.0),
-                DesignKey("step_profile", _B, True, "", "shape step references into torque-feasible profiles"),
+                DesignKey("step_profile", _B, True, "", "shape step references (and point-to-point moves whose planned coast is at least a tenth of the transition) into torque-feasible profiles"),
                 DesignKey("design_torque", _F, None, "N m", "planned torque if controller.torque_limit is not set",
                           lo=1e-9, hi=1e6),
                 DesignKey("mesh_damping", _F, None, "",
