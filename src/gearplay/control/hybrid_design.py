@@ -264,7 +264,7 @@ def _loop_rates(c, senses: bool, ws: float, l_noise: float = math.inf, crossing=
     if lobs is None:
         lobs = ws / 500.0
         if crossing is not None:
-            t_c = crossing_time(crossing[0], crossing[1], crossing[2], crossing[3], kb / 4.0)
+            t_c = crossing_time(*crossing, kb / 4.0)
             if t_c > 0:
                 lobs = max(lobs, min(1.0 / (OBSERVER_SETTLE * t_c), ws / 100.0))
         lobs = min(lobs, l_noise)
@@ -421,6 +421,8 @@ def design_hybrid(sc) -> HybridDesign:
     e_coast = _opt(c, "coast_tolerance")
     e_coast = float(0.01 * beta / N if e_coast is None else e_coast)
     t_s = 2.0 * nom.load_inertia * e_coast / (t_c * t_c) if t_c > 0 else 0.0
+    coast = t_c * (COAST_MARGIN_SENSED if sc.senses else 1.0)
+    step_profile = bool(_opt(c, "step_profile"))
     prev = _opt(c, "preview")
     prev = float(t_c if prev is None else prev)
     a_ref = eta * tlim * bc_min / N
@@ -447,9 +449,9 @@ def design_hybrid(sc) -> HybridDesign:
         preview=prev,
         a_ref=a_ref,
         crossing_time=t_c,
-        coast_time=t_c * (COAST_MARGIN_SENSED if sc.senses else 1.0),
-        step_profile=bool(_opt(c, "step_profile")),
-        move_profile=_shapes_moves(sc, bool(_opt(c, "step_profile")), t_c * (COAST_MARGIN_SENSED if sc.senses else 1.0)),
+        coast_time=coast,
+        step_profile=step_profile,
+        move_profile=_shapes_moves(sc, step_profile, coast),
         coast_damping=nom.load_damping / nom.load_inertia,
         coast_friction=nom.load_coulomb / nom.load_inertia,
         # the estimator's safety clamp: twice the range the bounds allow
