@@ -14,7 +14,7 @@ import pytest
 from gearplay import simulate
 from gearplay.control.observer import observer_gains
 from gearplay.results.measures import metrics
-from gearplay.layout import OUT_PMODE, OUT_THL, OUT_THM, OUT_TORQUE, OUT_WM
+from gearplay.layout import OUT_PMODE, OUT_THL, OUT_THM, OUT_TORQUE, OUT_WM, SN_LAG, SN_QM, XH_MODE
 from gearplay.scenario.load import load_scenario
 
 
@@ -134,3 +134,68 @@ def test_a_step_profile_keeps_its_braking_flank_through_the_coast():
     for st in m["steps"]:
         assert st["overshoot_pct"] <= 5.0
         assert st["settling_time_2pct"] is not None and st["settling_time_2pct"] <= 3.0
+
+
+def _free_motor_run(jm_true: float, n: int = 6000):
+    """The motor-only observer on a free motor (mid-gap, the load at rest) of inertia ``jm_true`` under
+    a bang-bang torque that returns it to rest every 0.2 s: (ES after the run, the largest |r|/threshold
+    seen by the contact test, kappa_hat history)."""
+    from gearplay.control import observer as ob
+    from gearplay.control.packing import pack_controller
+    from gearplay.control.registry import spec_of
+    from gearplay.layout import XH_SIZE
+    from gearplay.sim.chain import pack_chain
+
+    sc = load_scenario("realistic-test1", {"sensors.load_encoder": False, "sensors.delay": 0})
+    C, _ = pack_controller(sc)
+    SN, ES, UH, _, _, _ = pack_chain(sc, spec_of("hybrid-smc"), 0, n)
+    SN[SN_LAG] = SN[SN_QM] = 0.0  # an ideal actuator, the exact angle
+    h = 1.0 / sc.controller.sample_rate
+    nom = sc.nominal
+    Bm, Fc = nom.motor_damping, nom.motor_coulomb
+    th = w = 0.0
+    XH = np.zeros(XH_SIZE)
+    kap = []
+    for k in range(n):
+        ob.estimate(C, SN, ES, UH, k, k * h, th, 0.0, XH)
+        assert XH[XH_MODE] == 0.0, f"false contact at t = {k * h:.4f} s"
+        kap.append(ES[ob.I_KAP])
+        ph = (k * h) % 0.2
+        u = 0.4 if ph < 0.05 else (-0.4 if ph < 0.15 else 0.4)
+        UH[k % UH.shape[0]] = u
+        # the true free motor over the sample (exact for a constant torque, friction against the motion)
+        f = -Fc if w > 0 else (Fc if w < 0 else 0.0)
+        a = (u - Bm * w + f) / jm_true
+        th += h * w + 0.5 * h * h * a
+        w += h * a
+    return ES, np.array(kap), 0.02 / jm_true - 1.0
+
+
+@pytest.mark.parametrize("jm", [0.016, 0.02, 0.024])
+def test_the_motor_only_observer_identifies_the_motor_inertia(jm):
+    """kappa = J_m,model / J_m - 1 from the free-motor phases (normalised LMS on the disturbance estimate
+    against the observer's own response to the drive torque, G(T_d)): a 20 % error of the motor's inertia
+    is identified within 1 % of the input gain in 0.1 s of bang-bang torque, its uncertainty shrinks to the
+    floor, and no sample of the run is read as a contact (before: the error, up to 0.25 x 0.4 N m, was above
+    the 0.0124 N m threshold at every full-torque sample)."""
+    from gearplay.control import observer as ob
+
+    ES, kap, kappa = _free_motor_run(jm)
+    assert abs(kap[1000] - kappa) <= 0.01  # measured: 2e-4 .. 2e-3
+    assert abs(kap[-1] - kappa) <= 0.005
+    assert ES[ob.I_KU] == pytest.approx(ob.ID_FLOOR)
+
+
+@pytest.mark.parametrize("jm", [0.016, 0.024])
+def test_motor_only_first_engagements_land_softly_with_the_motor_inertia_off(jm):
+    """Motor encoder only, the true motor inertia 20 % off the model (the box of realistic-test1): the
+    free motor's inertia error read as the mesh at full torque, the observer declared contacts on the
+    wrong flank and the drive hit its flanks at 0.94-1.16 rad/s in the first 3 s (178 of the issue's 200
+    draws). With the inertia identified in the free-motor phases: 0.014 / 0.041 rad/s."""
+    from dataclasses import replace
+
+    from gearplay.studies.uncertainty import keep_nominal
+
+    base = load_scenario("realistic-test1", {"simulation.duration": 3.0, "sensors.load_encoder": False})
+    m = metrics(simulate(replace(keep_nominal(base), plant=base.plant.replace(motor_inertia=jm))))
+    assert m["max_impact_velocity"] <= 0.1

@@ -40,7 +40,21 @@ Mode changes:
   as slowly as the estimate forgets a step of its disturbance), what
   the free motor's inertia error can show in w_m) while the predicted
   gap is within the prediction's uncertainty m_u of the flank -- or when the predicted gap passes
-  the flank by m_u. The pair takes the plastic-impact speed (J_m omega_m + J_l omega_l / N) / J.
+  the flank by m_u. The pair takes the plastic-impact speed (J_m omega_m + J_l omega_l / N) / J
+  (motor only, contact seen by its torque: the motor's estimate, which has followed the engaged pair
+  since the engagement while the open-loop load estimate has not).
+* **motor only: the inertia identified.** In the gap the free motor's disturbance estimate holds
+  w_m = kappa T_d + (1 + kappa) f_m, kappa = J_m,model / J_m - 1 the error of its input gain,
+  T_d = T_bar - B_m omega_m, f_m its friction: at full torque kappa T_d reaches the mesh's own
+  signature (J_l / N^2 / J x T = 0.34 T on realistic-test1) for a 20 % lighter motor. Two shadows of
+  the free-motor observer (its error dynamics, driven by T_d and by the nominal friction
+  -F_m,c sign(omega_m), restarted with the free motor) give what the estimate holds of each, G(T_d) and
+  G(f_m); the residual r = w_m - kappa_hat G(T_d) - G(f_m) is the contact test's torque
+  (|r| > w_thr + (u_kappa + k_res) T_env, flank -sign(r)), and on every free-motor sample with
+  |G(T_d)| >= 0.25 T_lim a normalised LMS step kappa_hat += mu r / G(T_d) (mu = omega_o h / 2, kappa_hat
+  within the bounds' +-Delta b_b / b_b) identifies kappa, while its uncertainty u_kappa, the bounds'
+  Delta b_b / b_b at the start, shrinks by (1 - mu) per such sample to a floor of 0.02
+  (k_res = 0.05: actuator and friction model errors).
 * contact -> gap: when the predicted gear torque T_g = J_l a_m / N + B_l omega_m / N - N w_p
   turns against the flank (sigma T_g < 0; teeth cannot pull), or with a load encoder when the
   measured gap leaves the flank by 2 tol.
@@ -101,18 +115,36 @@ from gearplay.layout import (
  O_ASLOW,  # filter coefficient of the external-torque estimate (motor only)
  O_KJ,  # relative uncertainty of the motor's input gain (the bounds' Delta b_b / b_b)
  O_DENV,  # per-sample decay of the drive-torque envelope, exp(-omega_o h / 3)
+ O_MUK,  # per-sample gain of the motor's inertia identification (motor only)
+ O_GMIN,  # smallest |G(T_d)| [N m] a sample needs to inform the identification
+ O_KRES,  # what the contact test allows beyond the identification's uncertainty [x T_env]
+ O_KMIN,  # the identification's uncertainty floor [relative]
+ O_FCM,  # nominal motor Coulomb friction [N m]
  # state at the base time (the reading's)
  B_THM, B_WM, B_WMD, B_THL, B_WL, B_WLD, B_WP, B_MODE, B_TM, B_OFF, B_INIT, B_TLH, B_TENV,
  *_SAVED,  # a copy of the base state B_THM .. B_TLH while the delay is bridged
+ I_KAP, I_KU,  # identified kappa = J_m,model / J_m - 1 and its uncertainty (motor only; base time only)
+ I_ST, _ST1, _ST2, _ST3,  # shadow of the free-motor observer under T_d: errors theta, omega, w; last input
+ I_S0, _S01, _S02, _S03,  # the same under the nominal motor friction
  ) = ESL.block("hybrid-observer", "lm1 lm2 lm3 ll1 ll2 ll3 lp1 lp2 lp3 a_o tol w_thr mu0 eps f_cl f_sl tl_max a_slow k_j d_env "
+                                  "mu_k g_min k_res k_min f_cm "
                                   "thm wm wmd thl wl wld wp mode tm off init tlh tenv "
-                                  + " ".join(f"saved{i}" for i in range(13)))
+                                  + " ".join(f"saved{i}" for i in range(13))
+                                  + " kap ku st0 st1 st2 stx s00 s01 s02 s0x")
 _N_BASE = B_TENV - B_THM + 1
 B_SAVED = _SAVED[0]
 
 
 #: The reporting margin at the opening of the gap, in gap tolerances (one count of each encoder)
 MU0_TOLS = 2.0
+
+#: Motor-only inertia identification: per-sample gain in units of omega_o h, the smallest |G(T_d)| (as a
+#: share of the torque limit) a sample needs to inform it, the contact test's allowance beyond its
+#: uncertainty and that uncertainty's floor (both relative to the drive torque)
+ID_GAIN = 0.5
+ID_MIN_TORQUE = 0.25
+ID_ALLOWANCE = 0.05
+ID_FLOOR = 0.02
 
 
 def observer_gains(J: float, h: float, omega_o: float) -> tuple:
@@ -186,6 +218,12 @@ def pack(sc, SN, ES) -> None:
 
     ES[O_KJ] = min(resolved_bounds(sc).db_b / nom.b_b, 0.9) if nom.b_b > 0 else 0.0
     ES[O_DENV] = math.exp(-wo * h / 3.0)
+    ES[O_MUK] = ID_GAIN * wo * h
+    ES[O_GMIN] = ID_MIN_TORQUE * d.torque
+    ES[O_KRES] = ID_ALLOWANCE
+    ES[O_KMIN] = ID_FLOOR
+    ES[O_FCM] = nom.motor_coulomb
+    ES[I_KU] = ES[O_KJ]
 
 
 @njit
@@ -253,7 +291,7 @@ def _step(C, SN, ES, X, u, has_l):
         a = (tb - B * X[B_WM] + X[B_WP]) / J
         X[B_THM] += h * X[B_WM] + 0.5 * h * h * a
         X[B_WM] += h * a
-        return
+        return tb
     X[B_TENV] = max(abs(tb - C[K_BM] * X[B_WM]), X[B_TENV] * ES[O_DENV])
     a = (tb - C[K_BM] * X[B_WM] + X[B_WMD]) / C[K_JM]
     X[B_THM] += h * X[B_WM] + 0.5 * h * h * a
@@ -279,11 +317,51 @@ def _step(C, SN, ES, X, u, has_l):
         wl2 = 0.0  # stopped by friction
     X[B_THL] += h * 0.5 * (wl + wl2)
     X[B_WL] = wl2
+    return tb
 
 
 @njit
-def _correct(C, SN, ES, X, ym, yl, has_l):
-    """Correct X with the readings (centred) and decide the mode."""
+def _shadow(C, SN, ES, X, i, x):
+    """G(x): the free-motor observer's disturbance estimate when a disturbance x [N m] acts alone.
+
+    The observer's error dynamics (slots i .. i+3: errors of theta, omega, w and the last x): the
+    error of w grows by the change of x, the errors propagate through the free motor's model and the
+    correction removes L e. G(x) = x - (error of w).
+    """
+    h = SN[SN_H]
+    X[i + 2] += x - X[i + 3]
+    X[i + 3] = x
+    a = (-C[K_BM] * X[i + 1] + X[i + 2]) / C[K_JM]
+    X[i] += h * X[i + 1] + 0.5 * h * h * a
+    X[i + 1] += h * a
+    e = X[i]
+    X[i] -= ES[O_LM1] * e
+    X[i + 1] -= ES[O_LM2] * e
+    X[i + 2] -= ES[O_LM3] * e
+    return x - X[i + 2]
+
+
+@njit
+def _shadows(C, SN, ES, X, mode0, tb, wm0):
+    """(G(T_d), G(f_m)) of this sample for the motor-only contact test, or (0, 0) in contact.
+
+    T_d = T_bar - B_m omega_m is the drive torque the free motor's model integrates (an inertia error
+    kappa = J_m,model / J_m - 1 shows in its disturbance estimate as kappa G(T_d)), f_m = -F_m,c
+    sign(omega_m) the nominal motor friction. The shadows restart with the free motor's estimate.
+    """
+    if X[B_MODE] != 0.0:
+        return 0.0, 0.0
+    if mode0 != 0.0:
+        for i in range(4):
+            X[I_ST + i] = 0.0
+            X[I_S0 + i] = 0.0
+    f = -ES[O_FCM] if wm0 > 0.0 else (ES[O_FCM] if wm0 < 0.0 else 0.0)
+    return _shadow(C, SN, ES, X, I_ST, tb - C[K_BM] * wm0), _shadow(C, SN, ES, X, I_S0, f)
+
+
+@njit
+def _correct(C, SN, ES, X, ym, yl, has_l, g_t, g_0):
+    """Correct X with the readings (centred) and decide the mode (g_t, g_0: :func:`_shadows`)."""
     N = C[K_N]
     beta = C[K_BETA]
     tol = ES[O_TOL]
@@ -318,11 +396,22 @@ def _correct(C, SN, ES, X, ym, yl, has_l):
             _to_contact(C, X, s)
         return
     # motor only: the mesh shows as a torque on the motor, -sigma T_e / N on flank sigma (the sudden
-    # deceleration at engagement), whatever the open-loop gap says; or the predicted gap passes a flank
-    if abs(X[B_WMD]) > ES[O_WTHR]:
-        _to_contact(C, X, -1.0 if X[B_WMD] > 0.0 else 1.0)
+    # deceleration at engagement), whatever the open-loop gap says; or the predicted gap passes a flank.
+    # The torque is what the disturbance estimate holds beyond the identified inertia error and the
+    # nominal friction, and must exceed what the identification's uncertainty allows
+    r = X[B_WMD] - X[I_KAP] * g_t - g_0
+    if abs(r) > ES[O_WTHR] + (X[I_KU] + ES[O_KRES]) * X[B_TENV]:
+        wm = X[B_WM]
+        _to_contact(C, X, -1.0 if r > 0.0 else 1.0)
+        X[B_WM] = wm
+        X[B_WL] = wm / N
     elif s * delta >= beta + ES[O_MU0]:
         _to_contact(C, X, s)
+    elif abs(g_t) >= ES[O_GMIN]:
+        # a free-motor sample under a large drive torque: normalised LMS on kappa within the bounds
+        kj = ES[O_KJ]
+        X[I_KAP] = max(-kj, min(kj, X[I_KAP] + ES[O_MUK] * r / g_t))
+        X[I_KU] = max(ES[O_KMIN], X[I_KU] * (1.0 - ES[O_MUK]))
 
 
 @njit
@@ -336,6 +425,7 @@ def estimate(C, SN, ES, UH, k, t, ym, yl, XH):
     ymc = centred(ym, SN[SN_QM])
     ylc = centred(yl, SN[SN_QL]) if has_l else 0.0
     X = ES  # the base state lives in ES's B_* slots
+    g_t = g_0 = 0.0
     if X[B_INIT] == 0.0:
         X[B_THM] = ymc
         X[B_THL] = ylc if has_l else ymc / N
@@ -347,8 +437,12 @@ def estimate(C, SN, ES, UH, k, t, ym, yl, XH):
                 _to_contact(C, X, s)
     else:
         kb = k - d - 1  # the command that acted from the last reading to this one
-        _step(C, SN, ES, X, UH[kb % nu] if kb >= 0 else 0.0, has_l)
-    _correct(C, SN, ES, X, ymc, ylc, has_l)
+        mode0 = X[B_MODE]
+        wm0 = X[B_WM]
+        tb = _step(C, SN, ES, X, UH[kb % nu] if kb >= 0 else 0.0, has_l)
+        if not has_l:
+            g_t, g_0 = _shadows(C, SN, ES, X, mode0, tb, wm0)
+    _correct(C, SN, ES, X, ymc, ylc, has_l, g_t, g_0)
     # the external load torque T_L (the lumped disturbance less the nominal load friction)
     if X[B_MODE] != 0.0:
         w = X[B_WM]
