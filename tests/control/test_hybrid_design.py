@@ -249,7 +249,8 @@ def test_moves_are_profiled_where_the_coast_is_long_against_them():
 def test_moves_near_the_torque_limit_meet_the_step_targets(share):
     """Quintic 1 s moves needing 30 / 90 % of the torque limit on the rigid pair overshot by 29 / 39 %
     (the flank change mid-move leaves the load coasting at its peak speed); profiled, they meet the
-    overshoot, steady-state error and impact targets (docs/robustness.md)."""
+    overshoot, steady-state error and impact targets (docs/robustness.md), and since the rest band
+    covers 0.05 beta / N (docs/hybrid-smc.md item 7) the settling one too (90 %: 2.59 -> 1.76 s)."""
     import gearplay
     from gearplay.results.measures import flatten_metrics
 
@@ -261,5 +262,5 @@ def test_moves_near_the_torque_limit_meet_the_step_targets(share):
     for st in m["steps"]:
         assert st["overshoot_pct"] <= 5.0
         assert abs(st["steady_state_error"]) <= 2e-3
-        assert st["settling_time_2pct"] is not None and st["settling_time_2pct"] <= 2.7
+        assert st["settling_time_2pct"] is not None and st["settling_time_2pct"] <= 2.5  # 1.5 s after the move
     assert m["max_impact_velocity"] <= 0.05

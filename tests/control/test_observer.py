@@ -110,10 +110,11 @@ def test_contact_threshold_follows_the_bounds_and_the_torque():
 def test_realistic_test2_holds_its_flank_at_rest():
     """At a step's end the load's Coulomb friction holds it on either flank: a need inside that band keeps
     the flank (measured: hf_rms 0.0248 -> 0.0169 N m, impacts 213 -> 154 over the 100 s; with the braking
-    flank kept through the profile's coast, 0.0105 N m and 123)."""
+    flank kept through the profile's coast, 0.0105 N m and 123; with the band over 0.05 beta / N of the target
+    and deciding the flank before the small-need test, 0.0062 N m and 51: inside 2.5 % of the limit)."""
     m = metrics(simulate(load_scenario("realistic-test2")))
-    assert m["motor_torque"]["hf_rms"] <= 0.018
-    assert m["n_impacts"] <= 170
+    assert m["motor_torque"]["hf_rms"] <= 0.025 * 0.4
+    assert m["n_impacts"] <= 80
 
 
 def test_a_step_profile_keeps_its_braking_flank_through_the_coast():
@@ -199,3 +200,17 @@ def test_motor_only_first_engagements_land_softly_with_the_motor_inertia_off(jm)
     base = load_scenario("realistic-test1", {"simulation.duration": 3.0, "sensors.load_encoder": False})
     m = metrics(simulate(replace(keep_nominal(base), plant=base.plant.replace(motor_inertia=jm))))
     assert m["max_impact_velocity"] <= 0.1
+
+
+def test_a_load_stopped_just_past_its_step_target_is_not_hunted():
+    """Draw 95 of the issue's realistic-test2 Monte Carlo (seed 11; load 15 % light, its friction 14 % strong):
+    after the 0.5 rad step the load stuck 3e-4 rad past the target, outside the rest band's 0.01 beta / N, and
+    the flank choice flickered with the estimate: 117 full-torque pulses in 15 s, hf_rms 0.0156 N m. The band
+    now spans 0.05 beta / N (inside the 2e-3 rad steady-state target) and decides before the small-need test."""
+    from gearplay.studies.study import draw_scenarios
+
+    _, scs = draw_scenarios(load_scenario("realistic-test2"), draws=96, seed=11)
+    m = metrics(simulate(scs[95]))
+    assert m["motor_torque"]["hf_rms"] <= 0.025 * 0.4  # measured 0.0053
+    for st in m["steps"]:
+        assert st["overshoot_pct"] <= 5.0 and abs(st["steady_state_error"]) <= 2e-3

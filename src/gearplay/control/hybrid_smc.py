@@ -45,7 +45,8 @@ smooth (boundary-layer) switching term whose gain is the paper's bound
    decide, so that the crossing happens while the load coasts at almost no
    error; inside a dead band T_h (hysteresis) the current flank is kept (widened by the
    load's Coulomb friction F_c,l once the reference is at rest, the load too and within
-   0.01 beta / N of it: friction then holds the load on either flank); a
+   REST_BAND beta / N of it: friction then holds the load on either flank, and a need
+   must exceed that band before it decides the flank); a
    crossing under way is not reversed unless the need now is large and
    opposite. In contact the torque is clamped so that the predicted gear
    torque stays at least a small margin on the wanted flank: the law never
@@ -329,18 +330,25 @@ def hybrid_supervise(C, CS, t, x):
     return BM
 
 
+#: The rest band's reach: a load at rest within REST_BAND beta / N of a resting reference (inside the
+#: steady-state target of the steps, 2e-3 rad on the Table 2 drive: 1.25e-3 rad)
+REST_BAND = 0.05
+
+
 @njit
 def _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N, beta):
     """(sig, T_h): the flank (+-1) the load should sit on -- need, preview, hysteresis, the crossing
     under way, a step profile's braking phases (module docstring, item 3) -- and the dead band used."""
     th = C[H_TH]
-    if v3r == 0.0 and abs(x[3]) * N <= C[H_VMAX] and abs(el) * N <= 0.01 * beta:
-        # the reference at rest (a step's or a move's end) and the load too: its Coulomb friction holds
-        # it on either flank, so a need within that band is no reason to change flanks
+    if v3r == 0.0 and abs(x[3]) * N <= C[H_VMAX] and abs(el) * N <= REST_BAND * beta:
+        # the reference at rest (a step's or a move's end) and the load too, stopped near it: its Coulomb
+        # friction holds it on either flank, so a need within that band is no reason to change flanks
         th += Jl * C[PR_CFRIC]
     # "small need": the coasting tolerance, widened by what the bounds say the
     # need of a coasting load may be off by (|Delta a_2| J_l |omega_l|)
     ts = C[H_TS] + 2.0 * Jl * C[K_DA2] * abs(x[3])
+    if ts < th:
+        ts = th  # at rest a need decides the flank only beyond the widened dead band
     # wanted flank: a large need now decides; a small one lets the preview
     # decide (cross while the load needs almost nothing); inside the dead band
     # |need|, |need_p| <= T_h the reference flank is kept (hysteresis).
