@@ -117,9 +117,12 @@ def test_the_load_breaks_away_alone_when_the_load_torque_exceeds_its_friction(en
 
 
 def test_without_play_the_pair_never_passes_through_itself(engine):
-    """beta = 0 with friction: leaving a flank is a flank change (the issue's case: the gap grew to 1.57 rad)."""
+    """beta = 0 with friction: leaving a flank is a flank change (the issue's case: the gap grew to 1.57 rad).
+
+    1 s: the step profile's braking changes the flank at 0.845 s. (Until the rest band decided before the
+    small-need test, docs/hybrid-smc.md item 7, the first sample's flank choice changed it at once.)"""
     for key in ("plant.load_coulomb", "plant.motor_coulomb"):
-        sc = gearplay.load_scenario("physical-test2", {"simulation.duration": 0.4, "plant.backlash": 0.0, key: 0.02})
+        sc = gearplay.load_scenario("physical-test2", {"simulation.duration": 1.0, "plant.backlash": 0.0, key: 0.02})
         res = gearplay.simulate(sc, engine=None if engine == "compiled" else "reference")
         assert np.all(res.theta_m - sc.plant.gear_ratio * res.theta_l == 0.0)
         assert np.all(res.plant_mode != 0)
