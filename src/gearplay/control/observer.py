@@ -227,6 +227,12 @@ def pack(sc, SN, ES) -> None:
 
 
 @njit
+def _coulomb(F, w):
+    """The Coulomb level F [N m] signed with the speed w (0 at rest)."""
+    return F if w > 0.0 else (-F if w < 0.0 else 0.0)
+
+
+@njit
 def _torque(SN, T0, u):
     """(T_bar, T_1): the motor torque averaged over the sample and at its end, from T_0 and command u."""
     lag = SN[SN_LAG]
@@ -259,13 +265,15 @@ def _to_gap(C, X):
 
 
 @njit
-def _to_contact(C, X, sig):
-    """Gap -> contact on sig: plastic impact of the two estimates, the pair's disturbance w_m + w_l / N."""
+def _to_contact(C, X, sig, keep_motor=False):
+    """Gap -> contact on sig: plastic impact of the two estimates (``keep_motor``: the pair at the motor's
+    speed estimate), the pair's disturbance w_m + w_l / N."""
     N = C[K_N]
     Jm = C[K_JM]
     Jl = C[K_JL]
     J = Jm + Jl / (N * N)
-    X[B_WM] = (Jm * X[B_WM] + Jl * X[B_WL] / N) / J
+    if not keep_motor:
+        X[B_WM] = (Jm * X[B_WM] + Jl * X[B_WL] / N) / J
     X[B_WP] = X[B_WMD] + X[B_WLD] / N
     X[B_THL] = (X[B_THM] - sig * C[K_BETA]) / N
     X[B_WL] = X[B_WM] / N
@@ -355,7 +363,7 @@ def _shadows(C, SN, ES, X, mode0, tb, wm0):
         for i in range(4):
             X[I_ST + i] = 0.0
             X[I_S0 + i] = 0.0
-    f = -ES[O_FCM] if wm0 > 0.0 else (ES[O_FCM] if wm0 < 0.0 else 0.0)
+    f = -_coulomb(ES[O_FCM], wm0)
     return _shadow(C, SN, ES, X, I_ST, tb - C[K_BM] * wm0), _shadow(C, SN, ES, X, I_S0, f)
 
 
@@ -401,10 +409,8 @@ def _correct(C, SN, ES, X, ym, yl, has_l, g_t, g_0):
     # nominal friction, and must exceed what the identification's uncertainty allows
     r = X[B_WMD] - X[I_KAP] * g_t - g_0
     if abs(r) > ES[O_WTHR] + (X[I_KU] + ES[O_KRES]) * X[B_TENV]:
-        wm = X[B_WM]
-        _to_contact(C, X, -1.0 if r > 0.0 else 1.0)
-        X[B_WM] = wm
-        X[B_WL] = wm / N
+        # the motor has followed the engaged pair since the engagement, the open-loop load estimate has not
+        _to_contact(C, X, -1.0 if r > 0.0 else 1.0, True)
     elif s * delta >= beta + ES[O_MU0]:
         _to_contact(C, X, s)
     elif abs(g_t) >= ES[O_GMIN]:
@@ -446,7 +452,7 @@ def estimate(C, SN, ES, UH, k, t, ym, yl, XH):
     # the external load torque T_L (the lumped disturbance less the nominal load friction)
     if X[B_MODE] != 0.0:
         w = X[B_WM]
-        meas = -N * X[B_WP] - (ES[O_FCL] if w > 0.0 else (-ES[O_FCL] if w < 0.0 else 0.0))
+        meas = -N * X[B_WP] - _coulomb(ES[O_FCL], w)
         if has_l:
             X[B_TLH] = meas
         else:
@@ -456,7 +462,7 @@ def estimate(C, SN, ES, UH, k, t, ym, yl, XH):
             X[B_TLH] = max(-ES[O_TLMAX], min(ES[O_TLMAX], tl))
     elif has_l:
         w = X[B_WL]
-        X[B_TLH] = -X[B_WLD] - (ES[O_FCL] if w > 0.0 else (-ES[O_FCL] if w < 0.0 else 0.0))
+        X[B_TLH] = -X[B_WLD] - _coulomb(ES[O_FCL], w)
     # predict over the delay from a copy of the base state (restored below)
     for i in range(_N_BASE):
         X[B_SAVED + i] = X[B_THM + i]
