@@ -44,7 +44,9 @@ def test_cached_functions_are_named_with_the_tag():
     assert law.py_func.__qualname__.endswith("_" + _jit.TAG)
     # the copies of the loops: one cache entry per (built-in controller, contact model), the contact model's
     # out-of-line parts one per contact model
-    for fn in (driver_entry(CONTROLLERS["pid"], CONTACTS["rigid"]), dopri5_entry(CONTROLLERS["pid"], CONTACTS["rigid"])):
+    pid, rigid = CONTROLLERS["pid"], CONTACTS["rigid"]
+    for entry in (driver_entry(pid, rigid), dopri5_entry(pid, rigid)):
+        fn = entry.core
         assert fn.py_func.__qualname__.endswith("_pid_rigid_" + _jit.TAG), fn.py_func.__qualname__
         assert fn._cache.__class__.__name__ != "NullCache"
     assert contact_bundle(CONTACTS["elastic"])["_c_advance"].py_func.__qualname__.endswith("_elastic_" + _jit.TAG)
@@ -69,8 +71,16 @@ def test_spec_kernels_clone_only_their_controller():
 
     from gearplay.layout import LOG_S, LOG_X1D
 
+    import numba
+
+    law = ks["_k_law"]  # an inlined copy has no Python entry point of its own: call it from compiled code
+
+    @numba.njit
+    def call_law(C, CS, t, y, cmode, R, RT, RV, log):
+        return law(C, CS, t, y, cmode, R, RT, RV, log)
+
     y, log, log2 = y_record(x0), log_record(), log_record()
-    u = ks["_k_law"](C, CS, 0.0, y, 1, R, RT, RV, log)
+    u = call_law(C, CS, 0.0, y, 1, R, RT, RV, log)
     assert np.isfinite(u) and np.isfinite(log[LOG_S])
     # the paper law's copy was made and compiled into the wrapper; no other controller was touched
     assert (paper_smc.paper_law, True) in memo
@@ -90,11 +100,11 @@ def test_a_user_spec_loop_is_cached_on_disk_under_a_hash_of_its_sources():
 
     spec = ControllerSpec("my-zero", supervise=open_loop.supervise, law=open_loop.law,
                           post_sample=open_loop.post_sample, pack=open_loop.pack)
-    loop = driver_entry(spec, CONTACTS["rigid"])
+    loop = driver_entry(spec, CONTACTS["rigid"]).core
     assert type(loop._cache).__name__ != "NullCache"
     slug = spec_slug(spec)  # the name and a hash of the kernels' source files: an edit of the user's file, a new entry
     assert slug.startswith("my_zero_u") and slug in loop.py_func.__qualname__
-    assert driver_entry(spec, CONTACTS["rigid"]) is loop  # built once per spec
+    assert driver_entry(spec, CONTACTS["rigid"]).core is loop  # built once per spec
 
 
 @pytest.mark.skipif(not _jit.JIT, reason="numba disabled")

@@ -384,6 +384,11 @@ def test_missing_module_is_reported(capsys):
     (["compile", "--controllers", ","], "--controllers: empty list"),
     (["compile", "--contacts", "soft"], "--contacts: unknown 'soft'"),
     (["compile", "--workers", "0"], "--workers: must be a positive integer"),
+    (["compile", "--loops", "sampled:pid"], "--loops: 'sampled:pid' is not ENGINE:KIND:CONTACT"),
+    (["compile", "--loops", "sampled:lqr:rigid"], "--loops: 'sampled:lqr:rigid': unknown kind 'lqr'"),
+    (["compile", "--loops", "fast:pid:rigid"], "--loops: 'fast:pid:rigid': unknown engine 'fast'"),
+    (["compile", "--loops", "sampled:pid:soft"], "--loops: 'sampled:pid:soft': unknown contact 'soft'"),
+    (["compile", "--loops", " , "], "--loops: empty list"),
 ])
 def test_compile_rejects_bad_lists(capsys, argv, field):
     assert main(argv) == 2
@@ -403,6 +408,9 @@ def test_compile_warms_the_cache_and_skips_impossible_pairs(capsys):
 
     assert plan("all", "none", "rigid") == [("sampled", "none", "rigid"), ("continuous", "none", "rigid")]
     assert [c for _, _, c in plan("sampled", "none")] == ["rigid", "paper", "elastic"]
+    # --loops replaces the combinations: exactly the items given, in order, once each
+    assert plan("all", "all", "all", "continuous:none:paper, sampled:pid:rigid,continuous:none:paper") == [
+        ("continuous", "none", "paper"), ("sampled", "pid", "rigid")]
 
 
 # ----------------------------------------------------------------------------

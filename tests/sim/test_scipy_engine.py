@@ -72,10 +72,10 @@ def _max_diffs(a, b):
 @pytest.mark.parametrize("reading", ["literal", "corrected"])
 @pytest.mark.parametrize("test", ["test1", "test2"])
 def test_paper_tests_sampled(test, reading, contact):
-    """2 s of Test 1 / Test 2. Literal: the re-contact impact at ~0.316 s (10 kHz, the default rate);
-    corrected: no event in the first seconds (2 kHz keeps the scipy path quick)."""
+    """Test 1 / Test 2. Literal: 0.5 s, through the re-contact impact at ~0.316 s (10 kHz, the default
+    rate); corrected: 2 s, no event in the first seconds (2 kHz keeps the scipy path quick)."""
     rate = 10000.0 if reading == "literal" else 2000.0
-    sc = _paper(TEST1 if test == "test1" else TEST2, contact, reading, rate, 2.0)
+    sc = _paper(TEST1 if test == "test1" else TEST2, contact, reading, rate, 0.5 if reading == "literal" else 2.0)
     a = simulate(sc)
     b = simulate(sc, engine="reference")
     if reading == "literal":

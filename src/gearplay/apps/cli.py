@@ -10,7 +10,8 @@ Subcommands::
     gearplay bench [--quick] [--out FILE]
     gearplay study SCENARIO [--corners|--sweep K=..|--sobol N|--worst-case] [--draws N] [--require ..] --out DIR
     gearplay tune SCENARIO --metric KEY [--keys K,..] [--stat worst|q95|mean] [--require ..] [--budget N] --out DIR
-    gearplay compile [--engines E,..|all] [--controllers K,..|all] [--workers W]
+    gearplay compile [--engines E,..|all] [--controllers K,..|all] [--contacts C,..|all] [--loops E:K:C,..]
+                     [--workers W]
     gearplay analyze SCENARIO --out DIR [--controller KIND] [--band F1:F2] [--set k=v ...]
     gearplay experiment SCENARIO --out DIR [--duration S]
     gearplay identify LOG --out DIR [--model rigid|elastic] [--no-friction] [--fix K=V ..] [--scenario BASE]
@@ -473,6 +474,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--controllers", default="paper-smc,hybrid-smc", metavar="K,..",
                     help="controller kinds or all (default: paper-smc,hybrid-smc)")
     sp.add_argument("--contacts", default="all", metavar="C,..", help="contact models or all (default)")
+    sp.add_argument("--loops", default=None, metavar="E:K:C,..",
+                    help="these engine:kind:contact loops instead of the three lists' combinations")
     sp.add_argument("--workers", type=int, default=None, metavar="W", help="parallel compiles (default: cores)")
     sp.set_defaults(func=_delegate("precompile"))
 

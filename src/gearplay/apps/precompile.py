@@ -1,19 +1,23 @@
 """``gearplay compile``: fill numba's cache for the loops a session will use, in parallel.
 
-A loop is compiled on its first call, per engine (sampled, continuous) and
-controller kind (tens of seconds each; docs/performance.md), and
-cached on disk (numba's ``__pycache__`` next to the sources, or
-``NUMBA_CACHE_DIR``). On a fresh machine, a container image or a cluster
-node, this command does those first calls ahead of time: one subprocess per
-(engine, kind), ``--workers`` at a time, each running a 1 ms simulation of
-that pair (the real entry points, so exactly what a later run loads). Items
-already cached take about a second (the load). A loop is compiled per
-(engine, controller kind, contact model): ``--contacts`` (default all) says
-which contact models; the measurement chain and friction are run-time stages
-of the same loop.
+A loop is compiled on its first call, per engine (sampled, continuous),
+controller kind and contact model (seconds each, tens for the first one of a
+process; docs/performance.md), and cached on disk (numba's ``__pycache__``
+next to the sources, or ``NUMBA_CACHE_DIR``). On a fresh machine, a
+container image or a cluster node, this command does those first calls ahead
+of time: ``--workers`` subprocesses, each running a 1 ms simulation of its
+share of the loops one after the other (the real entry points, so exactly
+what a later run loads; one process compiles the helpers its loops share
+once). Items already cached take a fraction of a second (the load). The
+measurement chain and friction are run-time stages of the same loop.
 
     gearplay compile                          # both engines, paper-smc and hybrid-smc, every contact model
     gearplay compile --controllers all --engines sampled --contacts rigid,elastic
+    gearplay compile --loops sampled:pid:rigid,continuous:none:paper   # these loops only
+
+Measured on a fresh cache (2026-12-24, 2 cores): the 18 built-in loops of the test suite in
+106 s with ``--workers 2``; ``make test`` does not warm them first, since its two workers, compiling
+as they go, overlap the compiles with the other worker's tests (4 min 30 s against 106 s + 3 min 4 s).
 """
 
 from __future__ import annotations
@@ -24,17 +28,12 @@ import subprocess
 import sys
 import time
 
-__all__ = ["main", "warm", "plan"]
+__all__ = ["main", "warm", "plan", "child"]
 
 ENGINES = ("sampled", "continuous")
 DEFAULT_KINDS = ("paper-smc", "hybrid-smc")
 
-_CHILD = (
-    "import json, sys, time; t0 = time.perf_counter(); "
-    "from gearplay.apps.precompile import warm; "
-    "skip = warm(sys.argv[1], sys.argv[2], sys.argv[3]); "
-    "print(json.dumps({'wall': time.perf_counter() - t0, 'skip': skip}))"
-)
+_CHILD = "import sys; from gearplay.apps.precompile import child; sys.exit(child(sys.argv[1:]))"
 
 
 def warm(engine: str, kind: str, contact: str = "rigid") -> str | None:
@@ -64,11 +63,28 @@ def warm(engine: str, kind: str, contact: str = "rigid") -> str | None:
     return None
 
 
-def plan(engines_text: str, kinds_text: str, contacts_text: str = "all") -> list[tuple[str, str, str]]:
-    """The (engine, kind, contact) triples of ``--engines`` / ``--controllers`` / ``--contacts``; ValueError
-    naming the bad item."""
+def plan(engines_text: str, kinds_text: str, contacts_text: str = "all", loops_text: str | None = None
+         ) -> list[tuple[str, str, str]]:
+    """The (engine, kind, contact) triples of ``--engines`` / ``--controllers`` / ``--contacts``, or the
+    ``engine:kind:contact`` items of ``--loops`` (which replaces the three); ValueError naming the bad item."""
     from gearplay.control.registry import kind_names
     from gearplay.model.contact import CONTACTS
+
+    if loops_text is not None:
+        out = []
+        for item in (x.strip() for x in loops_text.split(",")):
+            if not item:
+                continue
+            parts = item.split(":")
+            if len(parts) != 3:
+                raise ValueError(f"--loops: {item!r} is not ENGINE:KIND:CONTACT")
+            for x, allowed, what in zip(parts, (ENGINES, kind_names(), tuple(CONTACTS)), ("engine", "kind", "contact")):
+                if x not in allowed:
+                    raise ValueError(f"--loops: {item!r}: unknown {what} {x!r} (one of {', '.join(allowed)})")
+            out.append(tuple(parts))
+        if not out:
+            raise ValueError("--loops: empty list")
+        return list(dict.fromkeys(out))
 
     def items(text, allowed, flag):
         if text.strip() == "all":
@@ -87,9 +103,25 @@ def plan(engines_text: str, kinds_text: str, contacts_text: str = "all") -> list
     return [(e, k, c) for e in engines for k in kinds for c in contacts]
 
 
+def child(items: list[str]) -> int:
+    """Warm the loops ``items`` (``ENGINE:KIND:CONTACT``) one after the other in this process.
+
+    Prints one JSON line per item as it ends: ``{"item", "wall"[s], "skip"}`` or ``{"item", "error"}``.
+    """
+    for item in items:
+        t0 = time.perf_counter()
+        try:
+            rep = {"item": item, "skip": warm(*item.split(":"))}
+        except Exception as exc:  # reported by the parent, the other items still compile
+            rep = {"item": item, "error": " ".join(f"{type(exc).__name__}: {exc}".split())}
+        rep["wall"] = time.perf_counter() - t0
+        print(json.dumps(rep), flush=True)
+    return 0
+
+
 def main(args) -> int:
-    """``gearplay compile``: warm the numba cache for the ``--engines`` x ``--controllers`` pairs; 1 if one failed."""
-    jobs = plan(args.engines, args.controllers, getattr(args, "contacts", "all"))
+    """``gearplay compile``: warm the numba cache for the planned loops; 1 if one failed."""
+    jobs = plan(args.engines, args.controllers, getattr(args, "contacts", "all"), getattr(args, "loops", None))
     workers = args.workers
     if workers is None:
         from gearplay.studies.batch import default_workers
@@ -97,15 +129,15 @@ def main(args) -> int:
         workers = default_workers()
     if workers < 1:
         raise ValueError(f"--workers: must be a positive integer, got {workers}")
+    workers = min(workers, len(jobs))
     cache = os.environ.get("NUMBA_CACHE_DIR") or "numba's default (__pycache__ next to the sources)"
     print(f"gearplay compile: {len(jobs)} loop(s), {workers} at a time; cache: {cache}")
     t0 = time.perf_counter()
-    pending = list(jobs)
-    running: list = []
+    procs: list = []
     try:
-        failed = _drain(pending, running, workers)
+        failed = _drain(jobs, workers, procs)
     except BaseException:  # Ctrl-C: end the compiles still running (their cache entries are written atomically)
-        for *_, p in running:
+        for p in procs:
             p.kill()
             p.wait()
         raise
@@ -113,26 +145,49 @@ def main(args) -> int:
     return 1 if failed else 0
 
 
-def _drain(pending: list, running: list, workers: int) -> int:
-    """Run the (engine, kind) jobs of ``pending``, ``workers`` subprocesses at a time; the number that failed."""
-    failed = 0
-    while pending or running:
-        while pending and len(running) < workers:
-            e, k, c = pending.pop(0)
-            p = subprocess.Popen([sys.executable, "-c", _CHILD, e, k, c], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                 text=True)
-            running.append((e, f"{k} {c}", p))
-        e, k, p = running[0]
-        out, err = p.communicate()
-        running.pop(0)
-        if p.returncode == 0:
-            rep = json.loads(out.strip().splitlines()[-1])
-            if rep["skip"]:
-                print(f"  {e:<10} {k:<20} skipped: {rep['skip']}")
-            else:
-                print(f"  {e:<10} {k:<20} {rep['wall']:6.1f} s")
-        else:
-            failed += 1
-            last = (err.strip().splitlines() or ["no output"])[-1]
-            print(f"  {e:<10} {k:<20} FAILED: {last}", file=sys.stderr)
+def _report(rep: dict) -> bool:
+    """Print one item's line; True if it failed."""
+    e, k, c = rep["item"].split(":")
+    what = f"  {e:<10} {k + ' ' + c:<20}"
+    if "error" in rep:
+        print(f"{what} FAILED: {rep['error']}", file=sys.stderr)
+        return True
+    print(f"{what} skipped: {rep['skip']}" if rep["skip"] else f"{what} {rep['wall']:6.1f} s", flush=True)
+    return False
+
+
+def _drain(jobs: list, workers: int, procs: list) -> int:
+    """Compile ``jobs`` in ``workers`` subprocesses (item i in process i mod workers, in order), printing each
+    item as it ends; the number that failed. ``procs`` receives the subprocesses (to kill them on Ctrl-C)."""
+    import queue
+    import threading
+
+    lines: queue.Queue = queue.Queue()
+    errs: list = [[] for _ in range(workers)]
+    for i in range(workers):
+        items = [":".join(j) for j in jobs[i::workers]]
+        p = subprocess.Popen([sys.executable, "-c", _CHILD, *items], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True)
+        procs.append(p)
+        threading.Thread(target=lambda p=p: [lines.put(x) for x in p.stdout] + [lines.put(None)], daemon=True).start()
+        threading.Thread(target=lambda p=p, e=errs[i]: e.extend(p.stderr), daemon=True).start()
+    failed, reported, open_streams = 0, set(), workers
+    while open_streams:
+        line = lines.get()
+        if line is None:
+            open_streams -= 1
+            continue
+        try:
+            rep = json.loads(line)
+        except ValueError:  # something the compile printed on stdout
+            continue
+        reported.add(rep["item"])
+        failed += _report(rep)
+    for i, p in enumerate(procs):
+        p.wait()
+        lost = [":".join(j) for j in jobs[i::workers] if ":".join(j) not in reported]
+        if lost:  # the process died (e.g. a crash inside the compiler): its remaining items failed
+            last = ([x.strip() for x in errs[i] if x.strip()] or [f"exit status {p.returncode}"])[-1]
+            for item in lost:
+                failed += _report({"item": item, "error": last})
     return failed

@@ -36,7 +36,7 @@ PLAIN = os.environ.get("GEARPLAY_ENGINE_PLAIN", "") not in ("", "0")
 
 __all__ = ["PLAIN", "per_spec", "inline_clone", "kernel_clones", "spec_copy", "spec_kernels", "specialize",
            "contact_bundle", "contact_kernels", "entry_memo", "source_hash", "spec_slug", "contact_slug",
-           "estimator_kernel", "INLINE_TABLE"]
+           "estimator_kernel", "INLINE_TABLE", "LoopEntry"]
 
 
 def _code_names(code):
@@ -93,6 +93,13 @@ def per_spec(build):
     return get
 
 
+# An inlined copy is only ever called from compiled code: no Python or C entry point of its own. Each
+# wrapper is LLVM IR that numba optimises and generates machine code for, copy by copy: without them a
+# loop compiles in ~9 s instead of ~12 s (docs/performance.md). Calling such a copy from Python crashes
+# the process; call it from a numba function (tests/test_jit.py does).
+_NO_WRAPPERS = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
+
+
 def _clonable(obj) -> bool:
     """A numba function (or, without numba, a plain function of gearplay) whose globals a clone may rebind."""
     if JIT:
@@ -103,14 +110,17 @@ def _clonable(obj) -> bool:
 def inline_clone(fn, _memo=None, inline=True, subs=None):
     """A private copy of the numba function ``fn`` compiled for inlining without reference counting.
 
-    The copy is compiled with ``forceinline=True`` (LLVM ``alwaysinline``)
-    and ``_nrt=False``; the numba functions it calls through module globals
+    The copy is compiled with ``forceinline=True`` (LLVM ``alwaysinline``),
+    ``_nrt=False`` and without a Python entry point (:data:`_NO_WRAPPERS`: call it
+    from compiled code only); the numba functions it calls through module globals
     are replaced by such copies too, so the whole call tree is inlined into
     the caller with no reference counting left. Private copies (rather than
     flags inherited by ``fn`` itself) because a numba function keeps one
-    compiled version per signature, whoever compiled it first. The copies
-    are not cached themselves: they are compiled only when the function that
-    calls them is, and cached inside it. ``fn`` itself is untouched.
+    compiled version per signature, whoever compiled it first. A copy that
+    reaches none of ``subs`` is made once per process and shared by every
+    loop, and cached on disk if it is one of gearplay's functions
+    (:data:`_SHARED`); the others are compiled with the function that calls
+    them, and cached inside it. ``fn`` itself is untouched.
 
     Parameters
     ----------
@@ -140,20 +150,45 @@ def inline_clone(fn, _memo=None, inline=True, subs=None):
         return memo[key]
     py = fn.py_func if JIT else fn
     g = dict(py.__globals__)
+    shared = True  # nothing of the loop's own (subs) below: one copy serves every loop of the process
     for name in _code_names(py.__code__):
         if name in subs:
             g[name] = subs[name]
+            shared = False
         elif _clonable(g.get(name)):
             g[name] = inline_clone(g[name], memo, subs=subs)
-    f2 = _copy_function(py, g, py.__qualname__)
-    if not JIT:
-        out = f2
+            shared = shared and id(g[name]) in _SHARED_IDS
+    if shared and key in _SHARED:
+        out = _SHARED[key]
     else:
-        import numba
+        # a shared copy of one of gearplay's own functions is cached on disk too (its whole tree is
+        # gearplay's, so the tag in its name covers every source compiled into it)
+        cached = shared and JIT and not PLAIN and bool(TAG) and py.__qualname__.endswith("_" + TAG)
+        qualname = f"{py.__qualname__[:-len(TAG) - 1]}_{'i' if inline else 'o'}_{TAG}" if cached else py.__qualname__
+        f2 = _copy_function(py, g, qualname)
+        if not JIT:
+            out = f2
+        else:
+            import numba
 
-        out = numba.njit(nogil=True)(f2) if PLAIN else numba.njit(forceinline=inline, _nrt=False, nogil=True)(f2)
+            flags = {} if PLAIN else {"forceinline": inline, "_nrt": False, **_NO_WRAPPERS}
+            out = numba.njit(nogil=True, cache=cached, **flags)(f2)
+        if shared:
+            out = _SHARED.setdefault(key, out)
+            _SHARED_IDS.add(id(out))
     memo[key] = out
     return out
+
+
+# The copies that depend on no loop's substitutions (the chain, the reference, the propagator, a
+# controller's kernels...), one per (function, inline) for the whole process: numba types and lowers
+# each once, and every loop compiled later links the same code (a session that compiles several loops,
+# the test suite's workers, compiles each helper once). gearplay's own are also cached on disk as
+# ``<name>_i_<TAG>`` (inlined) / ``<name>_o_<TAG>``: numba keeps a cached function's IR for inlining
+# into its callers, so another process compiles only a loop's own parts. Kept alive here, so their ids
+# stay unique.
+_SHARED: dict = {}
+_SHARED_IDS: set = set()
 
 
 def kernel_clones(py, memo, calls=None, subs=None):
@@ -291,13 +326,15 @@ def contact_bundle(contact) -> dict:
         memo: dict = {}
         ck = contact_kernels(contact, memo)
         flags = {} if (PLAIN or not JIT) else {"_nrt": False}
+        # called from the loops only; bound_consts from Python too (gearplay.sim.driver._run_driver)
+        inner = flags if (PLAIN or not JIT) else {**flags, **_NO_WRAPPERS}
         out = dict(ck)
         for name, fn in (("_c_advance", walk.advance), ("_c_handle", walk.handle), ("_c_ensure", walk.ensure)):
-            out[name] = specialize(fn, key, kernel_clones(fn, memo, subs=ck), **flags)
+            out[name] = specialize(fn, key, kernel_clones(fn, memo, subs=ck), **inner)
         table = contact.table()
         for name in ("initial", "sample_start", "bound_consts", "reset"):
             fn = getattr(table, name)
-            out["_c_" + name] = specialize(fn, key, kernel_clones(fn, memo), **flags)
+            out["_c_" + name] = specialize(fn, key, kernel_clones(fn, memo), **(flags if name == "bound_consts" else inner))
         _bundles[key] = out
         return out
 
@@ -316,3 +353,19 @@ def entry_memo(build):
 
     get.__doc__ = build.__doc__
     return get
+
+
+class LoopEntry:
+    """A loop as Python calls it: ``entry(*args)`` is ``run(core, *consts, *args)``.
+
+    ``core`` is the compiled loop (a numba dispatcher, cached on disk); ``run`` allocates a run's
+    work arrays in Python and calls it.
+    """
+
+    __slots__ = ("core", "run", "consts")
+
+    def __init__(self, core, run, *consts):
+        self.core, self.run, self.consts = core, run, consts
+
+    def __call__(self, *args):
+        return self.run(self.core, *self.consts, *args)

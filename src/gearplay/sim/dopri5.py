@@ -69,7 +69,7 @@ from gearplay.model.disturbance import load_torque
 from gearplay.model.reference import SINE, load_reference, set_sine_memo
 from gearplay.model.trig import REF_TABLE, rotate, rotation_table, sincos, sincos_kernel
 from gearplay._jit import JIT
-from gearplay.sim.codegen import (PLAIN, contact_bundle, contact_slug, entry_memo, inline_clone, kernel_clones,
+from gearplay.sim.codegen import (PLAIN, LoopEntry, contact_bundle, contact_slug, entry_memo, inline_clone, kernel_clones,
                                   spec_kernels, spec_slug, specialize)
 from gearplay.sim.driver import finite, saturate, write_out
 from gearplay.sim.walk import cubic_crit
@@ -540,23 +540,22 @@ def _fill_rows(P, D, R, RT, RV, C, CS, OUT, n, x, out_dt, rtab_r, rtab_l, limit,
     R[R_TMEMO] = math.nan
 
 
-_core = _fill = None  # bound by gearplay.sim.codegen.dopri5_entry
+def _run_dopri5(core, fill, P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol,
+                ST, limit, SIG):
+    """The work arrays of one run (in Python), the compiled ``core``, then the compiled ``fill`` of the rows.
 
-
-def _run_dopri5(P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol, ST, limit,
-                SIG):
+    Not compiled itself, for the reason given at :func:`gearplay.sim.driver._run_driver`.
+    """
     x = np.full(XH_SIZE, np.nan)  # the state as the kernels' record XH (no estimator: NaN in its slots)
-    for i in range(4):
-        x[i] = x0[i]
+    x[:4] = x0[:4]
     WV = np.zeros((WV_ROWS, WV_COLS))
-    for i in range(4, XH_SIZE):
-        WV[V_Y1, i] = np.nan
-        WV[V_YT, i] = np.nan
+    WV[V_Y1, 4:XH_SIZE] = np.nan
+    WV[V_YT, 4:XH_SIZE] = np.nan
     WI = np.zeros((2, N_ACTIVE), dtype=np.int64)
-    status, n, n_ev = _core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol, WV,
-                            WI, ST, limit)
-    _fill(P, D, R, RT, RV, C, CS, OUT, n, np.full(XH_SIZE, np.nan), out_dt, rotation_table(R[R_W], out_dt),
-          rotation_table(D[D_W], out_dt), limit, np.zeros(LOG_SIZE), SIG)
+    status, n, n_ev = core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol, WV,
+                           WI, ST, limit)
+    fill(P, D, R, RT, RV, C, CS, OUT, n, np.full(XH_SIZE, np.nan), out_dt, rotation_table(R[R_W], out_dt),
+         rotation_table(D[D_W], out_dt), limit, np.zeros(LOG_SIZE), SIG)
     return status, n, n_ev
 
 
@@ -593,7 +592,7 @@ def dopri5_entry(spec, contact):
     if PLAIN or not JIT:
         core = specialize(_dopri5_core, slug, kernel_clones(_dopri5_core, memo, subs=subs))
         fill = specialize(_fill_rows, slug, kernel_clones(_fill_rows, memo, subs=subs))
-        return specialize(_run_dopri5, slug, {"_core": core, "_fill": fill})
+        return LoopEntry(core, _run_dopri5, fill)
     calls = {fn: inline_clone(fn, memo, inline=False, subs=subs) for fn in (_torque, _bisect)}
     core_subs = {**subs, "_bisect": calls[_bisect]}
     for fn in (_probe, _cut, _rows_inside, _accept, _step_limit):
@@ -601,4 +600,4 @@ def dopri5_entry(spec, contact):
     core = specialize(_dopri5_core, slug, kernel_clones(_dopri5_core, memo, calls, subs=core_subs),
                       _nrt=False)
     fill = specialize(_fill_rows, slug, kernel_clones(_fill_rows, memo, subs=subs), _nrt=False)
-    return specialize(_run_dopri5, slug, {"_core": core, "_fill": fill})
+    return LoopEntry(core, _run_dopri5, fill)

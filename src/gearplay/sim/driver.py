@@ -91,8 +91,8 @@ from gearplay.model.reference import SINE, load_reference, set_sine_memo
 from gearplay.model.trig import REF_TABLE, rotate, rotation_table, sincos
 from gearplay.sim.chain import measure, rate_limited, write_chain
 from gearplay._jit import JIT
-from gearplay.sim.codegen import (INLINE_TABLE, PLAIN, contact_bundle, contact_slug, entry_memo, estimator_kernel,
-                                  kernel_clones, spec_kernels, spec_slug, specialize)
+from gearplay.sim.codegen import (INLINE_TABLE, PLAIN, LoopEntry, contact_bundle, contact_slug, entry_memo,
+                                  estimator_kernel, kernel_clones, spec_kernels, spec_slug, specialize)
 from gearplay.sim.propagator import fast_step, fill_rotations, new_tables, new_work
 from gearplay.sim.walk import FULL, W_G, W_SCN, W_XN, WV_ROWS
 
@@ -390,23 +390,26 @@ def _driver_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_ev
     return STATUS_OK, j, n_ev
 
 
-def _run_driver(P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail, SN, ES, UH, YR, NS, OUTS,
-                UIN, ST, limit, exact, SIG):
+def _run_driver(core, bound_consts, n_lm, P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events,
+                fail, SN, ES, UH, YR, NS, OUTS, UIN, ST, limit, exact, SIG):
+    """The work arrays of one run (in Python), then one call of the compiled ``core``.
+
+    Not compiled itself: numba links the whole code of a callee into its caller and optimises and
+    generates it again, so a compiled wrapper around the core doubled the loop's LLVM time
+    (docs/performance.md).
+    """
     x = np.zeros(5)  # the state and, in x[4], the actuator lag's part of the motor torque
-    for i in range(4):
-        x[i] = x0[i]
-    TAB, READY, ROT, TAU = new_tables(h, _c_N_LM)
+    x[:4] = x0[:4]
+    TAB, READY, ROT, TAU = new_tables(h, n_lm)
     fill_rotations(D, ROT, TAU, P[P_LAG])
     A, E, WK = new_work()
     DK = np.array([D[D_OFFSET], D[D_AMP] * math.cos(D[D_PHASE]), D[D_AMP] * math.sin(D[D_PHASE]), D[D_W]])
     WV = np.zeros((WV_ROWS, 5))
     WI = np.zeros((2, N_ACTIVE), dtype=np.int64)
-    sc = np.zeros(2)
-    XH = np.zeros(XH_SIZE)
-    K = _c_bound_consts(P, D)
-    return _driver_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_events, fail, TAB, READY, ROT,
-                        TAU, A, E, WK, WV, WI, sc, DK, K, rotation_table(R[R_W], h), SN, ES, UH, YR, NS, XH, OUTS,
-                        UIN, ST, limit, exact, np.zeros(LOG_SIZE), np.zeros(LOG_SIZE), SIG)
+    K = bound_consts(P, D)
+    return core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_events, fail, TAB, READY, ROT,
+                TAU, A, E, WK, WV, WI, np.zeros(2), DK, K, rotation_table(R[R_W], h), SN, ES, UH, YR, NS,
+                np.zeros(XH_SIZE), OUTS, UIN, ST, limit, exact, np.zeros(LOG_SIZE), np.zeros(LOG_SIZE), SIG)
 
 
 def run_driver(spec, contact, P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail, chain,
@@ -469,5 +472,4 @@ def driver_entry(spec, contact):
     slug = f"{spec_slug(spec)}_{contact_slug(contact)}"
     flags = {} if (PLAIN or not JIT) else {"_nrt": False}
     core = specialize(_driver_core, slug, kernel_clones(_driver_core, memo, subs=subs), **flags)
-    return specialize(_run_driver, slug, {"_driver_core": core, **{k: v for k, v in subs.items()
-                                                                          if k.startswith("_c_")}})
+    return LoopEntry(core, _run_driver, outline["_c_bound_consts"], int(inline["_c_N_LM"]))

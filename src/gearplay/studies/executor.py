@@ -221,6 +221,19 @@ class ProcessExecutor:
                 f.cancel()
 
 
+def _probe_tcp(address: str, timeout: float) -> None:
+    """Raise OSError at once if nothing listens at a ``tcp://host:port`` address (dask's client would retry
+    a refused connection until its timeout); other addresses are left to dask."""
+    import socket
+    from urllib.parse import urlsplit
+
+    u = urlsplit(address)
+    if u.scheme != "tcp" or not u.hostname or u.port is None:
+        return
+    with socket.create_connection((u.hostname, u.port), timeout=timeout):
+        pass
+
+
 class DaskExecutor:
     """Chunks submitted to a Dask distributed scheduler; a window of 2 chunks per worker thread."""
 
@@ -237,6 +250,7 @@ class DaskExecutor:
         except ImportError:
             raise SchedulerError("--scheduler: dask.distributed is not installed (pip install 'gearplay[dask]')") from None
         try:
+            _probe_tcp(self.address, self.timeout)
             self.client = Client(self.address, timeout=self.timeout, set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:
             raise SchedulerError(f"--scheduler {self.address}: cannot connect ({' '.join(str(exc).split()) or type(exc).__name__})") from None
