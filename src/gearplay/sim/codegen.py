@@ -334,7 +334,8 @@ def contact_bundle(contact) -> dict:
         table = contact.table()
         for name in ("initial", "sample_start", "bound_consts", "reset"):
             fn = getattr(table, name)
-            out["_c_" + name] = specialize(fn, key, kernel_clones(fn, memo), **(flags if name == "bound_consts" else inner))
+            own = flags if name == "bound_consts" else inner
+            out["_c_" + name] = specialize(fn, key, kernel_clones(fn, memo), **own)
         _bundles[key] = out
         return out
 

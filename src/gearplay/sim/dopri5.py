@@ -69,8 +69,8 @@ from gearplay.model.disturbance import load_torque
 from gearplay.model.reference import SINE, load_reference, set_sine_memo
 from gearplay.model.trig import REF_TABLE, rotate, rotation_table, sincos, sincos_kernel
 from gearplay._jit import JIT
-from gearplay.sim.codegen import (PLAIN, LoopEntry, contact_bundle, contact_slug, entry_memo, inline_clone, kernel_clones,
-                                  spec_kernels, spec_slug, specialize)
+from gearplay.sim.codegen import (PLAIN, LoopEntry, contact_bundle, contact_slug, entry_memo, inline_clone,
+                                  kernel_clones, spec_kernels, spec_slug, specialize)
 from gearplay.sim.driver import finite, saturate, write_out
 from gearplay.sim.walk import cubic_crit
 
