@@ -156,8 +156,9 @@ def inline_clone(fn, _memo=None, inline=True, subs=None):
             g[name] = subs[name]
             shared = False
         elif _clonable(g.get(name)):
-            g[name] = inline_clone(g[name], memo, subs=subs)
-            shared = shared and id(g[name]) in _SHARED_IDS
+            callee = g[name]
+            g[name] = inline_clone(callee, memo, subs=subs)
+            shared = shared and _SHARED.get((callee, True)) is g[name]
     if shared and key in _SHARED:
         out = _SHARED[key]
     else:
@@ -175,7 +176,6 @@ def inline_clone(fn, _memo=None, inline=True, subs=None):
             out = numba.njit(nogil=True, cache=cached, **flags)(f2)
         if shared:
             out = _SHARED.setdefault(key, out)
-            _SHARED_IDS.add(id(out))
     memo[key] = out
     return out
 
@@ -185,10 +185,8 @@ def inline_clone(fn, _memo=None, inline=True, subs=None):
 # each once, and every loop compiled later links the same code (a session that compiles several loops,
 # the test suite's workers, compiles each helper once). gearplay's own are also cached on disk as
 # ``<name>_i_<TAG>`` (inlined) / ``<name>_o_<TAG>``: numba keeps a cached function's IR for inlining
-# into its callers, so another process compiles only a loop's own parts. Kept alive here, so their ids
-# stay unique.
+# into its callers, so another process compiles only a loop's own parts.
 _SHARED: dict = {}
-_SHARED_IDS: set = set()
 
 
 def kernel_clones(py, memo, calls=None, subs=None):

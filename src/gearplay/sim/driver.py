@@ -91,7 +91,7 @@ from gearplay.model.reference import SINE, load_reference, set_sine_memo
 from gearplay.model.trig import REF_TABLE, rotate, rotation_table, sincos
 from gearplay.sim.chain import measure, rate_limited, write_chain
 from gearplay._jit import JIT
-from gearplay.sim.codegen import (INLINE_TABLE, PLAIN, LoopEntry, contact_bundle, contact_slug, entry_memo,
+from gearplay.sim.codegen import (PLAIN, LoopEntry, contact_bundle, contact_slug, entry_memo,
                                   estimator_kernel, kernel_clones, spec_kernels, spec_slug, specialize)
 from gearplay.sim.propagator import fast_step, fill_rotations, new_tables, new_work
 from gearplay.sim.walk import FULL, W_G, W_SCN, W_XN, WV_ROWS
@@ -100,9 +100,8 @@ TRIG_ANCHOR = 256  # sin/cos(W t) recomputed directly every this many samples
 
 # bound per (controller, contact model) by gearplay.sim.codegen (placeholders: the module-level loop is never compiled)
 _k_supervise = _k_law = _k_post_sample = _k_estimate = None
-_c_linear_mode = _c_forcing = _c_no_event = _c_project = _c_bound_consts = _c_initial = _c_sample_start = None
+_c_linear_mode = _c_forcing = _c_no_event = _c_project = _c_initial = _c_sample_start = None
 _c_ensure = _c_advance = _c_handle = None
-_c_N_LM = 1
 
 
 @njit
@@ -466,10 +465,8 @@ def driver_entry(spec, contact):
     bundle = contact_bundle(contact)
     memo: dict = {}
     ks = {**spec_kernels(spec, memo), **estimator_kernel(spec, memo)}
-    inline = {k: v for k, v in bundle.items() if k in ("_c_" + n for n in INLINE_TABLE) or k == "_c_N_LM"}
-    outline = {k: v for k, v in bundle.items() if k not in inline}
-    subs = {**ks, **inline, **outline}
+    subs = {**ks, **bundle}
     slug = f"{spec_slug(spec)}_{contact_slug(contact)}"
     flags = {} if (PLAIN or not JIT) else {"_nrt": False}
     core = specialize(_driver_core, slug, kernel_clones(_driver_core, memo, subs=subs), **flags)
-    return LoopEntry(core, _run_driver, outline["_c_bound_consts"], int(inline["_c_N_LM"]))
+    return LoopEntry(core, _run_driver, bundle["_c_bound_consts"], bundle["_c_N_LM"])
