@@ -71,16 +71,8 @@ def test_spec_kernels_clone_only_their_controller():
 
     from gearplay.layout import LOG_S, LOG_X1D
 
-    import numba
-
-    law = ks["_k_law"]  # an inlined copy has no Python entry point of its own: call it from compiled code
-
-    @numba.njit
-    def call_law(C, CS, t, y, cmode, R, RT, RV, log):
-        return law(C, CS, t, y, cmode, R, RT, RV, log)
-
     y, log, log2 = y_record(x0), log_record(), log_record()
-    u = call_law(C, CS, 0.0, y, 1, R, RT, RV, log)
+    u = ks["_k_law"](C, CS, 0.0, y, 1, R, RT, RV, log)
     assert np.isfinite(u) and np.isfinite(log[LOG_S])
     # the paper law's copy was made and compiled into the wrapper; no other controller was touched
     assert (paper_smc.paper_law, True) in memo

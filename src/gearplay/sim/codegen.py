@@ -93,13 +93,6 @@ def per_spec(build):
     return get
 
 
-# An inlined copy is only ever called from compiled code: no Python or C entry point of its own. Each
-# wrapper is LLVM IR that numba optimises and generates machine code for, copy by copy: without them a
-# loop compiles in ~9 s instead of ~12 s (docs/performance.md). Calling such a copy from Python crashes
-# the process; call it from a numba function (tests/test_jit.py does).
-_NO_WRAPPERS = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
-
-
 def _clonable(obj) -> bool:
     """A numba function (or, without numba, a plain function of gearplay) whose globals a clone may rebind."""
     if JIT:
@@ -110,9 +103,10 @@ def _clonable(obj) -> bool:
 def inline_clone(fn, _memo=None, inline=True, subs=None):
     """A private copy of the numba function ``fn`` compiled for inlining without reference counting.
 
-    The copy is compiled with ``forceinline=True`` (LLVM ``alwaysinline``),
-    ``_nrt=False`` and without a Python entry point (:data:`_NO_WRAPPERS`: call it
-    from compiled code only); the numba functions it calls through module globals
+    The copy is compiled with ``forceinline=True`` (LLVM ``alwaysinline``)
+    and ``_nrt=False``; it keeps its Python entry point (without one, numba
+    crashed the process: a copy called from Python, and once a Ctrl-C during a
+    compile); the numba functions it calls through module globals
     are replaced by such copies too, so the whole call tree is inlined into
     the caller with no reference counting left. Private copies (rather than
     flags inherited by ``fn`` itself) because a numba function keeps one
@@ -172,7 +166,7 @@ def inline_clone(fn, _memo=None, inline=True, subs=None):
         else:
             import numba
 
-            flags = {} if PLAIN else {"forceinline": inline, "_nrt": False, **_NO_WRAPPERS}
+            flags = {} if PLAIN else {"forceinline": inline, "_nrt": False}
             out = numba.njit(nogil=True, cache=cached, **flags)(f2)
         if shared:
             out = _SHARED.setdefault(key, out)
@@ -324,16 +318,13 @@ def contact_bundle(contact) -> dict:
         memo: dict = {}
         ck = contact_kernels(contact, memo)
         flags = {} if (PLAIN or not JIT) else {"_nrt": False}
-        # called from the loops only; bound_consts from Python too (gearplay.sim.driver._run_driver)
-        inner = flags if (PLAIN or not JIT) else {**flags, **_NO_WRAPPERS}
         out = dict(ck)
         for name, fn in (("_c_advance", walk.advance), ("_c_handle", walk.handle), ("_c_ensure", walk.ensure)):
-            out[name] = specialize(fn, key, kernel_clones(fn, memo, subs=ck), **inner)
+            out[name] = specialize(fn, key, kernel_clones(fn, memo, subs=ck), **flags)
         table = contact.table()
         for name in ("initial", "sample_start", "bound_consts", "reset"):
             fn = getattr(table, name)
-            own = flags if name == "bound_consts" else inner
-            out["_c_" + name] = specialize(fn, key, kernel_clones(fn, memo), **own)
+            out["_c_" + name] = specialize(fn, key, kernel_clones(fn, memo), **flags)
         _bundles[key] = out
         return out
 
