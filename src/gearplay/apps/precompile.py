@@ -16,7 +16,7 @@ measurement chain and friction are run-time stages of the same loop.
     gearplay compile --loops sampled:pid:rigid,continuous:none:paper   # these loops only
 
 Measured on a fresh cache (2026-12-24, 2 cores): the 18 built-in loops of the test suite in
-106 s with ``--workers 2``; ``make test`` does not warm them first, since its two workers, compiling
+106 s with ``--workers 2`` (docs/performance.md); ``make test`` does not warm them first, since its two workers, compiling
 as they go, overlap the compiles with the other worker's tests (4 min 30 s against 106 s + 3 min 4 s).
 """
 
