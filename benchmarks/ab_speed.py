@@ -43,6 +43,7 @@ PAIRS = {
     "sampled:pid": ("physical-test1", "pid", 10000.0),
     "sampled:none": ("physical-test1", "none", 10000.0),
     "continuous:paper-smc": ("paper-test1", "paper-smc", 0.0),
+    "elastic:hybrid-smc": ("elastic-test1", "hybrid-smc", 10000.0),  # exact state, mesh and friction
 }
 
 

@@ -176,7 +176,7 @@ CL = ArrayLayout("C", 64)
  K_GAPTOL,  # "on the flank" tolerance [rad]
  K_KMESH, K_CMESH,  # the nominal mesh stiffness and damping [N m/rad, N m s/rad, load side]; 0: rigid teeth
  ) = CL.shared("nominal", "Jm Jl Bm Bl da_c db_c d_c da_1 da_2 db_b d_b gap_tolerance k_mesh c_mesh", start=5)
-# the step-profile generator (control.hybrid_smc.shaped_reference), used by hybrid-smc and pid
+# the step-profile generator (control.profile.shaped_reference), used by hybrid-smc and pid
 (PR_AREF,  # profile acceleration [rad/s^2, load side]
  PR_TC,  # coast time [s]
  PR_H,  # sample period [s]

@@ -75,13 +75,14 @@ def _n10(**design):
 
 def test_elastic_drive_n10_tracks_without_the_mesh_limit_cycle():
     rigid, aware = _n10(mesh_damping=0.0), _n10()
-    # the rigid law's limit cycle (measured: rms 1.4e-2 rad, 857 impacts, hf 0.37 N m)
-    assert rigid["load_tracking.rms_after_5s"] > 5e-3 and rigid["n_impacts"] > 500
-    assert aware["load_tracking.rms_after_5s"] <= 5e-4  # measured 1.2e-4
-    assert aware["load_tracking.max_abs_after_5s"] <= 2e-3  # 9.6e-4
-    assert aware["max_impact_velocity"] <= 0.05  # the target; 0.013
-    assert aware["n_impacts"] < rigid["n_impacts"] / 4
-    assert aware["motor_torque.hf_rms"] < 0.6 * rigid["motor_torque.hf_rms"]  # 0.18 vs 0.37: target 0.05 NOT met
+    # the rigid law's limit cycle (measured: 596 impacts, hf 0.31 N m; rms 1.2e-4 rad since the motor's
+    # friction is identified, 1.4e-2 before)
+    assert rigid["n_impacts"] > 500 and rigid["motor_torque.hf_rms"] > 0.25
+    assert aware["load_tracking.rms_after_5s"] <= 5e-5  # measured 1.2e-5
+    assert aware["load_tracking.max_abs_after_5s"] <= 5e-4  # 1.2e-4
+    assert aware["max_impact_velocity"] <= 0.05  # the target; 0.029
+    assert aware["n_impacts"] < rigid["n_impacts"] / 20  # 11
+    assert aware["motor_torque.hf_rms"] <= 0.05  # the target (2.5 % of the limit); 0.037
     m = gearplay.metrics(gearplay.simulate(gearplay.load_scenario("elastic-drive-n10")))
     for step in m["steps"]:
         assert step["overshoot_pct"] <= 2.0 and step["steady_state_error"] <= 1e-3

@@ -23,11 +23,13 @@ from gearplay.model.config import ControllerConfig, DisturbanceConfig, Reference
 from gearplay.control.packing import pack_controller
 from gearplay.control.registry import design_keys
 from gearplay.control.hybrid_design import DESIGN_DEFAULTS, crossing_time, design_hybrid
-from gearplay.control.hybrid_smc import S_TL, hybrid_supervise, rest_to_rest
+from gearplay.control.hybrid_smc import S_TL, hybrid_supervise
+from gearplay.control.profile import rest_to_rest
 from gearplay.control.hybrid_smc import law as hybrid_kernel
 from gearplay.results.measures import metrics
 from gearplay.model.params import PlantParams, paper_table2
 from gearplay.model.reference import pack
+from gearplay.layout import K_BM, K_JM
 from gearplay.scenario.load import load_scenario
 from gearplay.sim.run import simulate
 from conftest import log_record, y_record
@@ -288,3 +290,31 @@ def test_robustness_200_draws():
     a = _robust_test1(200)
     # measured: rms <= 1.9e-6, max <= 1.7e-5 rad, impacts <= 0.0123 rad/s, intervals <= 0.543 s
     assert a[:, 0].max() < 1e-4 and a[:, 2].max() < 0.015
+
+
+def test_the_estimator_identifies_the_motors_coulomb_friction():
+    """The free-motor RLS (docs/hybrid-smc.md item 11) recovers inertia, damping and Coulomb errors of
+    a motor y = theta_J w' + theta_B w + theta_F sat(w / v_land) from noisy samples at random speeds;
+    with no friction in the model it identifies none (theta_F stays 0)."""
+    from gearplay.control.hybrid_smc import H_FCM, H_VMAX, S_DM, S_TB, S_TF, S_TJ, _rls_update
+
+    sc = load_scenario("elastic-drive-n10")
+    C, CS = pack_controller(sc)
+    true = (4e-4, 2e-4, 0.01)  # J 8 % heavy, B 20 % high, F_c,m 20 % high (0.05 in the model)
+    rng = np.random.default_rng(3)
+    for _ in range(4000):
+        w = rng.uniform(-20.0, 20.0)
+        wd = rng.uniform(-400.0, 400.0)
+        fs = max(-1.0, min(1.0, w / C[H_VMAX]))
+        y = true[0] * wd + true[1] * w + true[2] * fs + rng.normal(0.0, 1e-4)
+        _rls_update(C, CS, y, wd, w, fs, C[K_JM], C[K_BM], 0.1)
+    assert C[H_FCM] == 0.05
+    assert CS[S_TJ] == pytest.approx(true[0], rel=0.02)
+    assert CS[S_TB] == pytest.approx(true[1], rel=0.1)
+    assert CS[S_TF] == pytest.approx(true[2], rel=0.05)
+    assert abs(CS[S_DM]) < 1e-3
+    C0, CS0 = pack_controller(load_scenario("drive-n10"))  # no friction in the model
+    for _ in range(200):
+        w, wd = rng.uniform(-20.0, 20.0), rng.uniform(-400.0, 400.0)
+        _rls_update(C0, CS0, 0.02 * np.sign(w), wd, w, max(-1.0, min(1.0, w / C0[H_VMAX])), C0[K_JM], C0[K_BM], 0.1)
+    assert CS0[S_TF] == 0.0

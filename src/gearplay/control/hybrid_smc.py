@@ -24,9 +24,15 @@ smooth (boundary-layer) switching term whose gain is the paper's bound
    the load's model errors) is estimated from the measured speeds and the
    *applied* (saturated) torque, first order at ``observer_bandwidth``, from
    the rigid body in contact and from the free load in backlash; the motor's
-   inertia and damping errors (theta_J, theta_B) are identified by RLS on
-   the free motor during every crossing, which splits the contact-mode
-   estimate into its motor and load parts. Only sample intervals without an
+   inertia, damping and Coulomb friction errors (theta_J, theta_B, theta_F)
+   are identified by RLS on the free motor during every crossing, which
+   splits the contact-mode estimate into its motor and load parts: the
+   motor's friction (F_c,m + theta_F) sat(omega_m / v_land) is taken out of
+   the rigid body's balance and added to the torques the pair model computes,
+   so that T_L_hat means the same in both modes (a friction fitted as a
+   damping is right only at the speeds it was fitted at, and the need read in
+   contact then disagrees with the one read in free motion: the drive hunts
+   between the flanks, :func:`_motor_friction`). Only sample intervals without an
    impact are used; if the teeth part under a contact-law torque the
    estimate is moved to the value that torque balances. The switching gain
    k only has to cover what the observer misses.
@@ -108,10 +114,10 @@ from __future__ import annotations
 
 import math
 
-from gearplay._jit import _bool, njit
-from gearplay.model.reference import P2P, STEPS, _level_index, load_reference
+from gearplay._jit import njit
+from gearplay.control.profile import _profiled, shaped_reference
 from gearplay.control.hybrid_design import design_hybrid
-from gearplay.layout import R_KIND, R_NLEVELS, R_TRANSITION, R_X3D0, CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_H, PR_PROFILE, PR_TC, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_CMESH, K_GAPTOL, K_JL, K_JM, K_KMESH, K_N, LOG_S, LOG_X1D, XH_DM, XH_MODE, XH_TL
+from gearplay.layout import CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_H, PR_PROFILE, PR_TC, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_CMESH, K_GAPTOL, K_JL, K_JM, K_KMESH, K_N, LOG_S, LOG_X1D, XH_DM, XH_MODE, XH_TL
 
 # --- C: the kind's block (after the header K_* and the shared step-profile block PR_*) ----
 (
@@ -138,12 +144,14 @@ from gearplay.layout import R_KIND, R_NLEVELS, R_TRANSITION, R_X3D0, CL, CSL, PR
     H_TLMAX,  # |T_L| bound of the uncertainty bounds [N m]
     H_MW,  # mesh weight w = N^2 J_m / (N^2 J_m + J_l) of an elastic nominal mesh; 0: rigid
     H_GAD,  # active mesh damping g_v [N m s/rad, motor-side relative speed]
+    H_FCM,  # nominal motor Coulomb friction F_c,m [N m] (exact-state path; the observer has its own)
 ) = CL.block("hybrid-smc", "wb phic kb kg a_b v_max v_min phib alpha t_h t_s t_p a_acc J_lo J_hi P_J P_B r_ls "
-                           "margin t_lim tl_max mesh_w g_ad", uses=("nominal", "profile"))
+                           "margin t_lim tl_max mesh_w g_ad F_cm", uses=("nominal", "profile"))
 
 # --- CS: the kind's discrete state ---------------------------------------------------------
 (S_TL, S_DM, S_WM, S_WL, S_U, S_ON, S_INIT, S_LAST, S_VR, S_DPREV, S_TJ, S_TB, S_P11, S_P12, S_P22, S_HEAD,
- S_GAP) = CSL.block("hybrid-smc", "T_L d_m w_m w_l u on init last v_r d_prev t_j t_b P11 P12 P22 head gap")
+ S_GAP, S_TF, S_P13, S_P23, S_P33) = CSL.block("hybrid-smc", "T_L d_m w_m w_l u on init last v_r d_prev t_j t_b P11 P12 P22 "
+                                              "head gap t_f P13 P23 P33")
 
 
 def pack_hybrid(sc, C, CS) -> None:
@@ -179,9 +187,11 @@ def pack_hybrid(sc, C, CS) -> None:
     C[H_PJ] = (0.5 * (d.motor_inertia_range[1] - d.motor_inertia_range[0])) ** 2
     C[H_PB] = (0.5 * nom.motor_damping) ** 2
     C[H_RLS] = (1e-3 * d.torque) ** 2
+    C[H_FCM] = nom.motor_coulomb
     CS[:] = 0.0
     CS[S_P11] = C[H_PJ]
     CS[S_P22] = C[H_PB]
+    CS[S_P33] = (0.5 * nom.motor_coulomb) ** 2  # no friction in the model: none identified
 
 
 # ----------------------------------------------------------------------------
@@ -206,85 +216,30 @@ def _clip(u, lim):
 
 
 @njit
-def rest_to_rest(x0, x1, tau, a, tc, cdamp, afric):
-    """Accelerate / coast / decelerate from rest at x0 to rest at x1 (tau since start).
+def _friction_shape(C, x, w):
+    """sat(w / v_land): the sign of the motor's Coulomb friction, faded out below the landing speed (a
+    pair at rest is held by static friction: a sign flipping with the speed's rounding would flip the
+    torque); 0 with measured feedback (the observer's own model carries the friction there)."""
+    if not math.isnan(x[XH_MODE]):
+        return 0.0
+    return sat(w / C[H_VMAX])
 
-    Acceleration +-a [rad/s^2]; the coast phase lasts tc [s] with the constant
-    deceleration a_c = cdamp v_p + afric of the load's own damping at the peak
-    speed v_p and its Coulomb friction (afric = F_c,l / J_l), so that a load
-    left to itself follows the coast. The peak speed solves
-    D = v_p^2 / 2a + v_p tc - a_c tc^2 / 2 + v_c^2 / 2a, v_c = v_p - a_c tc;
-    a step too short to coast against friction (v_c < 0) is planned without it.
-    Returns (x, v, a).
+
+@njit
+def _motor_friction(C, CS, x, w):
+    """(F_c,m + theta_F) sat(w / v_land) [N m]: the motor's Coulomb friction at motor speed w on the
+    exact-state path, the nominal level plus the one identified in the backlash phases
+    (:func:`_rls_update`).
+
+    In contact the rigid-pair balance N (u - B w - J w') holds T_L + N F_m(w); the free load holds T_L
+    alone. Taking N F_m(w) out of the contact estimate (and adding F_m(w) to the torques the pair model
+    computes) gives T_L_hat one meaning in both modes, so the load's need does not jump at every change
+    of mode. Fitted as a damping instead (theta_B), the friction is right only at the speeds it was
+    fitted at; where the need is near zero, the need read in contact and the one read in free motion
+    then pick different flanks, and the drive hunts between them (elastic-drive-n10: hf_rms 0.18 N m,
+    docs/robustness.md, 'Resonant drives').
     """
-    d = x1 - x0
-    if tau <= 0.0 or d == 0.0:
-        return (x0 if tau <= 0.0 else x1), 0.0, 0.0
-    D = abs(d)
-    sg = 1.0 if d > 0.0 else -1.0
-    eps = cdamp * tc
-    if eps > 0.5:
-        eps = 0.5
-    A = (1.0 + (1.0 - eps) * (1.0 - eps)) / (2.0 * a)
-    Bq = tc * (1.0 - 0.5 * eps)
-    af = 0.0
-    if afric > 0.0 and tc > 0.0:
-        Bf = Bq - (1.0 - eps) * afric * tc / a
-        Cf = 0.5 * afric * tc * tc * (afric / a - 1.0) - D
-        vf = (-Bf + math.sqrt(Bf * Bf - 4.0 * A * Cf)) / (2.0 * A)
-        if vf * (1.0 - eps) - afric * tc >= 0.0:
-            af = afric
-    if af > 0.0:
-        vp = vf
-    else:
-        vp = (-Bq + math.sqrt(Bq * Bq + 4.0 * A * D)) / (2.0 * A)
-    t1 = vp / a
-    vc = vp * (1.0 - eps) - af * tc
-    ac = (eps * vp / tc if tc > 0.0 else 0.0) + af
-    t3 = vc / a
-    p1 = 0.5 * vp * t1
-    if tau < t1:
-        return x0 + sg * 0.5 * a * tau * tau, sg * a * tau, sg * a
-    tau2 = tau - t1
-    if tau2 < tc:
-        return x0 + sg * (p1 + vp * tau2 - 0.5 * ac * tau2 * tau2), sg * (vp - ac * tau2), -sg * ac
-    p2 = p1 + vp * tc - 0.5 * ac * tc * tc
-    tau3 = tau2 - tc
-    if tau3 < t3:
-        return x0 + sg * (p2 + vc * tau3 - 0.5 * a * tau3 * tau3), sg * (vc - a * tau3), -sg * a
-    return x1, 0.0, 0.0
-
-
-@njit
-def shaped_reference(C, R, RT, RV, t):
-    """The load reference the controller tracks: (x3r, v3r, a3r, raw x3d)."""
-    x, v, a, side = load_reference(R, RT, RV, t, _bool(False))
-    if not _profiled(C, R):
-        return x, v, a, x
-    n = int(R[R_NLEVELS])
-    i = _level_index(t, RT, n)
-    prev = R[R_X3D0] if i == 0 else RV[i - 1]
-    t0 = 0.0 if i == 0 else RT[i]
-    acc = C[PR_AREF]
-    if int(R[R_KIND]) == P2P:
-        # in the move's own transition T where the torque allows: without friction the profile
-        # lasts T for a = 4 D / (T^2 - t_c^2)
-        T = R[R_TRANSITION]
-        tc = C[PR_TC]
-        D = abs(RV[i] - prev)
-        if T > tc and D > 0.0:
-            acc = min(acc, 4.0 * D / (T * T - tc * tc))
-    xr, vr, ar = rest_to_rest(prev, RV[i], t - t0, acc, C[PR_TC], C[PR_CDAMP], C[PR_CFRIC])
-    return xr, vr, ar, x
-
-
-@njit
-def _profiled(C, R):
-    """True if the reference is shaped into rest-to-rest profiles: steps with ``step_profile`` on,
-    point-to-point moves too where the design says so (PR_PROFILE = 2)."""
-    kind = int(R[R_KIND])
-    prof = C[PR_PROFILE]
-    return prof != 0.0 and (kind == STEPS or (kind == P2P and prof == 2.0))
+    return (C[H_FCM] + CS[S_TF]) * _friction_shape(C, x, w)
 
 
 @njit
@@ -438,12 +393,13 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
     landing = on == 0.0 and va > 0.0 and d <= va * C[PR_H] and sig * need >= 0.0
     if on == sig or landing:
         # --- contact-mode law -------------------------------------------------
-        u = J * N * a3s + B * x[1] + TL / N
+        fm = _motor_friction(C, CS, x, x[1])
+        u = J * N * a3s + B * x[1] + fm + TL / N
         if on == sig and C[H_GAD] > 0.0:
             u -= C[H_GAD] * (x[1] - N * x[3])  # active damping of the mesh mode (0: rigid nominal model)
         # torque at which the predicted gear torque is sig * margin (u0: the
         # motor decelerates like the free load); never pull the teeth apart
-        u0 = _clamp_torque(C, x[1], Jm, Bm, TL, sig)
+        u0 = _clamp_torque(C, x[1], Jm, Bm, TL, sig, fm)
         if sig * (u - u0) < 0.0:
             u = u0
         return _clip(u, C[H_TLIM]), N * sl, x1d, x3d
@@ -468,23 +424,24 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
     kb = C[K_DA1] * abs(x[1]) + N * (C[K_DA2] * abs(x[3]) + C[K_DB])  # eq 38 gain
     arel = -(ab / r) * va - C[H_KB] * sb - kb * sat(sb * C[H_KB] / kb)
     wdl = -(Bl * x[3] + TL) / Jl
-    u = Jm * (sig * arel + N * wdl) + Bm * x[1] + CS[S_DM]
+    u = Jm * (sig * arel + N * wdl) + Bm * x[1] + _motor_friction(C, CS, x, x[1]) + CS[S_DM]
     return _clip(u, C[H_TLIM]), sb, x1d, x3d
 
 
 @njit
-def _clamp_torque(C, w, Jm, Bm, TL, sig):
+def _clamp_torque(C, w, Jm, Bm, TL, sig, fm):
     """The contact law's clamp [N m]: the motor torque at which the rigid pair, at motor speed ``w``
-    with motor inertia / damping ``Jm``, ``Bm`` and load-side disturbance ``TL``, keeps the gear
-    torque at ``sig`` x the contact margin (the motor then decelerates like the free load)."""
+    with motor inertia / damping ``Jm``, ``Bm``, motor friction ``fm`` (:func:`_motor_friction`) and
+    load-side disturbance ``TL``, keeps the gear torque at ``sig`` x the contact margin (the motor then
+    decelerates like the free load)."""
     N = C[K_N]
     Jl = C[K_JL]
     J = Jm + Jl / (N * N)
-    return w * (Bm - Jm * C[K_BLD] / Jl) - Jm * N / Jl * TL + sig * C[H_MARGIN] * N * J / Jl
+    return w * (Bm - Jm * C[K_BLD] / Jl) + fm - Jm * N / Jl * TL + sig * C[H_MARGIN] * N * J / Jl
 
 
 @njit
-def _left_flank(C, CS, u, on):
+def _left_flank(C, CS, u, on, fm):
     """True if the torque ``u`` applied over the last sample, in contact on flank ``on``, lay beyond
     the contact law's clamp by more than the contact margin again: only the backlash law gives such
     a torque, i.e. a change of flank was commanded. The clamp is evaluated at the sample's start
@@ -493,7 +450,7 @@ def _left_flank(C, CS, u, on):
     Jm = C[K_JM] + CS[S_TJ]
     J = Jm + C[K_JL] / (N * N)
     mt = C[H_MARGIN] * N * J / C[K_JL]
-    return on * (u - _clamp_torque(C, CS[S_WM], Jm, C[K_BM] + CS[S_TB], CS[S_TL], on)) < -2.0 * mt
+    return on * (u - _clamp_torque(C, CS[S_WM], Jm, C[K_BM] + CS[S_TB], CS[S_TL], on, fm)) < -2.0 * mt
 
 
 @njit
@@ -506,40 +463,57 @@ def _near_flank(C, x, reach):
 
 
 @njit
-def _rls_update(C, CS, y, wd, wbar, Jm, Bm, a):
-    """Recursive least squares of (theta_J, theta_B) from y = theta_J w' + theta_B w, and the
-    motor-side observer d_m from the residual (free motion, far from both flanks).
+def _rls_update(C, CS, y, wd, wbar, fs, Jm, Bm, a):
+    """Recursive least squares of (theta_J, theta_B, theta_F) from y = theta_J w' + theta_B w +
+    theta_F f(w) (f: :func:`_friction_shape`), and the motor-side observer d_m from the residual (free
+    motion, far from both flanks).
 
-    The estimates are clamped to the motor inertias the bounds allow and to B_m + theta_B >= 0.
+    The estimates are clamped to the motor inertias the bounds allow, to B_m + theta_B >= 0 and to
+    0 <= F_c,m + theta_F <= 2 F_c,m (a model without friction identifies none: P33 = 0).
     """
     p11 = CS[S_P11]
     p12 = CS[S_P12]
     p22 = CS[S_P22]
-    q1 = p11 * wd + p12 * wbar
-    q2 = p12 * wd + p22 * wbar
-    den = C[H_RLS] + wd * q1 + wbar * q2
+    p13 = CS[S_P13]
+    p23 = CS[S_P23]
+    p33 = CS[S_P33]
+    q1 = p11 * wd + p12 * wbar + p13 * fs
+    q2 = p12 * wd + p22 * wbar + p23 * fs
+    q3 = p13 * wd + p23 * wbar + p33 * fs
+    den = C[H_RLS] + wd * q1 + wbar * q2 + fs * q3
     k1 = q1 / den
     k2 = q2 / den
-    err = y - CS[S_TJ] * wd - CS[S_TB] * wbar
+    k3 = q3 / den
+    err = y - CS[S_TJ] * wd - CS[S_TB] * wbar - CS[S_TF] * fs
     tj = CS[S_TJ] + k1 * err
     tb = CS[S_TB] + k2 * err
+    tf = CS[S_TF] + k3 * err
     CS[S_P11] = p11 - k1 * q1
     CS[S_P12] = p12 - k1 * q2
     CS[S_P22] = p22 - k2 * q2
+    CS[S_P13] = p13 - k1 * q3
+    CS[S_P23] = p23 - k2 * q3
+    CS[S_P33] = p33 - k3 * q3
     if Jm + tj < C[H_JLO]:
         tj = C[H_JLO] - Jm
     elif Jm + tj > C[H_JHI]:
         tj = C[H_JHI] - Jm
     if Bm + tb < 0.0:
         tb = -Bm
+    fc = C[H_FCM]
+    if tf < -fc:
+        tf = -fc
+    elif tf > fc:
+        tf = fc
     CS[S_TJ] = tj
     CS[S_TB] = tb
-    res = y - tj * wd - tb * wbar
+    CS[S_TF] = tf
+    res = y - tj * wd - tb * wbar - tf * fs
     CS[S_DM] += a * (res - CS[S_DM])
 
 
 @njit
-def _parted_correction(C, CS, w0, u0, pon, N, Jm, Jl, Bm, Bl):
+def _parted_correction(C, CS, w0, u0, pon, N, Jm, Jl, Bm, Bl, fm):
     """The teeth parted (flank ``pon``) although the last torque was a contact-law torque.
 
     At or beyond the clamp the true gear torque went negative, so T_L lies
@@ -552,9 +526,9 @@ def _parted_correction(C, CS, w0, u0, pon, N, Jm, Jl, Bm, Bl):
     Bme = Bm + CS[S_TB]
     TL = CS[S_TL]
     mT = C[H_MARGIN] * (Jme + Jl / (N * N)) / Jme
-    uc = _clamp_torque(C, w0, Jme, Bme, TL, pon)
+    uc = _clamp_torque(C, w0, Jme, Bme, TL, pon, fm)
     if pon * (u0 - uc) >= -1e-12 * (1.0 + abs(u0)):
-        tstar = w0 * (Bme * Jl - Jme * Bl) / (N * Jme) - u0 * Jl / (N * Jme)
+        tstar = w0 * (Bme * Jl - Jme * Bl) / (N * Jme) - (u0 - fm) * Jl / (N * Jme)
         tnew = tstar - pon * mT
         if pon * (tnew - TL) < 0.0:
             CS[S_TL] = tnew
@@ -569,14 +543,15 @@ def hybrid_post_sample(C, CS, t, x, u, cmode):
     flanks that no impact can have happened in between): an impact inside the
     interval would look like an impulsive disturbance.
 
-    * free motion: recursive least squares of the motor's inertia and damping
-      errors (theta_J, theta_B) from y = u - B_mn w - J_mn w' = theta_J w' +
-      theta_B w (the motor is alone: no disturbance acts on it); the residual
-      feeds the motor-side observer d_m; the load-side observer estimates
-      T_L + load model errors from the free load, -J_ln w_l' - B_ln w_l;
+    * free motion: recursive least squares of the motor's inertia, damping and
+      Coulomb friction errors (theta_J, theta_B, theta_F) from
+      y = u - B_mn w - J_mn w' - F_c,m f(w) = theta_J w' + theta_B w + theta_F f(w)
+      (the motor is alone: no disturbance acts on it; f = sat(w / v_land)); the
+      residual feeds the motor-side observer d_m; the load-side observer
+      estimates T_L + load model errors from the free load, -J_ln w_l' - B_ln w_l;
     * contact: the same load-side quantity from the rigid body, with the
-      motor's part of the model error removed by the estimates:
-      N (u - (B_n + theta_B) w - (J_n + theta_J) w').
+      motor's part of the model removed by the estimates:
+      N (u - (B_n + theta_B) w - (J_n + theta_J) w' - (F_c,m + theta_F) f(w)).
     """
     on = float(gap_side(C, x))
     if not math.isnan(x[XH_MODE]):
@@ -608,6 +583,7 @@ def hybrid_post_sample(C, CS, t, x, u, cmode):
                 meas = N * (u0 - (Bm + CS[S_TB]) * wbar - (Jm + CS[S_TJ]) * wd) - Bl * wlbar - Jl * wld
             else:
                 meas = N * (u0 - Be * wbar - Je * wd)
+            meas -= N * _motor_friction(C, CS, x, wbar)
             CS[S_TL] += a * (meas - CS[S_TL])
         elif on == 0.0 and pon == 0.0:
             Jme = Jm + CS[S_TJ]
@@ -634,10 +610,11 @@ def hybrid_post_sample(C, CS, t, x, u, cmode):
                 meas = -Jl * (x[3] - wl0) / h - Bl * wlbar
                 CS[S_TL] += a * (meas - CS[S_TL])
             if far:
-                _rls_update(C, CS, u0 - Bm * wbar - Jm * wd, wd, wbar, Jm, Bm, a)
+                fs = _friction_shape(C, x, wbar)
+                _rls_update(C, CS, u0 - Bm * wbar - Jm * wd - C[H_FCM] * fs, wd, wbar, fs, Jm, Bm, a)
         elif on == 0.0 and pon != 0.0:
             CS[S_DM] = 0.0
-            _parted_correction(C, CS, w0, u0, pon, N, Jm, Jl, Bm, Bl)
+            _parted_correction(C, CS, w0, u0, pon, N, Jm, Jl, Bm, Bl, _motor_friction(C, CS, x, w0))
     # reference flank: the contact flank, or in free motion the flank the motor
     # is heading for (once its relative speed exceeds half the landing speed)
     vr = x[1] - C[K_N] * x[3]
@@ -645,7 +622,7 @@ def hybrid_post_sample(C, CS, t, x, u, cmode):
         CS[S_LAST] = on
         CS[S_HEAD] = 0.0
         if C[H_MW] > 0.0:
-            if _left_flank(C, CS, u, on):
+            if _left_flank(C, CS, u, on, _motor_friction(C, CS, x, CS[S_WM])):
                 CS[S_LAST] = -on  # elastic mesh, still engaged: a flank change was commanded, the crossing is under way
                 CS[S_HEAD] = 1.0
     elif abs(vr) > 0.5 * C[H_VMAX]:

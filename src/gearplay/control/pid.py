@@ -43,7 +43,7 @@ import math
 from dataclasses import asdict, dataclass
 
 from gearplay._jit import njit
-from gearplay.control.hybrid_smc import shaped_reference
+from gearplay.control.profile import shaped_reference
 from gearplay.control.registry import CONTROLLERS
 from gearplay.layout import CL, CM, CSL, K_LIMIT, K_N, LOG_S, LOG_X1D, PR_AREF, PR_CDAMP, PR_H, PR_PROFILE, PR_TC
 
