@@ -78,11 +78,11 @@ def test_elastic_drive_n10_tracks_without_the_mesh_limit_cycle():
     # the rigid law's limit cycle (measured: 596 impacts, hf 0.31 N m; rms 1.2e-4 rad since the motor's
     # friction is identified, 1.4e-2 before)
     assert rigid["n_impacts"] > 500 and rigid["motor_torque.hf_rms"] > 0.25
-    assert aware["load_tracking.rms_after_5s"] <= 5e-5  # measured 1.2e-5
-    assert aware["load_tracking.max_abs_after_5s"] <= 5e-4  # 1.2e-4
-    assert aware["max_impact_velocity"] <= 0.05  # the target; 0.029
-    assert aware["n_impacts"] < rigid["n_impacts"] / 20  # 11
-    assert aware["motor_torque.hf_rms"] <= 0.05  # the target (2.5 % of the limit); 0.037
+    assert aware["load_tracking.rms_after_5s"] <= 5e-5  # measured 1.1e-5
+    assert aware["load_tracking.max_abs_after_5s"] <= 5e-4  # 1.0e-4
+    assert aware["max_impact_velocity"] <= 0.05  # the target; 0.011
+    assert aware["n_impacts"] < rigid["n_impacts"] / 20  # 10
+    assert aware["motor_torque.hf_rms"] <= 0.05  # the target (2.5 % of the limit); 0.038
     m = gearplay.metrics(gearplay.simulate(gearplay.load_scenario("elastic-drive-n10")))
     for step in m["steps"]:
         assert step["overshoot_pct"] <= 2.0 and step["steady_state_error"] <= 1e-3

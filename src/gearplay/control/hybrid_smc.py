@@ -584,7 +584,10 @@ def hybrid_post_sample(C, CS, t, x, u, cmode):
             else:
                 meas = N * (u0 - Be * wbar - Je * wd)
             meas -= N * _motor_friction(C, CS, x, wbar)
-            CS[S_TL] += a * (meas - CS[S_TL])
+            if CS[S_HEAD] == 0.0:
+                # (elastic mesh: not while a commanded flank change still has the teeth engaged; the
+                # full-torque kick that breaks the motor away is no measurement of the load)
+                CS[S_TL] += a * (meas - CS[S_TL])
         elif on == 0.0 and pon == 0.0:
             Jme = Jm + CS[S_TJ]
             Bme = Bm + CS[S_TB]
