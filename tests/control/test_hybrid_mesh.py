@@ -66,6 +66,13 @@ def test_the_design_switches_the_mesh_aware_law_on_where_the_rigid_law_is_unstab
     off = design_hybrid(gearplay.load_scenario("elastic-drive-n10", overrides={"controller.design.mesh_damping": 0.0}))
     assert on.mesh_weight > 0 and on.mesh_damping_gain == pytest.approx(2 * 0.25 * math.sqrt(5000 / 0.108866) * 0.02, rel=1e-4)
     assert (off.mesh_weight, off.mesh_damping_gain) == (0.0, 0.0)
+    # the mesh-aware law's dead band: four times the need's jump at a landing, J_l (lambda + K) w v_land / N
+    p = n10.nominal
+    jump = p.load_inertia * 2 * d.bandwidth * d.mesh_weight * d.landing_speed / p.gear_ratio
+    assert jump == pytest.approx(0.01316, rel=1e-3) and d.flank_hysteresis == pytest.approx(4 * jump, rel=1e-12)
+    assert off.flank_hysteresis == design_hybrid(gearplay.load_scenario("drive-n10")).flank_hysteresis == 0.0175  # rigid law
+    given = design_hybrid(gearplay.load_scenario("elastic-drive-n10", overrides={"controller.design.flank_hysteresis": 0.01}))
+    assert given.flank_hysteresis == 0.01
 
 
 def _n10(**design):
@@ -78,11 +85,11 @@ def test_elastic_drive_n10_tracks_without_the_mesh_limit_cycle():
     # the rigid law's limit cycle (measured: 596 impacts, hf 0.31 N m; rms 1.2e-4 rad since the motor's
     # friction is identified, 1.4e-2 before)
     assert rigid["n_impacts"] > 500 and rigid["motor_torque.hf_rms"] > 0.25
-    assert aware["load_tracking.rms_after_5s"] <= 5e-5  # measured 1.1e-5
+    assert aware["load_tracking.rms_after_5s"] <= 5e-5  # measured 1.2e-5
     assert aware["load_tracking.max_abs_after_5s"] <= 5e-4  # 1.0e-4
     assert aware["max_impact_velocity"] <= 0.05  # the target; 0.011
-    assert aware["n_impacts"] < rigid["n_impacts"] / 20  # 10
-    assert aware["motor_torque.hf_rms"] <= 0.05  # the target (2.5 % of the limit); 0.038
+    assert aware["n_impacts"] < rigid["n_impacts"] / 20  # 9
+    assert aware["motor_torque.hf_rms"] <= 0.05  # the target (2.5 % of the limit); 0.034
     m = gearplay.metrics(gearplay.simulate(gearplay.load_scenario("elastic-drive-n10")))
     for step in m["steps"]:
         assert step["overshoot_pct"] <= 2.0 and step["steady_state_error"] <= 1e-3

@@ -460,11 +460,13 @@ def design_hybrid(sc) -> HybridDesign:
         load_torque_bound=tl_max,
     )
     check_finite_design(d, "hybrid-smc", "controller")
-    return mesh_terms(d, nom, _opt(c, "mesh_damping"))
+    return mesh_terms(d, nom, _opt(c, "mesh_damping"), hysteresis_given=_opt(c, "flank_hysteresis") is not None)
 
 
 #: default target damping ratio of the mesh mode under the mesh-aware contact law
 MESH_DAMPING = 0.5
+#: the mesh-aware law's flank dead band in units of the need's jump at a landing (:func:`mesh_terms`)
+MESH_KICKS = 4.0
 
 
 def rigid_law_mesh_damping(d: HybridDesign, nom) -> tuple:
@@ -503,10 +505,11 @@ def mesh_mode(nom):
     return mu, wn, nom.mesh_damping / (2.0 * sq)
 
 
-def mesh_terms(d: HybridDesign, nom, zeta_target) -> HybridDesign:
+def mesh_terms(d: HybridDesign, nom, zeta_target, hysteresis_given: bool = False) -> HybridDesign:
     """The design with the contact law's mesh terms for an elastic nominal model (unchanged if rigid,
     or if ``zeta_target`` is 0, or if it is None and the rigid law leaves the mesh mode stable:
-    :func:`rigid_law_mesh_damping`).
+    :func:`rigid_law_mesh_damping`), and its flank dead band widened to cover them (unless
+    ``hysteresis_given``: the design key set).
 
     Notes
     -----
@@ -524,6 +527,11 @@ def mesh_terms(d: HybridDesign, nom, zeta_target) -> HybridDesign:
     mesh mode gets the damping ratio zeta_t (Szabat & Orlowska-Kowalska 2007: two-mass state
     feedback of the shaft twist speed), at most 0.5 J_m / h (sampled-data bound). In the gap the
     mesh does not exist and neither term acts.
+
+    The rigid-body error makes the need jump where the mode changes: landing at relative speed v,
+    the tracked speed changes by w v / N, the need by J_l (lambda + K) w v / N. At the landing speed
+    (elastic-drive-n10: 0.013 N m, against a dead band of 0.0175) a need near zero then picks the other
+    flank just after each landing, so the dead band T_h is at least MESH_KICKS times that jump.
     """
     mode = mesh_mode(nom)
     if mode is None:
@@ -540,6 +548,11 @@ def mesh_terms(d: HybridDesign, nom, zeta_target) -> HybridDesign:
     # sampled: the damping torque held over a sample removes g h / J_m of the twist speed; keep it
     # below half of it (a stiff mesh at a slow rate would otherwise be over-corrected every sample)
     g = min(g, 0.5 * nom.motor_inertia / d.sample_period)
-    return replace(d, mesh_weight=m1 / (m1 + nom.load_inertia), mesh_damping_gain=g)
+    w = m1 / (m1 + nom.load_inertia)
+    t_h = d.flank_hysteresis
+    if not hysteresis_given:
+        jump = nom.load_inertia * 2.0 * d.bandwidth * w * d.landing_speed / nom.gear_ratio
+        t_h = max(t_h, MESH_KICKS * jump)
+    return replace(d, mesh_weight=w, mesh_damping_gain=g, flank_hysteresis=t_h)
 
 
