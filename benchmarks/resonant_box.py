@@ -14,9 +14,9 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import subprocess
-import sys
 import tempfile
+
+from gearplay.apps import cli
 
 FIELDS = ("motor_inertia", "load_inertia", "motor_damping", "load_damping", "mesh_stiffness", "motor_coulomb", "load_coulomb")
 REQUIRE = ("max_impact_velocity<=0.05", "motor_torque.hf_rms<=0.05", "steps.max_overshoot_pct<=2",
@@ -32,14 +32,13 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         out = a.out or os.path.join(tmp, "study")
-        cmd = [sys.executable, "-c", "import sys; from gearplay.apps.cli import main; sys.exit(main())", "study",
-               "elastic-drive-n10", "--draws", str(a.draws), "--seed", str(a.seed), "--workers", str(a.workers), "--quiet",
-               "--out", out]
+        argv = ["study", "elastic-drive-n10", "--draws", str(a.draws), "--seed", str(a.seed), "--workers", str(a.workers),
+                "--quiet", "--out", out]
         for f in FIELDS:
-            cmd += ["--set", f"uncertainty.rel.{f}=0.2"]
+            argv += ["--set", f"uncertainty.rel.{f}=0.2"]
         for r in REQUIRE:
-            cmd += ["--require", r]
-        subprocess.run(cmd, check=False)
+            argv += ["--require", r]
+        cli.main(argv)  # a draw beyond a requirement makes the exit status non-zero: the table says which
         with open(os.path.join(out, "summary.json")) as f:
             s = json.load(f)
     m, req = s["metrics"], s["requirements"]
