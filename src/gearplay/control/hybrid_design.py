@@ -315,17 +315,23 @@ def noise_bandwidth(sc, v_land: float) -> float:
     return (v_land / SPEED_SCATTER) ** (2.0 / 3.0) / (v * h) ** (1.0 / 3.0)
 
 
+def _landing_kick(nom, wb: float, v: float) -> float:
+    """J_l (lambda + K) m1 / (m1 + m2) v / N [N m, load side], m1 = J_m, m2 = J_l / N^2 (lambda = K = wb):
+    the change of the need when a landing at relative speed v changes the tracked load speed by
+    m1 / (m1 + m2) v / N (the plastic impact; with the mesh-aware law the rigid body's w = m1 / (m1 + m2))."""
+    N = nom.gear_ratio
+    m1 = nom.motor_inertia
+    m2 = nom.load_inertia / N**2
+    return nom.load_inertia * 2.0 * wb * m1 / (m1 + m2) * v / N
+
+
 def _flank_hysteresis(c, nom, wb: float, v_creep: float, tl_max: float) -> float:
     """T_h [N m, load side]: the design key, or a quarter of the T_L bound and at least four times
     the change of the need that the velocity kick of a landing at creep speed causes
-    (J_l (lambda + K) m1 / (m1 + m2) v_creep / N, m1 = J_m, m2 = J_l / N^2)."""
+    (:func:`_landing_kick`)."""
     t_h = _opt(c, "flank_hysteresis")
     if t_h is None:
-        N = nom.gear_ratio
-        m1 = nom.motor_inertia
-        m2 = nom.load_inertia / N**2
-        kick = nom.load_inertia * 2.0 * wb * m1 / (m1 + m2) * v_creep / N
-        t_h = max(0.25 * tl_max, 4.0 * kick)
+        t_h = max(0.25 * tl_max, 4.0 * _landing_kick(nom, wb, v_creep))
     return float(t_h)
 
 
@@ -551,8 +557,7 @@ def mesh_terms(d: HybridDesign, nom, zeta_target, hysteresis_given: bool = False
     w = m1 / (m1 + nom.load_inertia)
     t_h = d.flank_hysteresis
     if not hysteresis_given:
-        jump = nom.load_inertia * 2.0 * d.bandwidth * w * d.landing_speed / nom.gear_ratio
-        t_h = max(t_h, MESH_KICKS * jump)
+        t_h = max(t_h, MESH_KICKS * _landing_kick(nom, d.bandwidth, d.landing_speed))
     return replace(d, mesh_weight=w, mesh_damping_gain=g, flank_hysteresis=t_h)
 
 

@@ -36,7 +36,7 @@ PLAIN = os.environ.get("GEARPLAY_ENGINE_PLAIN", "") not in ("", "0")
 
 __all__ = ["PLAIN", "per_spec", "inline_clone", "kernel_clones", "spec_copy", "spec_kernels", "specialize",
            "contact_bundle", "contact_kernels", "entry_memo", "source_hash", "spec_slug", "contact_slug",
-           "estimator_kernel", "INLINE_TABLE", "LoopEntry"]
+           "estimator_kernel", "LoopEntry"]
 
 
 def _code_names(code):
@@ -280,12 +280,6 @@ def contact_slug(contact) -> str:
 def spec_copy(fn, spec, overrides, **flags):
     """:func:`specialize` of ``fn`` for controller ``spec`` (cached on disk, a user's spec included)."""
     return specialize(fn, spec_slug(spec), overrides, **flags)
-
-
-# the parts of a contact model's mode table inlined into the loops (small, per sample); the rest are
-# called out of line, compiled once per contact model (contact_bundle)
-INLINE_TABLE = ("linear_mode", "forcing", "no_event", "project", "accelerations", "active_events", "event_g",
-                 "mode_matrix")
 
 
 def contact_kernels(contact, memo) -> dict:
