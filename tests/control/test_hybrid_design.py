@@ -245,12 +245,14 @@ def test_moves_are_profiled_where_the_coast_is_long_against_them():
     assert not design_hybrid(gearplay.load_scenario("drive-n10")).move_profile  # 0.047 s against 3 s
 
 
-@pytest.mark.parametrize("share", [0.3, 0.9])
+@pytest.mark.parametrize("share", [0.3, 0.6, 0.9])
 def test_moves_near_the_torque_limit_meet_the_step_targets(share):
     """Quintic 1 s moves needing 30 / 90 % of the torque limit on the rigid pair overshot by 29 / 39 %
     (the flank change mid-move leaves the load coasting at its peak speed); profiled, they meet the
     overshoot, steady-state error and impact targets (docs/robustness.md), and since the rest band
-    covers 0.05 beta / N (docs/hybrid-smc.md item 7) the settling one too (90 %: 2.59 -> 1.76 s)."""
+    covers 0.05 beta / N (docs/hybrid-smc.md item 7) the settling one too (90 %: 2.59 -> 1.76 s).
+    Since the sensed flank dead band covers the need's scatter (item 12), hf_rms as well
+    (30 / 60 / 90 %: 0.0117 / 0.0108 / 0.0100 -> 0.0087 / 0.0094 / 0.0095 N m)."""
     import gearplay
     from gearplay.results.measures import flatten_metrics
 
@@ -264,3 +266,24 @@ def test_moves_near_the_torque_limit_meet_the_step_targets(share):
         assert abs(st["steady_state_error"]) <= 2e-3
         assert st["settling_time_2pct"] is not None and st["settling_time_2pct"] <= 2.5  # 1.5 s after the move
     assert m["max_impact_velocity"] <= 0.05
+    assert m["motor_torque"]["hf_rms"] <= 0.025 * 0.4
+
+
+def test_the_sensed_flank_dead_band_covers_the_needs_scatter():
+    """With a load encoder the dead band is at least NEED_SCATTER times the need's change for the
+    observer's speed scatter sigma_y sqrt(h L^3); without one (the load's state is the observer's
+    open-loop prediction) and with exact state it is the old rule, bit for bit."""
+    import gearplay
+    from gearplay.control.hybrid_design import NEED_SCATTER, _landing_kick, speed_scatter
+
+    sc = _sc()
+    d = design_hybrid(sc)
+    sv = speed_scatter(sc, d.observer_bandwidth)
+    assert sv == pytest.approx(5.51e-4, rel=1e-2)  # realistic-test1's 2^18 / 2^20-count encoders at 10 kHz
+    assert d.flank_hysteresis == pytest.approx(NEED_SCATTER * _landing_kick(sc.nominal, d.bandwidth, sv))
+    assert d.flank_hysteresis > 8.0 * 0.25 * d.load_torque_bound  # the old rule: 1.25e-4 N m
+    coarse = design_hybrid(_sc(**{"sensors.load_counts": 2**16}))
+    assert coarse.flank_hysteresis > d.flank_hysteresis  # a coarser encoder, a wider band
+    assert design_hybrid(_sc(**{"sensors.load_encoder": False})).flank_hysteresis == 0.25 * d.load_torque_bound
+    assert design_hybrid(gearplay.load_scenario("physical-test1")).flank_hysteresis == 0.25 * d.load_torque_bound
+    assert design_hybrid(_sc(**{"controller.design.flank_hysteresis": 3e-4})).flank_hysteresis == 3e-4

@@ -325,13 +325,28 @@ def _landing_kick(nom, wb: float, v: float) -> float:
     return nom.load_inertia * 2.0 * wb * m1 / (m1 + m2) * v / N
 
 
-def _flank_hysteresis(c, nom, wb: float, v_creep: float, tl_max: float) -> float:
+#: With measured feedback the flank dead band is at least this many times the need's change for the
+#: observer's speed scatter, ``_landing_kick(nom, wb, sigma_v)`` (docs/hybrid-smc.md item 12)
+NEED_SCATTER = 10.0
+
+
+def speed_scatter(sc, lobs: float) -> float:
+    """sigma_v = sigma_y sqrt(h L^3) [rad/s, motor side]: the observer's scatter of the relative speed
+    (:func:`noise_bandwidth`); 0 for exact state."""
+    v = measurement_scatter(sc)
+    if not v > 0.0:
+        return 0.0
+    return math.sqrt(v / sc.controller.sample_rate * lobs**3)
+
+
+def _flank_hysteresis(c, nom, wb: float, v_creep: float, tl_max: float, sigma_v: float = 0.0) -> float:
     """T_h [N m, load side]: the design key, or a quarter of the T_L bound and at least four times
     the change of the need that the velocity kick of a landing at creep speed causes
-    (:func:`_landing_kick`)."""
+    (:func:`_landing_kick`); with measured feedback at least :data:`NEED_SCATTER` times the need's
+    change for the observer's speed scatter ``sigma_v`` [rad/s, motor side]."""
     t_h = _opt(c, "flank_hysteresis")
     if t_h is None:
-        t_h = max(0.25 * tl_max, 4.0 * _landing_kick(nom, wb, v_creep))
+        t_h = max(0.25 * tl_max, 4.0 * _landing_kick(nom, wb, v_creep), NEED_SCATTER * _landing_kick(nom, wb, sigma_v))
     return float(t_h)
 
 
@@ -423,7 +438,10 @@ def design_hybrid(sc) -> HybridDesign:
     wb = float(_opt(c, "bandwidth") or (1.0 / t_w if t_w > 0 else ws / 200.0))
     alpha = 1.0 - math.exp(-lobs * h)
     tl_max = b.d_b * nom.load_inertia  # |T_L| bound [N m]
-    t_h = _flank_hysteresis(c, nom, wb, v_creep, tl_max)
+    # the need's scatter from the readings: with a load encoder (without one the load's state is the
+    # observer's open-loop prediction, which the readings' scatter does not reach; docs/hybrid-smc.md item 12)
+    sv = speed_scatter(sc, lobs) if sc.senses and sc.sensors.load_encoder else 0.0
+    t_h = _flank_hysteresis(c, nom, wb, v_creep, tl_max, sv)
     e_coast = _opt(c, "coast_tolerance")
     e_coast = float(0.01 * beta / N if e_coast is None else e_coast)
     t_s = 2.0 * nom.load_inertia * e_coast / (t_c * t_c) if t_c > 0 else 0.0

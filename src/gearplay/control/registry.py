@@ -60,7 +60,7 @@ CONTROLLERS: dict[str, ControllerSpec] = {
                 DesignKey("torque_margin", _F, 0.85, "", "fraction of the worst-case torque-limited acceleration planned",
                           lo=0.001, hi=1.0),
                 DesignKey("preview", _F, None, "s", "default the planned crossing time; 0 disables", lo=0.0, hi=1e9),
-                DesignKey("flank_hysteresis", _F, None, "N m", "load side; default 0.25 x the T_L bound (mesh-aware law: at least 4 x the need's jump at a landing)",
+                DesignKey("flank_hysteresis", _F, None, "N m", "load side; default 0.25 x the T_L bound (mesh-aware law: at least 4 x the need's jump at a landing; with a load encoder at least 10 x the need's change for the observer's speed scatter)",
                           lo=0.0, hi=1e6),
                 DesignKey("coast_tolerance", _F, None, "rad", "load side; default 0.01 beta / N", lo=0.0, hi=10.0),
                 DesignKey("step_profile", _B, True, "", "shape step references (and point-to-point moves whose planned coast is at least a tenth of the transition) into torque-feasible profiles"),

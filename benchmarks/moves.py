@@ -1,0 +1,80 @@
+"""Point-to-point moves near the torque limit on realistic-test1 (docs/robustness.md, "The envelope").
+
+realistic-test1 (both encoders, the scenario's own design) with quintic moves of 1 s,
+0 -> A -> 0 -> -A -> 0, starting 10 s apart, 40 s in all. A is chosen so that the quintic's peak
+acceleration, 10 sqrt(3) / 3 A / T^2, needs ``share`` of the torque limit on the rigid pair:
+
+    a_peak = (share N T_lim - F_c,l - N F_c,m) / (J_l + N^2 J_m)     [rad/s^2, load side]
+
+(Table 2 inertias, N = 4, T_lim = 0.4 N m, Coulomb frictions F_c,l = 0.02 and F_c,m = 0.004 N m).
+Prints one row per share: the worst overshoot,
+settling time (2 %, from each move's start; issue 20's target is 1.5 s after the 1 s move ends),
+steady-state error, the largest impact speed and motor_torque.hf_rms, with the issue's targets
+checked.
+
+    python benchmarks/moves.py [--shares 0.3,0.6,0.9,1.2] [--set KEY=VALUE ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import gearplay
+
+TARGETS = {"overshoot_pct": 5.0, "settling_s": 2.5, "sse_rad": 2e-3, "impact": 0.05, "hf_rms": 0.01}
+
+
+def move_amplitude(sc, share: float, transition: float = 1.0) -> float:
+    """A [rad, load side] of a quintic move of ``transition`` s whose peak acceleration needs ``share`` of the limit."""
+    p = sc.nominal
+    n = p.gear_ratio
+    a_peak = (share * n * sc.controller.torque_limit - p.load_coulomb - n * p.motor_coulomb) / (p.load_inertia + n * n * p.motor_inertia)
+    return a_peak * transition**2 / (10.0 * math.sqrt(3.0) / 3.0)
+
+
+def row(share: float, overrides: dict) -> dict:
+    """The worst step metrics of the four moves at ``share`` of the torque limit."""
+    base = gearplay.load_scenario("realistic-test1")
+    a = move_amplitude(base, share)
+    ov = {"reference.kind": "point-to-point", "reference.times": [0.0, 10.0, 20.0, 30.0],
+          "reference.values": [a, 0.0, -a, 0.0], "reference.transition": 1.0, "simulation.duration": 40.0,
+          **overrides}
+    m = gearplay.metrics(gearplay.simulate(gearplay.load_scenario("realistic-test1", ov)))
+    st = m["steps"]
+    return {
+        "share": share,
+        "amplitude": a,
+        "overshoot_pct": max(s["overshoot_pct"] for s in st),
+        "settling_s": max((s["settling_time_2pct"] if s["settling_time_2pct"] is not None else math.inf) for s in st),
+        "sse_rad": max(abs(s["steady_state_error"]) for s in st),
+        "impact": m["max_impact_velocity"],
+        "hf_rms": m["motor_torque"]["hf_rms"],
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--shares", default="0.3,0.6,0.9,1.2")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    a = ap.parse_args(argv)
+    overrides = {}
+    for kv in a.set:
+        k, v = kv.split("=", 1)
+        try:
+            overrides[k] = float(v)
+        except ValueError:
+            overrides[k] = v
+    print("| moves at | A [rad] | overshoot [%] | settling from the move's start [s] | steady-state error [rad] "
+          "| max impact [rad/s] | hf_rms [N m] | beyond |")
+    print("|---|---|---|---|---|---|---|---|")
+    for share in (float(s) for s in a.shares.split(",")):
+        r = row(share, overrides)
+        beyond = [k for k, lim in TARGETS.items() if not r[k] <= lim]
+        print(f"| {100 * share:.0f} % | {r['amplitude']:.3f} | {r['overshoot_pct']:.3g} | {r['settling_s']:.3g} "
+              f"| {r['sse_rad']:.2g} | {r['impact']:.3g} | {r['hf_rms']:.3g} | {', '.join(beyond) or '-'} |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
