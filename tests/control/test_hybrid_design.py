@@ -287,3 +287,38 @@ def test_the_sensed_flank_dead_band_covers_the_needs_scatter():
     assert design_hybrid(_sc(**{"sensors.load_encoder": False})).flank_hysteresis == 0.25 * d.load_torque_bound
     assert design_hybrid(gearplay.load_scenario("physical-test1")).flank_hysteresis == 0.25 * d.load_torque_bound
     assert design_hybrid(_sc(**{"controller.design.flank_hysteresis": 3e-4})).flank_hysteresis == 3e-4
+
+
+def test_with_a_load_encoder_the_contact_push_is_ramped():
+    """The contact law's torque into the flank rises by the full limit in a quarter of the planned
+    crossing with a load encoder; exact state and the motor encoder alone have no ramp (bit for bit)."""
+    import gearplay
+    from gearplay.control.hybrid_design import CONTACT_RAMP_SHARE
+
+    d = design_hybrid(_sc())
+    assert d.contact_ramp == pytest.approx(CONTACT_RAMP_SHARE * d.crossing_time)
+    assert 0.09 < d.contact_ramp < 0.11  # realistic-test1: 0.0995 s
+    assert design_hybrid(_sc(**{"plant.backlash": 0.01})).contact_ramp < 0.4 * d.contact_ramp  # a shorter crossing
+    assert design_hybrid(_sc(**{"sensors.load_encoder": False})).contact_ramp == 0.0
+    assert design_hybrid(gearplay.load_scenario("physical-test1")).contact_ramp == 0.0
+    assert design_hybrid(_sc(**{"controller.design.contact_ramp": 0.02})).contact_ramp == 0.02
+
+
+def test_teeth_parted_below_the_encoders_resolution_close_softly():
+    """realistic-test2's draw 76 of the issue's box (seed 11; the load 19 % heavy, its friction 13 % high):
+    in the coast of the 0.75 rad step at 75 s the teeth part by 2e-4 rad (motor side), below the
+    observer's 2-count flank tolerance (3.8e-4 rad), and the deceleration's torque step closed them at
+    0.058 rad/s. With the push into the flank ramped (docs/hybrid-smc.md item 13): 0.035 rad/s."""
+    from dataclasses import replace
+
+    import gearplay
+    from gearplay.studies.uncertainty import keep_nominal
+
+    draw = {"load_coulomb": 0.022538250236085484, "load_damping": 0.008039725061700202,
+            "load_inertia": 0.19585234846984173, "mesh_stiffness": 4394.275292914338,
+            "motor_coulomb": 0.0032634307008463695, "motor_damping": 0.0016323106262925403,
+            "motor_inertia": 0.018159612448575068}
+    base = gearplay.load_scenario("realistic-test2", {"simulation.duration": 77.0})
+    m = gearplay.metrics(gearplay.simulate(replace(keep_nominal(base), plant=base.plant.replace(**draw))))
+    late = [abs(i["relative_velocity"]) for i in m["impacts"] if i["time"] > 74.0]
+    assert late and max(late) <= 0.05

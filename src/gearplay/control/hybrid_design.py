@@ -53,6 +53,7 @@ class HybridDesign:
     mesh_weight: float = 0.0  # w = N^2 J_m / (N^2 J_m + J_l) of an elastic nominal mesh; 0: rigid
     mesh_damping_gain: float = 0.0  # g_v [N m s/rad] on the motor-side relative speed (active damping)
     move_profile: bool = False  # point-to-point moves shaped too (the planned coast >= MOVE_COAST_SHARE T)
+    contact_ramp: float = 0.0  # [s] full-limit rise time of the contact law's torque into the flank; 0: none
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -350,6 +351,20 @@ def _flank_hysteresis(c, nom, wb: float, v_creep: float, tl_max: float, sigma_v:
     return float(t_h)
 
 
+#: With a load encoder the contact law's torque into the flank rises by the full torque limit in at least
+#: this share of the planned crossing time (docs/hybrid-smc.md item 13)
+CONTACT_RAMP_SHARE = 0.25
+
+
+def _contact_ramp(c, sc, t_c: float) -> float:
+    """[s]: the design key or :data:`CONTACT_RAMP_SHARE` x the planned crossing ``t_c``, with a load
+    encoder; 0 (no limit) with exact state or the motor encoder only (its contact test is by torque)."""
+    if not (sc.senses and sc.sensors.load_encoder):
+        return 0.0
+    r = _opt(c, "contact_ramp")
+    return float(CONTACT_RAMP_SHARE * t_c if r is None else r)
+
+
 #: A point-to-point move is shaped like a step once the planned coast is this share of its transition
 MOVE_COAST_SHARE = 0.1
 
@@ -476,6 +491,7 @@ def design_hybrid(sc) -> HybridDesign:
         coast_time=coast,
         step_profile=step_profile,
         move_profile=_shapes_moves(sc, step_profile, coast),
+        contact_ramp=_contact_ramp(c, sc, t_c),
         coast_damping=nom.load_damping / nom.load_inertia,
         coast_friction=nom.load_coulomb / nom.load_inertia,
         # the estimator's safety clamp: twice the range the bounds allow

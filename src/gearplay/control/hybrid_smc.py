@@ -56,8 +56,12 @@ smooth (boundary-layer) switching term whose gain is the paper's bound
    crossing under way is not reversed unless the need now is large and
    opposite. In contact the torque is clamped so that the predicted gear
    torque stays at least a small margin on the wanted flank: the law never
-   tears the teeth apart by itself. Contact = gap on a flank *and* zero
-   relative speed.
+   tears the teeth apart by itself. With a load encoder its push into the flank
+   rises by at most T_lim h / t_r per sample (t_r = ``contact_ramp``), so that teeth
+   parted by less than the encoders resolve close at about
+   (1/2) 6^(2/3) g^(2/3) (T_lim / (t_r J_m))^(1/3) (docs/hybrid-smc.md item 13); the
+   dead band T_h then also covers the need's scatter from the readings (item 12).
+   Contact = gap on a flank *and* zero relative speed.
 
 4. **Soft landing in backlash mode**: the sliding variable of the backlash
    law is a *nonlinear* surface in the gap phase plane, the braking curve of
@@ -145,8 +149,9 @@ from gearplay.layout import CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_H, PR_PROFI
     H_MW,  # mesh weight w = N^2 J_m / (N^2 J_m + J_l) of an elastic nominal mesh; 0: rigid
     H_GAD,  # active mesh damping g_v [N m s/rad, motor-side relative speed]
     H_FCM,  # nominal motor Coulomb friction F_c,m [N m] (exact-state path; the observer has its own)
+    H_RAMP,  # largest rise per sample of the contact law's torque into the flank [N m]; 0: none (exact state)
 ) = CL.block("hybrid-smc", "wb phic kb kg a_b v_max v_min phib alpha t_h t_s t_p a_acc J_lo J_hi P_J P_B r_ls "
-                           "margin t_lim tl_max mesh_w g_ad F_cm", uses=("nominal", "profile"))
+                           "margin t_lim tl_max mesh_w g_ad F_cm ramp", uses=("nominal", "profile"))
 
 # --- CS: the kind's discrete state ---------------------------------------------------------
 (S_TL, S_DM, S_WM, S_WL, S_U, S_ON, S_INIT, S_LAST, S_VR, S_DPREV, S_TJ, S_TB, S_P11, S_P12, S_P22, S_HEAD,
@@ -177,6 +182,7 @@ def pack_hybrid(sc, C, CS) -> None:
     C[PR_CFRIC] = d.coast_friction
     C[H_AACC] = d.a_acc
     C[H_MARGIN] = d.contact_margin
+    C[H_RAMP] = d.torque * d.sample_period / d.contact_ramp if d.contact_ramp > 0.0 else 0.0
     C[H_TLIM] = d.torque
     C[H_TLMAX] = d.load_torque_bound
     C[H_MW] = d.mesh_weight
@@ -402,6 +408,10 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
         u0 = _clamp_torque(C, x[1], Jm, Bm, TL, sig, fm)
         if sig * (u - u0) < 0.0:
             u = u0
+        if on == sig and C[H_RAMP] > 0.0 and sig * (u - CS[S_U]) > C[H_RAMP]:
+            # measured feedback: the push into the flank rises at a limited rate, so that teeth parted by
+            # less than the encoders resolve close softly (docs/hybrid-smc.md item 13)
+            u = CS[S_U] + sig * C[H_RAMP]
         return _clip(u, C[H_TLIM]), N * sl, x1d, x3d
     # --- backlash-mode law: soft landing on flank sig -----------------------
     m1 = Jm

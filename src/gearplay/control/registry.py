@@ -63,6 +63,10 @@ CONTROLLERS: dict[str, ControllerSpec] = {
                 DesignKey("flank_hysteresis", _F, None, "N m", "load side; default 0.25 x the T_L bound (mesh-aware law: at least 4 x the need's jump at a landing; with a load encoder at least 10 x the need's change for the observer's speed scatter)",
                           lo=0.0, hi=1e6),
                 DesignKey("coast_tolerance", _F, None, "rad", "load side; default 0.01 beta / N", lo=0.0, hi=10.0),
+                DesignKey("contact_ramp", _F, None, "s", "with a load encoder: the time in which the contact law's torque "
+                          "into the flank may rise by the full torque limit (a parting the encoders cannot see closes "
+                          "softly); default a quarter of the planned crossing time, 0: no limit; exact state and the motor encoder "
+                          "alone: none", lo=0.0, hi=1e3),
                 DesignKey("step_profile", _B, True, "", "shape step references (and point-to-point moves whose planned coast is at least a tenth of the transition) into torque-feasible profiles"),
                 DesignKey("design_torque", _F, None, "N m", "planned torque if controller.torque_limit is not set",
                           lo=1e-9, hi=1e6),
