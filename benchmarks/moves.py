@@ -58,13 +58,9 @@ def main(argv=None) -> int:
     ap.add_argument("--shares", default="0.3,0.6,0.9,1.2")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     a = ap.parse_args(argv)
-    overrides = {}
-    for kv in a.set:
-        k, v = kv.split("=", 1)
-        try:
-            overrides[k] = float(v)
-        except ValueError:
-            overrides[k] = v
+    from gearplay.scenario import parse_overrides
+
+    overrides = parse_overrides(a.set)  # typed as `gearplay run --set` types them
     print("| moves at | A [rad] | overshoot [%] | settling from the move's start [s] | steady-state error [rad] "
           "| max impact [rad/s] | hf_rms [N m] | beyond |")
     print("|---|---|---|---|---|---|---|---|")

@@ -326,7 +326,7 @@ def _landing_kick(nom, wb: float, v: float) -> float:
     return nom.load_inertia * 2.0 * wb * m1 / (m1 + m2) * v / N
 
 
-#: With measured feedback the flank dead band is at least this many times the need's change for the
+#: With a load encoder the flank dead band is at least this many times the need's change for the
 #: observer's speed scatter, ``_landing_kick(nom, wb, sigma_v)`` (docs/hybrid-smc.md item 12)
 NEED_SCATTER = 10.0
 
@@ -343,7 +343,7 @@ def speed_scatter(sc, lobs: float) -> float:
 def _flank_hysteresis(c, nom, wb: float, v_creep: float, tl_max: float, sigma_v: float = 0.0) -> float:
     """T_h [N m, load side]: the design key, or a quarter of the T_L bound and at least four times
     the change of the need that the velocity kick of a landing at creep speed causes
-    (:func:`_landing_kick`); with measured feedback at least :data:`NEED_SCATTER` times the need's
+    (:func:`_landing_kick`); with a load encoder at least :data:`NEED_SCATTER` times the need's
     change for the observer's speed scatter ``sigma_v`` [rad/s, motor side]."""
     t_h = _opt(c, "flank_hysteresis")
     if t_h is None:
@@ -356,10 +356,16 @@ def _flank_hysteresis(c, nom, wb: float, v_creep: float, tl_max: float, sigma_v:
 CONTACT_RAMP_SHARE = 0.25
 
 
+def _load_sensed(sc) -> bool:
+    """Measured feedback with a load encoder: the readings reach the load's estimate (without one the
+    load is the observer's open-loop prediction, and a contact is found by its torque)."""
+    return bool(sc.senses and sc.sensors.load_encoder)
+
+
 def _contact_ramp(c, sc, t_c: float) -> float:
     """[s]: the design key or :data:`CONTACT_RAMP_SHARE` x the planned crossing ``t_c``, with a load
-    encoder; 0 (no limit) with exact state or the motor encoder only (its contact test is by torque)."""
-    if not (sc.senses and sc.sensors.load_encoder):
+    encoder; 0 (no limit) with exact state or the motor encoder only (:func:`_load_sensed`)."""
+    if not _load_sensed(sc):
         return 0.0
     r = _opt(c, "contact_ramp")
     return float(CONTACT_RAMP_SHARE * t_c if r is None else r)
@@ -453,9 +459,8 @@ def design_hybrid(sc) -> HybridDesign:
     wb = float(_opt(c, "bandwidth") or (1.0 / t_w if t_w > 0 else ws / 200.0))
     alpha = 1.0 - math.exp(-lobs * h)
     tl_max = b.d_b * nom.load_inertia  # |T_L| bound [N m]
-    # the need's scatter from the readings: with a load encoder (without one the load's state is the
-    # observer's open-loop prediction, which the readings' scatter does not reach; docs/hybrid-smc.md item 12)
-    sv = speed_scatter(sc, lobs) if sc.senses and sc.sensors.load_encoder else 0.0
+    # the need's scatter from the readings, which reach it only with a load encoder (docs/hybrid-smc.md item 12)
+    sv = speed_scatter(sc, lobs) if _load_sensed(sc) else 0.0
     t_h = _flank_hysteresis(c, nom, wb, v_creep, tl_max, sv)
     e_coast = _opt(c, "coast_tolerance")
     e_coast = float(0.01 * beta / N if e_coast is None else e_coast)

@@ -409,7 +409,7 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
         if sig * (u - u0) < 0.0:
             u = u0
         if on == sig and C[H_RAMP] > 0.0 and sig * (u - CS[S_U]) > C[H_RAMP]:
-            # measured feedback: the push into the flank rises at a limited rate, so that teeth parted by
+            # with a load encoder: the push into the flank rises at a limited rate, so that teeth parted by
             # less than the encoders resolve close softly (docs/hybrid-smc.md item 13)
             u = CS[S_U] + sig * C[H_RAMP]
         return _clip(u, C[H_TLIM]), N * sl, x1d, x3d
