@@ -24,7 +24,7 @@ import json, sys, time
 t0 = time.perf_counter()
 import gearplay
 name, kind, rate, repeats = sys.argv[1], sys.argv[2], float(sys.argv[3]), int(sys.argv[4])
-ov = {"controller.kind": kind, "controller.sample_rate": rate}
+ov = {"controller.kind": kind, "controller.sample_rate": rate} if rate >= 0 else {"controller.kind": kind}
 sc = gearplay.load_scenario(name, overrides=ov)
 t1 = time.perf_counter()
 gearplay.simulate(sc)
@@ -44,6 +44,8 @@ PAIRS = {
     "sampled:none": ("physical-test1", "none", 10000.0),
     "continuous:paper-smc": ("paper-test1", "paper-smc", 0.0),
     "elastic:hybrid-smc": ("elastic-test1", "hybrid-smc", 10000.0),  # exact state, mesh and friction
+    "realistic:hybrid-smc": ("realistic-test1", "hybrid-smc", -1.0),  # the measurement chain (its own rate)
+    "realistic:pid": ("realistic-test1", "pid", -1.0),
 }
 
 

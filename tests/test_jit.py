@@ -121,3 +121,36 @@ def test_prune_removes_only_old_files_of_other_tags(tmp_path, monkeypatch):
     for name, gone in names.items():
         assert (tmp_path / name).exists() != gone, name
     assert young.exists()
+
+
+@pytest.mark.skipif(not _jit.JIT, reason="numba disabled")
+def test_a_pointer_is_called_through_its_address_not_linked_into_the_caller():
+    """codegen.Pointer: the caller gets the callee's result and tuple return, but not the callee's code."""
+    import numba
+    import numpy as np
+
+    from gearplay.sim.codegen import Pointer
+
+    @numba.njit(_nrt=False)
+    def walk_like_callee(a, b, k, flag):
+        b[0, 1] += a.sum()
+        return k + 1, not flag
+
+    @numba.njit(_nrt=False)
+    def caller(f, a, b, n):
+        k, fl = 0, False
+        for _ in range(n):
+            k, fl = f(a, b, k, fl)
+        return k, fl
+
+    a, b = np.ones(3), np.zeros((2, 2))
+    p = Pointer(walk_like_callee)
+    f = p.typed(a, b, 0, False)
+    assert p.typed(np.zeros(5), np.ones((3, 3)), 7, True) is f  # one compile per argument types
+    assert caller(f, a, b, 5) == (5, True) and b[0, 1] == 15.0
+    (ll,) = caller.inspect_llvm().values()
+    assert "walk_like_callee" not in ll  # a direct call would have linked (and inlined) its body here
+    direct = numba.njit(_nrt=False)(caller.py_func)  # the callee passed as a dispatcher: linked in
+    assert direct(walk_like_callee, a, b, 1) == (1, True)
+    (ll_direct,) = direct.inspect_llvm().values()
+    assert "walk_like_callee" in ll_direct

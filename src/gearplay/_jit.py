@@ -133,3 +133,15 @@ def prune_stale_caches(now: float | None = None) -> int:
             except OSError:
                 pass
     return removed
+
+
+#: functions every copy calls out of line (:func:`out_of_line`; :func:`gearplay.sim.codegen.inline_clone`)
+OUT_OF_LINE: set = set()
+
+
+def out_of_line(fn):
+    """Mark the numba function ``fn``: its copies are ordinary calls (still without reference counting),
+    never inlined. For a rarely run helper with several call sites (tabulating a mode's Phi, locating
+    an event), so that its code is compiled once, not once per call site."""
+    OUT_OF_LINE.add(getattr(fn, "py_func", fn))
+    return fn

@@ -30,13 +30,13 @@ import os
 import threading
 import types as _pytypes
 
-from gearplay._jit import JIT, TAG, njit
+from gearplay._jit import JIT, OUT_OF_LINE, TAG, njit
 
 PLAIN = os.environ.get("GEARPLAY_ENGINE_PLAIN", "") not in ("", "0")
 
 __all__ = ["PLAIN", "per_spec", "inline_clone", "kernel_clones", "spec_copy", "spec_kernels", "specialize",
            "contact_bundle", "contact_kernels", "entry_memo", "source_hash", "spec_slug", "contact_slug",
-           "estimator_kernel", "LoopEntry"]
+           "estimator_kernel", "LoopEntry", "Pointer"]
 
 
 def _code_names(code):
@@ -138,6 +138,8 @@ def inline_clone(fn, _memo=None, inline=True, subs=None):
     subs = subs or {}
     if not _clonable(fn) or (not JIT and not subs):
         return fn
+    if getattr(fn, "py_func", fn) in OUT_OF_LINE:
+        inline = False
     memo = {} if _memo is None else _memo
     key = (fn, inline)
     if key in memo:
@@ -302,7 +304,8 @@ def contact_bundle(contact) -> dict:
     """The contact model's out-of-line parts, compiled once per model (shared by every loop, cached on disk):
     ``_c_advance``, ``_c_handle``, ``_c_ensure`` (:mod:`gearplay.sim.walk`), ``_c_initial``,
     ``_c_sample_start``, ``_c_bound_consts``, ``_c_reset`` (the table's own), plus the inlined ones of
-    :func:`contact_kernels`."""
+    :func:`contact_kernels`; ``_p_advance``, ``_p_handle``, ``_p_ensure``, ``_p_initial``, ``_p_reset``:
+    the same as :class:`Pointer` objects, which the loops call through their address."""
     key = contact_slug(contact)
     with _bundle_lock:
         if key in _bundles:
@@ -319,6 +322,8 @@ def contact_bundle(contact) -> dict:
         for name in ("initial", "sample_start", "bound_consts", "reset"):
             fn = getattr(table, name)
             out["_c_" + name] = specialize(fn, key, kernel_clones(fn, memo), **flags)
+        for name in ("advance", "handle", "ensure", "initial", "reset"):
+            out["_p_" + name] = Pointer(out["_c_" + name])  # called by the loops through their address
         _bundles[key] = out
         return out
 
@@ -337,6 +342,63 @@ def entry_memo(build):
 
     get.__doc__ = build.__doc__
     return get
+
+
+class Pointer:
+    """A compiled function that a loop calls through its address: the call boundary numba does not link across.
+
+    numba links the whole code of every function a loop calls into the loop's module and optimises
+    and generates it again there (docs/performance.md): the contact model's walk (``advance``, its
+    event location) was about 60 % of every loop's LLVM module, compiled again for every controller.
+    Passed to the loop as an argument, a first-class function (numba's ``FunctionType``) is called
+    through its C wrapper's address instead: it is compiled (or loaded from numba's disk cache) once
+    per contact model, and the loop, still cached on disk, holds only the call. ``typed(*args)``
+    gives the callable for the argument types of ``args`` (a numba ``WrapperAddressProtocol``);
+    without numba, or with ``GEARPLAY_ENGINE_PLAIN``, the function itself.
+    """
+
+    __slots__ = ("fn", "_typed", "_lock")
+
+    def __init__(self, fn):
+        self.fn = fn
+        self._typed: dict = {}
+        self._lock = threading.Lock()
+
+    def typed(self, *args):
+        if PLAIN or not JIT:
+            return self.fn
+        key = tuple((a.dtype.char, a.ndim, a.flags.c_contiguous, a.flags.writeable) if hasattr(a, "flags")
+                    else type(a) for a in args)  # cheaper than numba.typeof (7 us an argument)
+        got = self._typed.get(key)
+        if got is None:
+            from numba import typeof
+
+            with self._lock:
+                got = self._typed.get(key)
+                if got is None:
+                    got = self._typed[key] = _address_of(self.fn, tuple(typeof(a) for a in args))
+        return got
+
+
+def _address_of(disp, argtys):
+    """numba's first-class function for dispatcher ``disp`` compiled (or loaded from its cache) for ``argtys``."""
+    from numba.experimental.function_type import WrapperAddressProtocol
+
+    disp.compile(argtys)
+    cres = disp.overloads[argtys]
+    addr = cres.library.get_pointer_to_function(cres.fndesc.llvm_cfunc_wrapper_name)
+    sig = cres.signature
+
+    class _Address(WrapperAddressProtocol):
+        __slots__ = ()
+
+        def __wrapper_address__(self):
+            return addr
+
+        def signature(self):
+            return sig
+
+    return _Address()
 
 
 class LoopEntry:

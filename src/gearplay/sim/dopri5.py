@@ -110,10 +110,11 @@ _DP_C = (0.0, C2, C3, C4, C5, 1.0, 1.0)
  V_D2, V_LOG) = range(21)
 WV_ROWS = 21
 WV_COLS = max(XH_SIZE, LOG_SIZE, N_ACTIVE, 4)
+_I0 = 0  # an int64 argument (the types of a pointer's call, :class:`gearplay.sim.codegen.Pointer`)
 
 # bound per (controller, contact model) by gearplay.sim.codegen
 _k_supervise = _k_law = None
-_c_accelerations = _c_active_events = _c_event_g = _c_reset = _c_initial = _c_project = None
+_c_accelerations = _c_active_events = _c_event_g = _c_project = None
 
 
 @njit
@@ -379,8 +380,11 @@ def _accept(WV, x, h, rtol, atol):
 
 
 def _dopri5_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol, WV, WI, ST,
-                 limit):
-    """The DOPRI5 loop on preallocated work arrays (no allocation: compiled without NRT). Returns (status, n, n_ev)."""
+                 limit, initial, reset):
+    """The DOPRI5 loop on preallocated work arrays (no allocation: compiled without NRT). Returns (status, n, n_ev).
+
+    ``initial`` and ``reset`` are the contact model's mode decision and event reset, passed by address
+    (:class:`gearplay.sim.codegen.Pointer`: compiled once per contact model, not into every loop)."""
     n_out = OUT.shape[0]
     n_ev = _i64(0)
     j = _i64(0)
@@ -389,7 +393,7 @@ def _dopri5_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_event
     sigmas = WI[1]
     cmode = _k_supervise(C, CS, t, x)
     u0, _, _ = _torque(C, CS, t, x, cmode, R, RT, RV, limit, WV[V_LOG])
-    mode, dm, dl, aux = _c_initial(P, D, t, x, u0)
+    mode, dm, dl, aux = initial(P, D, t, x, u0)
     cmode = _k_supervise(C, CS, t, x)
     h = min(1e-4, duration)
     ib = 0
@@ -470,8 +474,7 @@ def _dopri5_core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_event
                     if G[i] > G[best]:
                         best = i
                 u, _, _ = _torque(C, CS, t, x, cmode, R, RT, RV, limit, WV[V_LOG])
-                mode, dm, dl, aux, n_ev = _c_reset(kinds[best], sigmas[best], P, D, t, x, u, mode, dm, dl, aux, EV,
-                                                   n_ev)
+                mode, dm, dl, aux, n_ev = reset(kinds[best], sigmas[best], P, D, t, x, u, mode, dm, dl, aux, EV, n_ev)
                 if n_ev > max_events:
                     _set_fail(fail, t, x)
                     return STATUS_EVENT_BUDGET, j, n_ev
@@ -540,8 +543,8 @@ def _fill_rows(P, D, R, RT, RV, C, CS, OUT, n, x, out_dt, rtab_r, rtab_l, limit,
     R[R_TMEMO] = math.nan
 
 
-def _run_dopri5(core, fill, P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol,
-                ST, limit, SIG):
+def _run_dopri5(core, fill, ptrs, P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, EV, max_events, fail, bps, rtol,
+                atol, ST, limit, SIG):
     """The work arrays of one run (in Python), the compiled ``core``, then the compiled ``fill`` of the rows.
 
     Not compiled itself, for the reason given at :func:`gearplay.sim.driver._run_driver`.
@@ -552,8 +555,10 @@ def _run_dopri5(core, fill, P, D, R, RT, RV, C, CS, x0, duration, out_dt, OUT, E
     WV[V_Y1, 4:XH_SIZE] = np.nan
     WV[V_YT, 4:XH_SIZE] = np.nan
     WI = np.zeros((2, N_ACTIVE), dtype=np.int64)
+    initial, reset = ptrs
     status, n, n_ev = core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol, WV,
-                           WI, ST, limit)
+                           WI, ST, limit, initial.typed(P, D, 0.0, x, 0.0),
+                           reset.typed(_I0, _I0, P, D, 0.0, x, 0.0, _I0, _I0, _I0, _I0, EV, _I0))
     fill(P, D, R, RT, RV, C, CS, OUT, n, np.full(XH_SIZE, np.nan), out_dt, rotation_table(R[R_W], out_dt),
          rotation_table(D[D_W], out_dt), limit, np.zeros(LOG_SIZE), SIG)
     return status, n, n_ev
@@ -585,14 +590,14 @@ def dopri5_entry(spec, contact):
     bundle = contact_bundle(contact)
     memo: dict = {}
     ks = {k: v for k, v in spec_kernels(spec, memo).items() if k != "_k_post_sample"}
-    plant = {k: bundle[k] for k in ("_c_accelerations", "_c_active_events", "_c_event_g", "_c_project", "_c_initial",
-                                    "_c_reset")}
+    plant = {k: bundle[k] for k in ("_c_accelerations", "_c_active_events", "_c_event_g", "_c_project")}
+    ptrs = (bundle["_p_initial"], bundle["_p_reset"])
     subs = {**ks, **plant}
     slug = f"{spec_slug(spec)}_{contact_slug(contact)}"
     if PLAIN or not JIT:
         core = specialize(_dopri5_core, slug, kernel_clones(_dopri5_core, memo, subs=subs))
         fill = specialize(_fill_rows, slug, kernel_clones(_fill_rows, memo, subs=subs))
-        return LoopEntry(core, _run_dopri5, fill)
+        return LoopEntry(core, _run_dopri5, fill, ptrs)
     calls = {fn: inline_clone(fn, memo, inline=False, subs=subs) for fn in (_torque, _bisect)}
     core_subs = {**subs, "_bisect": calls[_bisect]}
     for fn in (_probe, _cut, _rows_inside, _accept, _step_limit):
@@ -600,4 +605,4 @@ def dopri5_entry(spec, contact):
     core = specialize(_dopri5_core, slug, kernel_clones(_dopri5_core, memo, calls, subs=core_subs),
                       _nrt=False)
     fill = specialize(_fill_rows, slug, kernel_clones(_fill_rows, memo, subs=subs), _nrt=False)
-    return LoopEntry(core, _run_dopri5, fill)
+    return LoopEntry(core, _run_dopri5, fill, ptrs)

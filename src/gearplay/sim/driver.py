@@ -96,12 +96,12 @@ from gearplay.sim.codegen import (PLAIN, LoopEntry, contact_bundle, contact_slug
 from gearplay.sim.propagator import fast_step, fill_rotations, new_tables, new_work
 from gearplay.sim.walk import FULL, W_G, W_SCN, W_XN, WV_ROWS
 
+_I0 = 0  # an int64 argument (the walk's types, for its address)
 TRIG_ANCHOR = 256  # sin/cos(W t) recomputed directly every this many samples
 
 # bound per (controller, contact model) by gearplay.sim.codegen (placeholders: the module-level loop is never compiled)
 _k_supervise = _k_law = _k_post_sample = _k_estimate = None
-_c_linear_mode = _c_forcing = _c_no_event = _c_project = _c_initial = _c_sample_start = None
-_c_ensure = _c_advance = _c_handle = None
+_c_linear_mode = _c_forcing = _c_no_event = _c_project = _c_sample_start = None
 
 
 @njit
@@ -184,13 +184,13 @@ def _fail(fail, t, x):
 
 
 @njit
-def _fast(P, D, TAB, READY, ROT, TAU, A, E, WK, WV, K, x, sc, u, mode, dm, dl, aux, h, TL0):
+def _fast(P, D, TAB, READY, ROT, TAU, A, E, WK, WV, K, x, sc, u, mode, dm, dl, aux, h, TL0, ensure):
     """The whole sample in one step of the cached Phi(h) if the contact model's bound allows; True if taken."""
     lm = _c_linear_mode(P, mode, dm, dl, aux)
     if not _c_no_event(K, mode, dm, dl, aux, h, x, u, TL0):
         return False
     if READY[lm, 0] == 0:
-        _c_ensure(P, D, TAB, READY, TAU, lm, 0, A, E, WK)
+        ensure(P, D, TAB, READY, TAU, lm, 0, A, E, WK)
     g = WV[W_G]
     _c_forcing(P, D, x, u, mode, dm, dl, lm, g)
     xn = WV[W_XN]
@@ -202,6 +202,17 @@ def _fast(P, D, TAB, READY, ROT, TAU, A, E, WK, WV, K, x, sc, u, mode, dm, dl, a
     sc[1] = scn[1]
     _c_project(P, x, mode)
     return True
+
+
+@njit
+def _anchor_trig(sc, W, tk, trig):
+    """sin/cos(W t_k) into sc every ``TRIG_ANCHOR`` samples (else carried over from the last sample's end,
+    rotated exactly); returns the next count."""
+    if trig == 0:
+        sc[0] = math.sin(W * tk)
+        sc[1] = math.cos(W * tk)
+    trig += 1
+    return 0 if trig == TRIG_ANCHOR else trig
 
 
 @njit
@@ -269,8 +280,15 @@ def _row(C, CS, R, RT, RV, OUT, j, tr, x, xc, u, mode, cmode, s, DK, sc, later, 
 
 def _driver_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_events, fail, TAB, READY, ROT, TAU,
                  A, E, WK, WV, WI, sc, DK, K, rtab, SN, ES, UH, YR, NS, XH, OUTS, UIN, ST, limit, exact, LOG, LOGR,
-                 SIG):
+                 SIG, advance, handle, ensure, initial):
     """The sampled loop; see :func:`run_driver`. Returns (status, n_out, n_ev).
+
+    ``advance``, ``handle``, ``ensure``, ``initial`` are the contact model's walk, event handling,
+    tabulation of a mode's Phi(h) and first mode decision (:mod:`gearplay.sim.walk`, the table's own),
+    passed by address (:class:`gearplay.sim.codegen.Pointer`): compiled once per contact model, not
+    again into every loop. The table's ``sample_start`` (every sample of a plant with friction) and
+    the estimator (every sample with ``[sensors]``) stay inlined: through their addresses they cost
+    7 % of the ideal hybrid-smc run and 5-8 % of realistic-test1's.
 
     An output row at the end of a sample takes T_L from the propagated sin/cos and, without
     ``[sensors]``, x1d and x3d from the next sample's law call (same t, state, CS and mode); a sine
@@ -297,9 +315,7 @@ def _driver_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_ev
         blank_estimates(XH)
     for k in range(n_samples):
         tk = k * h
-        t_end = min((k + 1) * h, duration)
-        if k == n_samples - 1:
-            t_end = duration
+        t_end = duration if k == n_samples - 1 else min((k + 1) * h, duration)
         if ref_sine:
             sra, cra = _sine_memo(R, rtab, tk, rb, sra, cra)
         rb = rb + 1 if rb + 1 < REF_TABLE else 0
@@ -324,15 +340,10 @@ def _driver_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_ev
             pend_z = -1
         _k_post_sample(C, CS, tk, xc, u, cmode)
         if k == 0:
-            mode, dm, dl, aux = _c_initial(P, D, tk, x, u + x[4])
+            mode, dm, dl, aux = initial(P, D, tk, x, u + x[4])
         elif fr:
             mode, dm, dl, aux, n_ev = _c_sample_start(P, D, tk, x, u + x[4], mode, dm, dl, aux, EV, n_ev)
-        if trig == 0:
-            sc[0] = math.sin(W * tk)  # else: carried over from the last sample's end (rotated exactly)
-            sc[1] = math.cos(W * tk)
-        trig += 1
-        if trig == TRIG_ANCHOR:
-            trig = 0
+        trig = _anchor_trig(sc, W, tk, trig)
         last = FULL if t_end - tk >= h * (1.0 - 1e-9) else _i64(round((t_end - tk) / h * FULL))  # the grid's rounding
         pos = _i64(0)
         resets = 0
@@ -343,12 +354,12 @@ def _driver_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_ev
             hit = False
             if fast_here and pos == 0 and not lagged and _fast(P, D, TAB, READY, ROT, TAU, A, E, WK, WV, K, x, sc, u,
                                                                mode, dm, dl, aux, h,
-                                                               DK[0] + DK[1] * sc[0] + DK[2] * sc[1]):
+                                                               DK[0] + DK[1] * sc[0] + DK[2] * sc[1], ensure):
                 pos = target
                 n_fast += 1
             elif pos < target or pos == 0:
-                pos, hit = _c_advance(P, D, DK, TAB, READY, ROT, TAU, A, E, WK, WV, WI, x, sc, tk, unit, pos, target,
-                                      u, mode, dm, dl, aux, fast_here, ST)
+                pos, hit = advance(P, D, DK, TAB, READY, ROT, TAU, A, E, WK, WV, WI, x, sc, tk, unit, pos, target,
+                                   u, mode, dm, dl, aux, fast_here, ST)
                 _c_project(P, x, mode)
             if not finite(x):
                 _fail(fail, tk + pos * unit, x)
@@ -356,7 +367,7 @@ def _driver_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_ev
             if hit:
                 te = tk + pos * unit
                 ST[ST_EVENTS] += 1
-                mode, dm, dl, aux, n_ev = _c_handle(P, D, DK, WV, WI, te, x, sc, u, mode, dm, dl, aux, EV, n_ev)
+                mode, dm, dl, aux, n_ev = handle(P, D, DK, WV, WI, te, x, sc, u, mode, dm, dl, aux, EV, n_ev)
                 resets += 1  # recorded or not: a rule that keeps resetting without progress stalls the run
                 if n_ev > max_events or resets > RESETS_PER_SAMPLE:
                     _fail(fail, te, x)
@@ -389,7 +400,7 @@ def _driver_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_ev
     return STATUS_OK, j, n_ev
 
 
-def _run_driver(core, bound_consts, n_lm, P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events,
+def _run_driver(core, bound_consts, n_lm, ptrs, P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events,
                 fail, SN, ES, UH, YR, NS, OUTS, UIN, ST, limit, exact, SIG):
     """The work arrays of one run (in Python), then one call of the compiled ``core``.
 
@@ -406,9 +417,16 @@ def _run_driver(core, bound_consts, n_lm, P, D, R, RT, RV, C, CS, x0, duration, 
     WV = np.zeros((WV_ROWS, 5))
     WI = np.zeros((2, N_ACTIVE), dtype=np.int64)
     K = bound_consts(P, D)
+    sc, XH = np.zeros(2), np.zeros(XH_SIZE)
+    advance, handle, ensure, initial = ptrs
+    fns = (advance.typed(P, D, DK, TAB, READY, ROT, TAU, A, E, WK, WV, WI, x, sc, 0.0, 0.0, _I0, _I0, 0.0, _I0, _I0,
+                         _I0, _I0, False, ST),
+           handle.typed(P, D, DK, WV, WI, 0.0, x, sc, 0.0, _I0, _I0, _I0, _I0, EV, _I0),
+           ensure.typed(P, D, TAB, READY, TAU, _I0, _I0, A, E, WK),
+           initial.typed(P, D, 0.0, x, 0.0))
     return core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_events, fail, TAB, READY, ROT,
-                TAU, A, E, WK, WV, WI, np.zeros(2), DK, K, rotation_table(R[R_W], h), SN, ES, UH, YR, NS,
-                np.zeros(XH_SIZE), OUTS, UIN, ST, limit, exact, np.zeros(LOG_SIZE), np.zeros(LOG_SIZE), SIG)
+                TAU, A, E, WK, WV, WI, sc, DK, K, rotation_table(R[R_W], h), SN, ES, UH, YR, NS,
+                XH, OUTS, UIN, ST, limit, exact, np.zeros(LOG_SIZE), np.zeros(LOG_SIZE), SIG, *fns)
 
 
 def run_driver(spec, contact, P, D, R, RT, RV, C, CS, x0, duration, h, out_dt, OUT, EV, max_events, fail, chain,
@@ -464,9 +482,9 @@ def driver_entry(spec, contact):
     """
     bundle = contact_bundle(contact)
     memo: dict = {}
-    ks = {**spec_kernels(spec, memo), **estimator_kernel(spec, memo)}
-    subs = {**ks, **bundle}
+    subs = {**spec_kernels(spec, memo), **estimator_kernel(spec, memo), **bundle}
     slug = f"{spec_slug(spec)}_{contact_slug(contact)}"
     flags = {} if (PLAIN or not JIT) else {"_nrt": False}
     core = specialize(_driver_core, slug, kernel_clones(_driver_core, memo, subs=subs), **flags)
-    return LoopEntry(core, _run_driver, bundle["_c_bound_consts"], bundle["_c_N_LM"])
+    ptrs = tuple(bundle["_p_" + n] for n in ("advance", "handle", "ensure", "initial"))
+    return LoopEntry(core, _run_driver, bundle["_c_bound_consts"], bundle["_c_N_LM"], ptrs)

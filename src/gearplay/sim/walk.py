@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 
-from gearplay._jit import _i64, njit
+from gearplay._jit import _i64, njit, out_of_line
 from gearplay.layout import P_LAG, ST_BISECTIONS, ST_STEPS
 from gearplay.sim.propagator import LEVELS, UNIT_LEVEL, fill_block, step
 
@@ -102,6 +102,7 @@ def eval_all(P, DK, sc, x, u, mode, dm, dl, kinds, sigmas, n, G, DG):
     return hit
 
 
+@out_of_line
 @njit
 def ensure(P, D, TAB, READY, TAU, lm, lev, A, E, WK):
     """Tabulate linear mode lm for step TAU[lev] (once); A, E, WK: :func:`gearplay.sim.propagator.new_work`."""
@@ -182,7 +183,8 @@ def advance(P, D, DK, TAB, READY, ROT, TAU, A, E, WK, WV, WI, x, sc, t0, unit, p
     if eval_all(P, DK, sc, x, u, mode, dm, dl, kinds, sigmas, n, G0, D0):
         return pos, True
     if fast_ok and pos == 0 and target == FULL:
-        ensure(P, D, TAB, READY, TAU, lm, 0, A, E, WK)
+        if READY[lm, 0] == 0:  # (ensure is an out-of-line call: test before calling)
+            ensure(P, D, TAB, READY, TAU, lm, _i64(0), A, E, WK)
         ST[ST_STEPS] += 1
         step(TAB, ROT, lm, 0, x, g, sc, xn, scn)
         if not eval_all(P, DK, scn, xn, u, mode, dm, dl, kinds, sigmas, n, G1, D1):
