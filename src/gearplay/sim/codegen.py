@@ -36,7 +36,7 @@ PLAIN = os.environ.get("GEARPLAY_ENGINE_PLAIN", "") not in ("", "0")
 
 __all__ = ["PLAIN", "per_spec", "inline_clone", "kernel_clones", "spec_copy", "spec_kernels", "specialize",
            "contact_bundle", "contact_kernels", "entry_memo", "source_hash", "spec_slug", "contact_slug",
-           "estimator_kernel", "LoopEntry", "Pointer"]
+           "estimator_kernel", "LoopEntry", "Pointer", "I64"]
 
 
 def _code_names(code):
@@ -342,6 +342,10 @@ def entry_memo(build):
 
     get.__doc__ = build.__doc__
     return get
+
+
+#: an int64 argument for :meth:`Pointer.typed` (numba types a Python int as int64)
+I64 = 0
 
 
 class Pointer:

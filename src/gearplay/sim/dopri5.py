@@ -69,7 +69,7 @@ from gearplay.model.disturbance import load_torque
 from gearplay.model.reference import SINE, load_reference, set_sine_memo
 from gearplay.model.trig import REF_TABLE, rotate, rotation_table, sincos, sincos_kernel
 from gearplay._jit import JIT
-from gearplay.sim.codegen import (PLAIN, LoopEntry, contact_bundle, contact_slug, entry_memo, inline_clone,
+from gearplay.sim.codegen import (I64, PLAIN, LoopEntry, contact_bundle, contact_slug, entry_memo, inline_clone,
                                   kernel_clones, spec_kernels, spec_slug, specialize)
 from gearplay.sim.driver import finite, saturate, write_out
 from gearplay.sim.walk import cubic_crit
@@ -110,7 +110,6 @@ _DP_C = (0.0, C2, C3, C4, C5, 1.0, 1.0)
  V_D2, V_LOG) = range(21)
 WV_ROWS = 21
 WV_COLS = max(XH_SIZE, LOG_SIZE, N_ACTIVE, 4)
-_I0 = 0  # an int64 argument (the types of a pointer's call, :class:`gearplay.sim.codegen.Pointer`)
 
 # bound per (controller, contact model) by gearplay.sim.codegen
 _k_supervise = _k_law = None
@@ -558,7 +557,7 @@ def _run_dopri5(core, fill, ptrs, P, D, R, RT, RV, C, CS, x0, duration, out_dt, 
     initial, reset = ptrs
     status, n, n_ev = core(P, D, R, RT, RV, C, CS, x, duration, out_dt, OUT, EV, max_events, fail, bps, rtol, atol, WV,
                            WI, ST, limit, initial.typed(P, D, 0.0, x, 0.0),
-                           reset.typed(_I0, _I0, P, D, 0.0, x, 0.0, _I0, _I0, _I0, _I0, EV, _I0))
+                           reset.typed(I64, I64, P, D, 0.0, x, 0.0, I64, I64, I64, I64, EV, I64))
     fill(P, D, R, RT, RV, C, CS, OUT, n, np.full(XH_SIZE, np.nan), out_dt, rotation_table(R[R_W], out_dt),
          rotation_table(D[D_W], out_dt), limit, np.zeros(LOG_SIZE), SIG)
     return status, n, n_ev

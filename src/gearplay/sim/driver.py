@@ -91,12 +91,11 @@ from gearplay.model.reference import SINE, load_reference, set_sine_memo
 from gearplay.model.trig import REF_TABLE, rotate, rotation_table, sincos
 from gearplay.sim.chain import measure, rate_limited, write_chain
 from gearplay._jit import JIT
-from gearplay.sim.codegen import (PLAIN, LoopEntry, contact_bundle, contact_slug, entry_memo,
+from gearplay.sim.codegen import (I64, PLAIN, LoopEntry, contact_bundle, contact_slug, entry_memo,
                                   estimator_kernel, kernel_clones, spec_kernels, spec_slug, specialize)
 from gearplay.sim.propagator import fast_step, fill_rotations, new_tables, new_work
 from gearplay.sim.walk import FULL, W_G, W_SCN, W_XN, WV_ROWS
 
-_I0 = 0  # an int64 argument (the walk's types, for its address)
 TRIG_ANCHOR = 256  # sin/cos(W t) recomputed directly every this many samples
 
 # bound per (controller, contact model) by gearplay.sim.codegen (placeholders: the module-level loop is never compiled)
@@ -419,10 +418,10 @@ def _run_driver(core, bound_consts, n_lm, ptrs, P, D, R, RT, RV, C, CS, x0, dura
     K = bound_consts(P, D)
     sc, XH = np.zeros(2), np.zeros(XH_SIZE)
     advance, handle, ensure, initial = ptrs
-    fns = (advance.typed(P, D, DK, TAB, READY, ROT, TAU, A, E, WK, WV, WI, x, sc, 0.0, 0.0, _I0, _I0, 0.0, _I0, _I0,
-                         _I0, _I0, False, ST),
-           handle.typed(P, D, DK, WV, WI, 0.0, x, sc, 0.0, _I0, _I0, _I0, _I0, EV, _I0),
-           ensure.typed(P, D, TAB, READY, TAU, _I0, _I0, A, E, WK),
+    fns = (advance.typed(P, D, DK, TAB, READY, ROT, TAU, A, E, WK, WV, WI, x, sc, 0.0, 0.0, I64, I64, 0.0, I64, I64,
+                         I64, I64, False, ST),
+           handle.typed(P, D, DK, WV, WI, 0.0, x, sc, 0.0, I64, I64, I64, I64, EV, I64),
+           ensure.typed(P, D, TAB, READY, TAU, I64, I64, A, E, WK),
            initial.typed(P, D, 0.0, x, 0.0))
     return core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_events, fail, TAB, READY, ROT,
                 TAU, A, E, WK, WV, WI, sc, DK, K, rotation_table(R[R_W], h), SN, ES, UH, YR, NS,
