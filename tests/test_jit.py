@@ -154,3 +154,35 @@ def test_a_pointer_is_called_through_its_address_not_linked_into_the_caller():
     assert direct(walk_like_callee, a, b, 1) == (1, True)
     (ll_direct,) = direct.inspect_llvm().values()
     assert "walk_like_callee" in ll_direct
+
+
+@pytest.mark.skipif(not _jit.JIT, reason="numba disabled")
+def test_a_constant_argument_does_not_compile_a_function_again():
+    """A literal argument (``f(a, 0)``, ``f(a, -1)``) is typed int64: one compile serves every call.
+
+    numba types an integer constant as ``Literal[int](0)`` and, without
+    :func:`gearplay._jit.typed_without_literals`, compiles the callee once per
+    constant value and once more for int64 (15 of the 166 compiles of realistic-test1's loop).
+    """
+    import numba
+    import numpy as np
+
+    from gearplay.sim.codegen import inline_clone
+
+    def pick(a, k):
+        return a[k] * 2.0
+
+    callee = _jit.typed_without_literals(numba.njit(pick))
+    plain_callee = numba.njit(pick)
+
+    def calls(f):
+        def caller(a, j):
+            return f(a, 0) + f(a, -1) + f(a, j)
+        return numba.njit(caller)
+
+    a = np.arange(3.0)
+    assert calls(callee)(a, 1) == calls(plain_callee)(a, 1) == 2.0 * (0 + 2 + 1)
+    assert [str(s) for s in callee.signatures] == ["(Array(float64, 1, 'C', False, aligned=True), int64)"]
+    assert len(plain_callee.signatures) == 3  # what numba does by itself: (0), (-1), int64
+    clone = inline_clone(numba.njit(cache=False)(pick))  # the loops' copies are typed the same way
+    assert calls(clone)(a, 2) == 2.0 * (0 + 2 + 2) and len(clone.signatures) == 1

@@ -75,8 +75,13 @@ if os.environ.get("GEARPLAY_NOJIT", "") not in ("", "0"):
 
     JIT = False
     TAG = ""
+
+    def typed_without_literals(disp):
+        """Without numba: ``disp`` itself."""
+        return disp
 else:
     from numba import njit as _njit, prange  # noqa: F401
+    from numba.core import types as _types
 
     JIT = True
     TAG = _source_tag()
@@ -85,10 +90,27 @@ else:
         if kwargs.get("cache"):
             fn.__qualname__ = f"{fn.__qualname__}_{TAG}"
         disp = _njit(**kwargs)(fn)
+        typed_without_literals(disp)
         cache = getattr(disp, "_cache", None)
         path = getattr(cache, "cache_path", None)
         if path:
             _CACHE_DIRS.add(path)
+        return disp
+
+    def typed_without_literals(disp):
+        """Make the numba function ``disp`` compile for the plain types of literal arguments.
+
+        numba types a constant argument of a call in compiled code as a literal
+        (``Literal[int](0)``, ``Literal[bool](True)``) and compiles the callee once per
+        constant value; here the call is typed with int64 / bool instead, so one
+        compile serves every call. Returns ``disp``.
+        """
+        plain = disp.get_call_template
+
+        def get_call_template(args, kws):
+            return plain(tuple(_types.unliteral(a) for a in args), {k: _types.unliteral(v) for k, v in kws.items()})
+
+        disp.get_call_template = get_call_template
         return disp
 
     def njit(*args, **kwargs):

@@ -30,7 +30,7 @@ import os
 import threading
 import types as _pytypes
 
-from gearplay._jit import JIT, OUT_OF_LINE, TAG, njit
+from gearplay._jit import JIT, OUT_OF_LINE, TAG, njit, typed_without_literals
 
 PLAIN = os.environ.get("GEARPLAY_ENGINE_PLAIN", "") not in ("", "0")
 
@@ -169,7 +169,7 @@ def inline_clone(fn, _memo=None, inline=True, subs=None):
             import numba
 
             flags = {} if PLAIN else {"forceinline": inline, "_nrt": False}
-            out = numba.njit(nogil=True, cache=cached, **flags)(f2)
+            out = typed_without_literals(numba.njit(nogil=True, cache=cached, **flags)(f2))
         if shared:
             out = _SHARED.setdefault(key, out)
     memo[key] = out
