@@ -183,7 +183,13 @@ CL = ArrayLayout("C", 64)
  PR_PROFILE,  # 1: shape step references
  PR_CDAMP,  # B_l / J_l of the nominal load [1/s] (coast phase)
  PR_CFRIC,  # F_c,l / J_l of the nominal load [rad/s^2] (coast phase: its Coulomb friction)
- ) = CL.shared("profile", "a_ref coast_time sample_period profile coast_damping coast_friction", start=19)
+ PR_SUV0,  # start-up catch-up (control.profile.catch_up): the reference's initial speed V [rad/s]; 0: none
+ PR_SUX0,  # the reference's initial angle [rad]
+ PR_SUA,  # the catch-up's acceleration [rad/s^2, load side, > 0]
+ PR_SUD,  # its deceleration [rad/s^2, load side, > 0]
+ PR_SUTMAX,  # latest start [s] (the reference is x0 + V t to within 1e-4 rad until then)
+ ) = CL.shared("profile", "a_ref coast_time sample_period profile coast_damping coast_friction "
+               "su_v0 su_x0 su_a su_d su_t_max", start=19)
 
 # LOG: the record of signals a controller's law writes (``law(..., LOG) -> u``); the engines put the first
 # two into the output columns ``sliding`` and ``x1d``, a spec's ``signals`` name the rest (Result.signals)

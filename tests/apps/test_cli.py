@@ -431,8 +431,9 @@ _MARKED_CLI = (
 LONG = ["--set", "simulation.duration=1000", "--set", "simulation.output_rate=10"]  # seconds of compiled loop
 
 
-def _interrupt(argv, delay=0.5):
-    """Start the CLI, send SIGINT ``delay`` s after its first simulation started; (status, stderr, s to exit)."""
+def _interrupt(argv, delay=0.5, ready=None):
+    """Start the CLI, send SIGINT ``delay`` s after its first simulation started (and, with ``ready``, once
+    ``ready()`` is true: polled for up to 120 s); (status, stderr, s to exit)."""
     import signal
 
     # SIGINT back to its default in the child: a test run started in the background has it ignored
@@ -440,6 +441,9 @@ def _interrupt(argv, delay=0.5):
                          text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         assert p.stdout.readline().startswith("computing"), p.stderr.read()  # (threads of a batch may print at once)
+        t_ready = time.perf_counter() + 120.0
+        while ready is not None and not ready() and p.poll() is None and time.perf_counter() < t_ready:
+            time.sleep(0.05)
         time.sleep(delay)
         assert p.poll() is None, "finished before the interrupt: make the run longer"
         p.send_signal(signal.SIGINT)
@@ -480,7 +484,11 @@ def test_ctrl_c_stops_a_study_and_resume_continues_it(tmp_path):
     out = tmp_path / "mc"
     args = ["study", "physical-test1", "--draws", "200", "--workers", "2", "--set", "simulation.duration=300",
             "--set", "simulation.output_rate=10", "--out", str(out)]
-    rc, err, wall = _interrupt(args, delay=5.0)  # the nominal run first, then the study's runs
+    # the nominal run first, then the study's runs: interrupted 2 s after the journal's first run (on a
+    # loaded machine the workers' start can take longer than a fixed delay)
+    journal_file = out / ".gearplay-study" / "runs.jsonl"
+    rc, err, wall = _interrupt(args, delay=2.0,
+                               ready=lambda: journal_file.exists() and journal_file.stat().st_size > 0)
     assert (rc, err) == (130, "gearplay: interrupted\n")
     assert os.listdir(out) == [".gearplay-study"]
     assert wall < 30.0

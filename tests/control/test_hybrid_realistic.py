@@ -64,3 +64,23 @@ def test_builtins_are_the_issue_drive():
 
     assert mesh_properties(p).damping_ratio == pytest.approx(0.05, rel=1e-5)
     assert load_scenario("elastic-test2").plant == p
+
+
+def test_the_start_up_catch_up_keeps_a_motor_encoder_only_drive_on_its_flank():
+    """docs/hybrid-smc.md item 14: draw 1 of issue 20's box (seed 11; the load 17 % heavy, its friction
+    12 % low), motor encoder alone. Without the catch-up the load overtakes the sine, coasts at zero gear
+    torque, parts unseen and meets the motor again at > 0.1 rad/s; with it the teeth stay together."""
+    from gearplay.studies.study import draw_scenarios
+
+    out = {}
+    for share in (0.0, 0.5):
+        base = load_scenario("realistic-test1", {"sensors.load_encoder": False, "simulation.duration": 4.0,
+                                                 "controller.design.startup_share": share})
+        sc = draw_scenarios(base, draws=2, seed=11)[1][1]
+        out[share] = simulate(sc)
+    assert metrics(out[0.0])["max_impact_velocity"] > 0.1  # the 48 of 200 (docs/robustness.md)
+    assert metrics(out[0.5])["max_impact_velocity"] < 0.05
+    # the catch-up ends on the sine: the load's error 3-4 s after the start is the steady tracking's
+    late = out[0.5].data[:, 0] >= 3.0
+    err = out[0.5].data[late, 10] - out[0.5].data[late, 3]
+    assert abs(err).max() < 5e-3

@@ -94,7 +94,8 @@ smooth (boundary-layer) switching term whose gain is the paper's bound
    transition T gets the same profile, with the acceleration that fits it in T
    (4 D / (T^2 - t_coast^2), at most a_ref); shorter coasts leave the quintic
    as it is. During a profile's coast and deceleration the braking flank is
-   kept (item 3). The sine is used as it is. The
+   kept (item 3). A sine is used as it is, except for a start from rest: a catch-up that keeps
+   the driving flank (:mod:`gearplay.control.profile`, docs/hybrid-smc.md item 14). The
    metrics still compare the load with the raw reference.
 
 Everything is computed from the nominal model, the uncertainty bounds and
@@ -119,9 +120,9 @@ from __future__ import annotations
 import math
 
 from gearplay._jit import njit
-from gearplay.control.profile import _profiled, shaped_reference
+from gearplay.control.profile import _profiled, caught_up, shaped_reference, start_catch_up
 from gearplay.control.hybrid_design import design_hybrid
-from gearplay.layout import CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_H, PR_PROFILE, PR_TC, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_CMESH, K_GAPTOL, K_JL, K_JM, K_KMESH, K_N, LOG_S, LOG_X1D, XH_DM, XH_MODE, XH_TL
+from gearplay.layout import CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_H, PR_PROFILE, PR_SUA, PR_SUD, PR_SUTMAX, PR_SUV0, PR_SUX0, PR_TC, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_CMESH, K_GAPTOL, K_JL, K_JM, K_KMESH, K_N, LOG_S, LOG_X1D, XH_DM, XH_MODE, XH_TL
 
 # --- C: the kind's block (after the header K_* and the shared step-profile block PR_*) ----
 (
@@ -155,8 +156,11 @@ from gearplay.layout import CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_H, PR_PROFI
 
 # --- CS: the kind's discrete state ---------------------------------------------------------
 (S_TL, S_DM, S_WM, S_WL, S_U, S_ON, S_INIT, S_LAST, S_VR, S_DPREV, S_TJ, S_TB, S_P11, S_P12, S_P22, S_HEAD,
- S_GAP, S_TF, S_P13, S_P23, S_P33) = CSL.block("hybrid-smc", "T_L d_m w_m w_l u on init last v_r d_prev t_j t_b P11 P12 P22 "
-                                              "head gap t_f P13 P23 P33")
+ S_GAP, S_TF, S_P13, S_P23, S_P33,
+ S_SUT,  # the start-up catch-up's start t_c [s]; -1: waiting for the first contact, -2: none (or over)
+ S_SUE, S_SUED, S_SUUP,  # its lag E, speed difference Edot at t_c, overspeed u_p [rad, rad/s] (control.profile)
+ ) = CSL.block("hybrid-smc", "T_L d_m w_m w_l u on init last v_r d_prev t_j t_b P11 P12 P22 "
+               "head gap t_f P13 P23 P33 su_t su_e su_ed su_up")
 
 
 def pack_hybrid(sc, C, CS) -> None:
@@ -180,6 +184,7 @@ def pack_hybrid(sc, C, CS) -> None:
     C[PR_PROFILE] = 2.0 if d.move_profile else (1.0 if d.step_profile else 0.0)
     C[PR_CDAMP] = d.coast_damping
     C[PR_CFRIC] = d.coast_friction
+    C[PR_SUV0], C[PR_SUX0], C[PR_SUA], C[PR_SUD], C[PR_SUTMAX] = d.startup
     C[H_AACC] = d.a_acc
     C[H_MARGIN] = d.contact_margin
     C[H_RAMP] = d.torque * d.sample_period / d.contact_ramp if d.contact_ramp > 0.0 else 0.0
@@ -198,6 +203,7 @@ def pack_hybrid(sc, C, CS) -> None:
     CS[S_P11] = C[H_PJ]
     CS[S_P22] = C[H_PB]
     CS[S_P33] = (0.5 * nom.motor_coulomb) ** 2  # no friction in the model: none identified
+    CS[S_SUT] = -1.0 if d.startup[0] != 0.0 else -2.0
 
 
 # ----------------------------------------------------------------------------
@@ -342,6 +348,15 @@ def _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N, b
 
 
 @njit
+def _reference(C, CS, R, RT, RV, t):
+    """The reference the law tracks: :func:`shaped_reference`, with the start-up catch-up while it runs."""
+    x3r, v3r, a3r, x3d = shaped_reference(C, R, RT, RV, t)
+    if CS[S_SUT] >= 0.0:
+        x3r, v3r, a3r = caught_up(C, CS, t, x3r, v3r, a3r, S_SUT, S_SUE, S_SUED, S_SUUP)
+    return x3r, v3r, a3r, x3d
+
+
+@njit
 def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
     """Torque of the hybrid SMC; returns (u [N m], s, x1d, x3d)."""
     N = C[K_N]
@@ -354,7 +369,7 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
     J = Jm + Jl / (N * N)
     B = Bm + Bl / (N * N)
     TL = CS[S_TL]  # load-side lumped disturbance (T_L + load model errors)
-    x3r, v3r, a3r, x3d = shaped_reference(C, R, RT, RV, t)
+    x3r, v3r, a3r, x3d = _reference(C, CS, R, RT, RV, t)
     lam = C[H_WB]
     K = lam
     # contact law in load coordinates (motor side = N x load side)
@@ -383,7 +398,7 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
     # flank choice (hysteresis + preview)
     tp = C[H_TP]
     if tp > 0.0:
-        _, vp, ap, _ = shaped_reference(C, R, RT, RV, t + tp)
+        _, vp, ap, _ = _reference(C, CS, R, RT, RV, t + tp)
         need_p = need + Jl * (ap - a3r) + Bl * (vp - v3r)
     else:
         need_p = need
@@ -641,6 +656,8 @@ def hybrid_post_sample(C, CS, t, x, u, cmode):
     elif abs(vr) > 0.5 * C[H_VMAX]:
         CS[S_LAST] = 1.0 if vr > 0.0 else -1.0
         CS[S_HEAD] = 1.0
+    if CS[S_SUT] != -2.0:
+        start_catch_up(C, CS, t, x, on, S_ON, S_SUT, S_SUE, S_SUED, S_SUUP)
     CS[S_WM] = x[1]
     CS[S_WL] = x[3]
     CS[S_U] = u

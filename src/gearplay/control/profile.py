@@ -11,6 +11,22 @@ give it, then deceleration -a to rest at the target. The peak speed v_p solves
 (docs/hybrid-smc.md, item 5 of the module docstring of :mod:`gearplay.control.hybrid_smc`). The
 parameters live in the shared step-profile block ``C[PR_*]`` of :mod:`gearplay.layout`, filled by
 each kind that shapes its reference. The metrics still compare the load with the raw reference.
+
+**Start-up catch-up** (:func:`plan_catch_up`, :func:`catch_up`). A reference that starts moving at
+speed V while the drive rests (the sine of Test 1) is ahead of the load by E = V t_c, at the speed
+difference Edot ~ V, when the motor has crossed the play and the teeth meet (t_c). Tracked as it is,
+the contact law overtakes the reference and must then brake the load back onto it faster than the
+load's friction does: with the gear torque near zero, or across the play. From t_c on the
+reference is offset instead, by -sgn(V) e(tau) (tau = t - t_c), a lag e that starts at (E, Edot) and
+ends at (0, 0):
+
+    e'' = -a   for tau < t_1 = (Edot + u_p) / a        (the load catches up at the acceleration a)
+    e'' = +d   for tau - t_1 < u_p / d                  (then falls back onto the reference at d)
+    u_p^2 (1 / (2 a) + 1 / (2 d)) = E + Edot^2 / (2 a)
+
+with d below the deceleration the load's own friction and damping give it, (F_c,l + B_l V) / J_l,
+so that the gear torque stays on the driving flank throughout (no coast at zero torque, no
+crossing to brake).
 """
 
 from __future__ import annotations
@@ -18,7 +34,8 @@ from __future__ import annotations
 import math
 
 from gearplay._jit import _bool, njit
-from gearplay.layout import PR_AREF, PR_CDAMP, PR_CFRIC, PR_PROFILE, PR_TC, R_KIND, R_NLEVELS, R_TRANSITION, R_X3D0
+from gearplay.layout import (PR_AREF, PR_CDAMP, PR_CFRIC, PR_PROFILE, PR_SUA, PR_SUD, PR_SUTMAX, PR_SUV0, PR_SUX0, PR_TC,
+                             R_KIND, R_NLEVELS, R_TRANSITION, R_X3D0)
 from gearplay.model.reference import P2P, STEPS, _level_index, load_reference
 
 
@@ -102,3 +119,70 @@ def _profiled(C, R):
     kind = int(R[R_KIND])
     prof = C[PR_PROFILE]
     return prof != 0.0 and (kind == STEPS or (kind == P2P and prof == 2.0))
+
+
+@njit
+def plan_catch_up(E, Ed, a, d):
+    """Overspeed u_p [rad/s] of the catch-up from the lag E [rad] at the speed difference Ed [rad/s]
+    (both along the reference's motion), or 0 if the load is not behind it (module docstring)."""
+    if not (a > 0.0 and d > 0.0):
+        return 0.0
+    tot = E + Ed * Ed / (2.0 * a)
+    if tot <= 0.0:
+        return 0.0
+    up = math.sqrt(tot / (0.5 / a + 0.5 / d))
+    if Ed < -up or E < 0.0:
+        return 0.0
+    return up
+
+
+@njit
+def catch_up(tau, E, Ed, up, a, d):
+    """(e, e', e'', active): the catch-up's lag at tau [s] since it began (:func:`plan_catch_up`)."""
+    t1 = (Ed + up) / a
+    if tau < t1:
+        return E + Ed * tau - 0.5 * a * tau * tau, Ed - a * tau, -a, True
+    tau2 = tau - t1
+    if tau2 >= up / d:
+        return 0.0, 0.0, 0.0, False
+    e1 = E + (Ed * Ed - up * up) / (2.0 * a)
+    return e1 - up * tau2 + 0.5 * d * tau2 * tau2, d * tau2 - up, d, True
+
+
+@njit
+def caught_up(C, CS, t, x3r, v3r, a3r, k_t, k_e, k_ed, k_up):
+    """(x3r, v3r, a3r) offset by the start-up catch-up begun at ``CS[k_t]`` >= 0 (module docstring)."""
+    e, ed, edd, active = catch_up(t - CS[k_t], CS[k_e], CS[k_ed], CS[k_up], C[PR_SUA], C[PR_SUD])
+    if not active:
+        return x3r, v3r, a3r
+    sg = 1.0 if C[PR_SUV0] > 0.0 else -1.0
+    return x3r - sg * e, v3r - sg * ed, a3r - sg * edd
+
+
+@njit
+def start_catch_up(C, CS, t, x, on, k_on, k_t, k_e, k_ed, k_up):
+    """Begin the catch-up at the first contact on the driving flank (``on`` now and ``CS[k_on]`` one sample
+    before), from the lag and speed difference there; mark it over (``CS[k_t] = -2``) when it ends, or if
+    no contact came before ``C[PR_SUTMAX]``. ``CS[k_t]`` = -1: waiting."""
+    tc = CS[k_t]
+    if tc >= 0.0:
+        if not catch_up(t - tc, CS[k_e], CS[k_ed], CS[k_up], C[PR_SUA], C[PR_SUD])[3]:
+            CS[k_t] = -2.0
+        return
+    if tc != -1.0:
+        return
+    v0 = C[PR_SUV0]
+    sg = 1.0 if v0 > 0.0 else -1.0
+    if t > C[PR_SUTMAX]:
+        CS[k_t] = -2.0
+    elif on == sg and CS[k_on] == sg:
+        E = sg * (C[PR_SUX0] + v0 * t - x[2])  # the sine is x0 + V t to within 1e-4 rad until PR_SUTMAX
+        Ed = sg * (v0 - x[3])
+        up = plan_catch_up(E, Ed, C[PR_SUA], C[PR_SUD])
+        if up > 0.0:
+            CS[k_t] = t
+            CS[k_e] = E
+            CS[k_ed] = Ed
+            CS[k_up] = up
+        else:
+            CS[k_t] = -2.0

@@ -68,6 +68,9 @@ CONTROLLERS: dict[str, ControllerSpec] = {
                           "softly); default a quarter of the planned crossing time, 0: no limit; exact state and the motor encoder "
                           "alone: none", lo=0.0, hi=1e3),
                 DesignKey("step_profile", _B, True, "", "shape step references (and point-to-point moves whose planned coast is at least a tenth of the transition) into torque-feasible profiles"),
+                DesignKey("startup_share", _F, 0.5, "", "start-up catch-up of a reference that starts moving while the drive "
+                          "rests: its deceleration as a share of what the nominal load's friction and damping give "
+                          "(the gear torque stays on the driving flank); 0: no catch-up", lo=0.0, hi=1.0),
                 DesignKey("design_torque", _F, None, "N m", "planned torque if controller.torque_limit is not set",
                           lo=1e-9, hi=1e6),
                 DesignKey("mesh_damping", _F, None, "",
