@@ -81,6 +81,8 @@ def test_the_start_up_catch_up_keeps_a_motor_encoder_only_drive_on_its_flank():
     assert metrics(out[0.0])["max_impact_velocity"] > 0.1  # the 48 of 200 (docs/robustness.md)
     assert metrics(out[0.5])["max_impact_velocity"] < 0.05
     # the catch-up ends on the sine: the load's error 3-4 s after the start is the steady tracking's
-    late = out[0.5].data[:, 0] >= 3.0
-    err = out[0.5].data[late, 10] - out[0.5].data[late, 3]
+    from gearplay.layout import OUT_T, OUT_THL, OUT_X3D
+
+    late = out[0.5].data[:, OUT_T] >= 3.0
+    err = out[0.5].data[late, OUT_X3D] - out[0.5].data[late, OUT_THL]
     assert abs(err).max() < 5e-3

@@ -298,8 +298,8 @@ def hybrid_supervise(C, CS, t, x):
 
 
 #: The rest band's reach: a load at rest within REST_BAND beta / N of a resting reference (inside the
-#: steady-state target of the steps, 2e-3 rad on the Table 2 drive: 1.5e-3 rad; docs/hybrid-smc.md item 7)
-REST_BAND = 0.06
+#: steady-state target of the steps, 2e-3 rad on the Table 2 drive: 1.25e-3 rad; docs/hybrid-smc.md item 7)
+REST_BAND = 0.05
 
 
 @njit
