@@ -10,7 +10,7 @@ import pytest
 
 import truth
 from gearplay.apps.cli import main
-from gearplay.identify.fit import FitSettings, identify
+from gearplay.identify.fit import identify
 from gearplay.identify.log import DriveLog, LogError
 from gearplay.scenario import load_scenario
 
@@ -33,22 +33,6 @@ def short_log(tmp_path_factory):
     return path
 
 
-def test_short_log_recovers_the_plant(short_log):
-    from gearplay.identify.log import read_log
-
-    ident = identify(read_log(short_log), FitSettings(model="rigid", fixed=(("gear_ratio", 4.0),), bootstrap=200))
-    v = ident.values
-    assert v["backlash"] == pytest.approx(0.1, rel=0.02)
-    assert v["motor_inertia"] == pytest.approx(0.02, rel=0.05)
-    assert v["load_inertia"] == pytest.approx(0.165, rel=0.05)
-    assert v["motor_coulomb"] == pytest.approx(0.004, rel=0.2)
-    assert v["load_coulomb"] == pytest.approx(0.02, rel=0.2)
-    for k in ident.keys:  # every interval is an interval about its estimate
-        lo, hi = ident.unc.ci[ident.keys.index(k)]
-        assert lo <= v[k] <= hi
-    assert ident.nrmse["gap"] < 0.05
-
-
 @pytest.fixture(scope="module")
 def identified(short_log, tmp_path_factory):
     """The outputs of ``gearplay identify`` on the short log."""
@@ -57,6 +41,23 @@ def identified(short_log, tmp_path_factory):
                "--bootstrap", "100"])
     assert rc == 0
     return out
+
+
+def test_short_log_recovers_the_plant(identified):
+    """The estimates ``gearplay identify`` wrote for the short log (one fit serves this test and the files')."""
+    est = json.loads((identified / "identification.json").read_text())["estimates"]
+    v = {k: e["value"] for k, e in est.items()}
+    assert v["backlash"] == pytest.approx(0.1, rel=0.02)
+    assert v["motor_inertia"] == pytest.approx(0.02, rel=0.05)
+    assert v["load_inertia"] == pytest.approx(0.165, rel=0.05)
+    assert v["motor_coulomb"] == pytest.approx(0.004, rel=0.2)
+    assert v["load_coulomb"] == pytest.approx(0.02, rel=0.2)
+    for k, e in est.items():  # every interval is an interval about its estimate
+        if e.get("identifiable"):
+            lo, hi = e["ci95"]
+            assert lo <= e["value"] <= hi
+    assert sum(bool(e.get("identifiable")) for e in est.values()) >= 5
+    assert json.loads((identified / "identification.json").read_text())["fit"]["nrmse"]["gap"] < 0.05
 
 
 def test_command_writes_its_files(identified):

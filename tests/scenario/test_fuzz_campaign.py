@@ -90,7 +90,7 @@ def test_campaign_1000_cases_through_the_worker():
 # the cases cover what they claim
 # ----------------------------------------------------------------------------
 def test_cases_are_reproducible_and_cover_every_key_and_path():
-    a = [fc.draw_case(3, i) for i in range(1500)]
+    a = [fc.draw_case(3, i) for i in range(700)]  # 500 already draw every key (measured); 4 ms a case
     assert a[:50] == [fc.draw_case(3, i) for i in range(50)]
     assert {c["path"] for c in a} == set(fc.PATHS) and {c["family"] for c in a} == {"fuzz", "valid", "passive"}
     drawn = {k.split("[")[0] for c in a for k, _ in c["keys"]}

@@ -116,14 +116,16 @@ def test_the_load_breaks_away_alone_when_the_load_torque_exceeds_its_friction(en
     assert np.all(res.omega_l[(res.t > t_sep + 0.01) & (res.t < t_hit)] > 0.0)
 
 
-def test_without_play_the_pair_never_passes_through_itself(engine):
+@pytest.mark.parametrize("engine,key", [
+    ("compiled", "plant.load_coulomb"), ("compiled", "plant.motor_coulomb"), ("reference", "plant.load_coulomb"),
+    pytest.param("reference", "plant.motor_coulomb", marks=pytest.mark.slow)])  # the scipy path: 4.5 s a run
+def test_without_play_the_pair_never_passes_through_itself(engine, key):
     """beta = 0 with friction: leaving a flank is a flank change (the issue's case: the gap grew to 1.57 rad).
 
     1 s: the step profile's braking changes the flank at 0.845 s. (Until the rest band decided before the
     small-need test, docs/hybrid-smc.md item 7, the first sample's flank choice changed it at once.)"""
-    for key in ("plant.load_coulomb", "plant.motor_coulomb"):
-        sc = gearplay.load_scenario("physical-test2", {"simulation.duration": 1.0, "plant.backlash": 0.0, key: 0.02})
-        res = gearplay.simulate(sc, engine=None if engine == "compiled" else "reference")
-        assert np.all(res.theta_m - sc.plant.gear_ratio * res.theta_l == 0.0)
-        assert np.all(res.plant_mode != 0)
-        assert _first(res, "separation") is None and _first(res, "flank-change") is not None
+    sc = gearplay.load_scenario("physical-test2", {"simulation.duration": 1.0, "plant.backlash": 0.0, key: 0.02})
+    res = gearplay.simulate(sc, engine=None if engine == "compiled" else "reference")
+    assert np.all(res.theta_m - sc.plant.gear_ratio * res.theta_l == 0.0)
+    assert np.all(res.plant_mode != 0)
+    assert _first(res, "separation") is None and _first(res, "flank-change") is not None

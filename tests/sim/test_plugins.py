@@ -299,6 +299,33 @@ def _cli(env, *args):
     return subprocess.run([sys.executable, "-c", code, *args], env=env, capture_output=True, text=True, timeout=600)
 
 
+def test_an_installed_plugin_is_found_through_its_entry_point_and_validated(tmp_path, monkeypatch):
+    """In-process and without a run (the default set): the entry point of the installed example plugin
+    registers ``example-pd`` once, with its design keys checked by the scenario loader. The runs through
+    ``run``, ``compare`` and ``study`` in fresh processes are the slow test below."""
+    from gearplay.control import registry
+    from gearplay.scenario import load_scenario
+
+    env = _fake_install(tmp_path)
+    for path in reversed(env["PYTHONPATH"].split(os.pathsep)[:2]):
+        monkeypatch.syspath_prepend(path)
+    monkeypatch.setattr(registry, "_plugins", {"loaded": False, "errors": {}})
+    assert "example-pd" not in registry.CONTROLLERS
+    try:
+        assert registry.load_plugins() == {}
+        assert "example-pd" in registry.kind_names()
+        assert set(registry.design_keys()["example-pd"]) == {"kp", "kd"}
+        sc = load_scenario("physical-test1", {"controller.kind": "example-pd", "controller.design.kp": 3.0})
+        assert sc.controller.kind == "example-pd" and dict(sc.controller.options)["kp"] == 3.0
+        with pytest.raises(ValueError, match=r"controller\.design\.kq"):
+            load_scenario("physical-test1", {"controller.kind": "example-pd", "controller.design.kq": 1.0})
+    finally:  # the other tests of this worker see the built-in registry again
+        registry.CONTROLLERS.pop("example-pd", None)
+        for name in [m for m in sys.modules if m.startswith("gearplay_example_pd")]:
+            del sys.modules[name]
+
+
+@pytest.mark.slow
 def test_an_installed_plugin_is_a_kind_in_run_compare_and_study(tmp_path):
     env = _fake_install(tmp_path)
     short = ["--set", "simulation.duration=1"]

@@ -68,9 +68,16 @@ def _max_diffs(a, b):
 # ----------------------------------------------------------------------------
 # the paper's tests, sampled-data control
 # ----------------------------------------------------------------------------
-@pytest.mark.parametrize("contact", ["paper", "rigid"])
-@pytest.mark.parametrize("reading", ["literal", "corrected"])
-@pytest.mark.parametrize("test", ["test1", "test2"])
+def _pairwise(cases, default):
+    """``cases`` as pytest params, those not in ``default`` marked slow: the default set keeps a
+    covering array (every pair of two factors' values once), ``-m slow`` runs the rest of the product."""
+    return [c if c in default else pytest.param(*c, marks=pytest.mark.slow) for c in cases]
+
+
+@pytest.mark.parametrize("test,reading,contact", _pairwise(
+    [(t, r, c) for t in ("test1", "test2") for r in ("literal", "corrected") for c in ("paper", "rigid")],
+    {("test1", "literal", "paper"), ("test1", "corrected", "rigid"), ("test2", "literal", "rigid"),
+     ("test2", "corrected", "paper")}))
 def test_paper_tests_sampled(test, reading, contact):
     """Test 1 / Test 2. Literal: 0.5 s, through the re-contact impact at ~0.316 s (10 kHz, the default
     rate); corrected: 2 s, no event in the first seconds (2 kHz keeps the scipy path quick)."""
@@ -85,8 +92,8 @@ def test_paper_tests_sampled(test, reading, contact):
     assert_same_run(a, b, t_tol=1e-9, rtol=1e-9, atol=1e-11)
 
 
-@pytest.mark.parametrize("contact", ["paper", "rigid"])
-@pytest.mark.parametrize("restitution", [0.0, 0.5])
+@pytest.mark.parametrize("contact,restitution", _pairwise(
+    [(c, e) for c in ("paper", "rigid") for e in (0.0, 0.5)], {("paper", 0.0), ("rigid", 0.5)}))
 def test_fast_reference_with_separations_sampled(contact, restitution):
     """Reversals every second and a strong load torque: contacts, separations, impacts on both flanks."""
     sc = _paper(FAST, contact, "literal", 2000.0, 3.0, restitution=restitution, disturbance=FAST_LOAD)
