@@ -233,7 +233,11 @@ def _spring_plant(k=50.0, c=0.0, **kw):
 def test_the_toy_spring_is_the_two_mass_oscillator():
     p = _spring_plant()
     x0 = np.array([0.02, 0.0, 0.0, 0.0])
-    res = __import__("gearplay").simulate(free_plant_scenario(p, x0, duration=1.0, kind="none"))
+    # the toy controller with zero gains: T_m = 0 (and the loop the CLI test below runs, compiled once)
+    sc = free_plant_scenario(p, x0, duration=1.0, kind="toy-p")
+    sc = sc.replace(controller=replace(sc.controller, options=(("kd", 0.0), ("kp", 0.0))))
+    res = __import__("gearplay").simulate(sc)
+    assert np.all(res.torque_zoh == 0.0)
     N, Jm, Jl, k = p.gear_ratio, p.motor_inertia, p.load_inertia, p.mesh_stiffness
     A = np.array([[0, 1, 0, 0], [-k / (N * N * Jm), 0, k / (N * Jm), 0], [0, 0, 0, 1], [k / (N * Jl), 0, -k / Jl, 0]])
     want = np.array([scipy.linalg.expm(A * t) @ x0 for t in res.t])

@@ -14,7 +14,7 @@ Backends (docs/performance.md explains the choice):
     the GIL, a small part of a run. No start-up cost, no pickling, any
     ``metrics_fn`` (lambdas, closures) works.
 ``process``
-    A :class:`concurrent.futures.ProcessPoolExecutor` ("spawn" start method,
+    A :class:`concurrent.futures.ProcessPoolExecutor` (:func:`process_context`: fork server or spawn,
     contiguous chunks of ``ceil(n / (4 workers))`` runs). For runs that hold
     the GIL: ``simulation.engine = "reference"`` (scipy), or an expensive
     pure-Python ``metrics_fn``. Costs a start-up per worker (import,
@@ -103,6 +103,28 @@ def _run_chunk(start: int, scenarios: list, keep_trajectories: bool, metrics_fn,
                 stop.set()  # the other workers stop after their current run
             raise
     return out
+
+
+#: What a worker process needs, imported once by the fork server instead of by every worker
+PRELOAD = ("gearplay.studies.executor", "gearplay.sim.run", "gearplay.results.measures")
+
+
+def process_context():
+    """The multiprocessing context of the process backends.
+
+    ``"forkserver"`` where the platform has it (Linux, macOS): a server process imports
+    :data:`PRELOAD` (numba, scipy and the package: ~2 s of CPU) once per parent process, and each
+    worker is forked from it; a worker still starts like a spawned one (the parent's ``sys.path``,
+    working directory and main module are set up again in it, nothing of the parent's state is
+    inherited), so the runs and their results are the same. ``"spawn"`` elsewhere (Windows).
+    """
+    import multiprocessing
+
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload(list(PRELOAD))  # read when the server starts (the first pool)
+        return ctx
+    return multiprocessing.get_context("spawn")
 
 
 def _ignore_sigint() -> None:
@@ -207,14 +229,14 @@ def _run_threads(scenarios: list, workers: int, keep_trajectories: bool, metrics
 
 
 def _run_processes(scenarios: list, workers: int, keep_trajectories: bool, metrics_fn) -> list:
-    """The process backend ("spawn"). The workers ignore SIGINT; on an exception or Ctrl-C here the
+    """The process backend (:func:`process_context`). The workers ignore SIGINT; on an exception or Ctrl-C here the
     queued chunks are cancelled and the workers terminated."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
     n = len(scenarios)
     out: list = [None] * n
-    ctx = multiprocessing.get_context("spawn")
+    ctx = process_context()
     before = set(multiprocessing.active_children())
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_ignore_sigint)
     ok = False

@@ -12,7 +12,7 @@ is submitted ahead (a few per worker): an interrupt loses at most those.
     engines release the GIL). Daemon threads: Ctrl-C returns at once, the
     runs in progress are abandoned.
 ``processes``
-    A "spawn" process pool, runs sent in chunks (for runs that hold the GIL:
+    A process pool (fork server or spawn), runs sent in chunks (for runs that hold the GIL:
     the scipy reference engine).
 ``dask``
     ``--scheduler tcp://HOST:PORT``: a :class:`distributed.Client` on an
@@ -31,7 +31,7 @@ import queue
 import threading
 
 from gearplay.results.measures import flatten_metrics
-from gearplay.studies.batch import RunError, _ignore_sigint, _run_one
+from gearplay.studies.batch import RunError, _ignore_sigint, _run_one, process_context
 
 __all__ = ["run_row", "run_rows", "refused_row", "ThreadExecutor", "ProcessExecutor", "DaskExecutor", "make_executor",
            "SchedulerError", "WorkerLost"]
@@ -141,7 +141,8 @@ class ThreadExecutor:
 
 
 class ProcessExecutor:
-    """A "spawn" process pool; runs sent in chunks, a window of 2 chunks per worker."""
+    """A process pool (:func:`gearplay.studies.batch.process_context`); runs sent in chunks, a window of 2
+    chunks per worker."""
 
     backend = "processes"
 
@@ -153,7 +154,7 @@ class ProcessExecutor:
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
-        self._ctx = multiprocessing.get_context("spawn")
+        self._ctx = process_context()
         self._before = set(multiprocessing.active_children())
         self.pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=self._ctx, initializer=_ignore_sigint)
         return self
