@@ -252,7 +252,8 @@ def test_moves_near_the_torque_limit_meet_the_step_targets(share):
     overshoot, steady-state error and impact targets (docs/robustness.md), and since the rest band
     covers 0.05 beta / N (docs/hybrid-smc.md item 7) the settling one too (90 %: 2.59 -> 1.76 s).
     Since the sensed flank dead band covers the need's scatter (item 12), hf_rms as well
-    (30 / 60 / 90 %: 0.0117 / 0.0108 / 0.0100 -> 0.0087 / 0.0094 / 0.0095 N m)."""
+    (30 / 60 / 90 %: 0.0117 / 0.0108 / 0.0100 -> 0.0087 / 0.0094 / 0.0095 N m). With the hold band and the
+    landing ramp (items 7, 13): hf_rms 0.0095 / 0.0089 / 0.0090 N m, settling 2.45 / 2.48 / 2.42 s."""
     import gearplay
     from gearplay.results.measures import flatten_metrics
 

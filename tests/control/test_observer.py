@@ -7,6 +7,7 @@ one sample of delay, a 0.2 ms current loop (docs/realism.md has the table these 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -214,3 +215,36 @@ def test_a_load_stopped_just_past_its_step_target_is_not_hunted():
     assert m["motor_torque"]["hf_rms"] <= 0.025 * 0.4  # measured 0.0053
     for st in m["steps"]:
         assert st["overshoot_pct"] <= 5.0 and abs(st["steady_state_error"]) <= 2e-3
+
+
+def _t2_draw(i, duration):
+    """Draw ``i`` of the issue's realistic-test2 Monte Carlo (200 draws, seed 11), ``duration`` s of it."""
+    from gearplay.studies.study import draw_scenarios
+
+    _, scs = draw_scenarios(load_scenario("realistic-test2"), draws=200, seed=11)
+    return scs[i].replace(simulation=replace(scs[i].simulation, duration=duration))
+
+
+def test_a_load_stuck_against_its_push_is_held_in_position():
+    """Draw 168 (load friction 15 % strong, its inertia 19 % light): after the step at 55 s the load sticks
+    1.41e-3 rad short of -1.5 rad (outside the rest band's 1.25e-3) with the motor on the flank that pushes it
+    back; pushing and crossing to break it loose went on for 20 s (140 impacts, hf_rms 0.0177 N m). A load
+    that has stood still for REST_DWELL / omega_b within HOLD_BAND beta / N is now held where it stands."""
+    from gearplay.results.highpass import hf_rms
+
+    res = simulate(_t2_draw(168, 62.0))
+    t = res.t
+    assert abs(res.theta_l[-1] + 1.5) <= 2e-3  # inside the steady-state target
+    # left alone: before, 58-62 s had 30 impacts and the torque's hf_rms was ~0.08 N m
+    assert sum(1 for e in res.events if e["type"] == "impact" and e["time"] > 58.0) <= 2  # measured 1
+    assert hf_rms(res.torque[t >= 58.0], 1.0 / (t[1] - t[0])) <= 0.005
+
+
+def test_the_landing_sample_pushes_no_harder_than_the_ramp():
+    """Draw 10, held in position 1.3e-3 rad off its target before the 3 rad step at 15 s: on landing the estimate
+    put the teeth together 5.8e-5 rad (half a motor count) before they met, and the contact law's full push on
+    that landing sample hit the flank at 0.0514 rad/s (with the hold and without this ramp; seed 13 had two such
+    draws before the hold). The push into the flank rises by the ramp from the landing sample on as well
+    (docs/hybrid-smc.md item 13)."""
+    m = metrics(simulate(_t2_draw(10, 16.0)))
+    assert m["max_impact_velocity"] <= 0.025  # measured 0.0169

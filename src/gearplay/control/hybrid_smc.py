@@ -52,12 +52,15 @@ smooth (boundary-layer) switching term whose gain is the paper's bound
    error; inside a dead band T_h (hysteresis) the current flank is kept (widened by the
    load's Coulomb friction F_c,l once the reference is at rest, the load too and within
    REST_BAND beta / N of it: friction then holds the load on either flank, and a need
-   must exceed that band before it decides the flank); a
+   must exceed that band before it decides the flank; a load that has stood still
+   (N |omega_l| <= v_land) for REST_DWELL / omega_b is held so within HOLD_BAND beta / N,
+   the in-position window of a positioning servo); a
    crossing under way is not reversed unless the need now is large and
    opposite. In contact the torque is clamped so that the predicted gear
    torque stays at least a small margin on the wanted flank: the law never
    tears the teeth apart by itself. With a load encoder its push into the flank
-   rises by at most T_lim h / t_r per sample (t_r = ``contact_ramp``), so that teeth
+   rises by at most T_lim h / t_r per sample (t_r = ``contact_ramp``; from the landing
+   sample on, where the estimate may close the gap a count early), so that teeth
    parted by less than the encoders resolve close at about
    (1/2) 6^(2/3) g^(2/3) (T_lim / (t_r J_m))^(1/3) (docs/hybrid-smc.md item 13); the
    dead band T_h then also covers the need's scatter from the readings (item 12).
@@ -159,8 +162,9 @@ from gearplay.layout import CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_H, PR_PROFI
  S_GAP, S_TF, S_P13, S_P23, S_P33,
  S_SUT,  # the start-up catch-up's start t_c [s]; -1: waiting for the first contact, -2: none (or over)
  S_SUE, S_SUED, S_SUUP,  # its lag E, speed difference Edot at t_c, overspeed u_p [rad, rad/s] (control.profile)
+ S_RT,  # since when the load has stood still (N |omega_l| <= v_land at every sample) [s]; -1: it moves
  ) = CSL.block("hybrid-smc", "T_L d_m w_m w_l u on init last v_r d_prev t_j t_b P11 P12 P22 "
-               "head gap t_f P13 P23 P33 su_t su_e su_ed su_up")
+               "head gap t_f P13 P23 P33 su_t su_e su_ed su_up rest_t")
 
 
 def pack_hybrid(sc, C, CS) -> None:
@@ -204,6 +208,7 @@ def pack_hybrid(sc, C, CS) -> None:
     CS[S_P22] = C[H_PB]
     CS[S_P33] = (0.5 * nom.motor_coulomb) ** 2  # no friction in the model: none identified
     CS[S_SUT] = -1.0 if d.startup[0] != 0.0 else -2.0
+    CS[S_RT] = -1.0
 
 
 # ----------------------------------------------------------------------------
@@ -300,6 +305,24 @@ def hybrid_supervise(C, CS, t, x):
 #: The rest band's reach: a load at rest within REST_BAND beta / N of a resting reference (inside the
 #: steady-state target of the steps, 2e-3 rad on the Table 2 drive: 1.25e-3 rad; docs/hybrid-smc.md item 7)
 REST_BAND = 0.05
+#: The hold band: a load that has stood still for REST_DWELL / omega_b (about 0.14 s on the Table 2 drive)
+#: within HOLD_BAND beta / N of a resting reference (1.75e-3 rad there, inside the 2e-3 rad steady-state
+#: target) is in position: the law holds it where it is instead of breaking it loose again for the rest
+#: (docs/hybrid-smc.md item 7). A load still arriving is not held (it has not stood still).
+HOLD_BAND = 0.07
+REST_DWELL = 0.5
+
+
+@njit
+def _in_position(C, CS, t, x, el, v3r, N, beta):
+    """True where the law holds the load where it stands: the reference at rest, the load still for
+    REST_DWELL / omega_b, between REST_BAND and HOLD_BAND beta / N off (inside REST_BAND the rest band
+    of :func:`_wanted_flank` holds it, on the reference), and the teeth on the flank that would push it
+    back (its friction held it against that push; a load on the other flank is corrected: the crossing
+    that needs is the one the next move back needs too)."""
+    if v3r != 0.0 or CS[S_RT] < 0.0 or (t - CS[S_RT]) * C[H_WB] < REST_DWELL or CS[S_LAST] * el >= 0.0:
+        return False
+    return abs(x[3]) * N <= C[H_VMAX] and REST_BAND * beta < abs(el) * N <= HOLD_BAND * beta
 
 
 @njit
@@ -370,6 +393,8 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
     B = Bm + Bl / (N * N)
     TL = CS[S_TL]  # load-side lumped disturbance (T_L + load model errors)
     x3r, v3r, a3r, x3d = _reference(C, CS, R, RT, RV, t)
+    if _in_position(C, CS, t, x, x[2] - x3r, v3r, N, beta):
+        x3r = x[2]  # in position: held where it stands (no push toward the reference, none off the flank)
     lam = C[H_WB]
     K = lam
     # contact law in load coordinates (motor side = N x load side)
@@ -423,9 +448,10 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
         u0 = _clamp_torque(C, x[1], Jm, Bm, TL, sig, fm)
         if sig * (u - u0) < 0.0:
             u = u0
-        if on == sig and C[H_RAMP] > 0.0 and sig * (u - CS[S_U]) > C[H_RAMP]:
+        if C[H_RAMP] > 0.0 and sig * (u - CS[S_U]) > C[H_RAMP]:
             # with a load encoder: the push into the flank rises at a limited rate, so that teeth parted by
-            # less than the encoders resolve close softly (docs/hybrid-smc.md item 13)
+            # less than the encoders resolve close softly (docs/hybrid-smc.md item 13) -- on the landing
+            # sample too: there the estimate puts the teeth together, the true gap may still be a count open
             u = CS[S_U] + sig * C[H_RAMP]
         return _clip(u, C[H_TLIM]), N * sl, x1d, x3d
     # --- backlash-mode law: soft landing on flank sig -----------------------
@@ -658,6 +684,10 @@ def hybrid_post_sample(C, CS, t, x, u, cmode):
         CS[S_HEAD] = 1.0
     if CS[S_SUT] != -2.0:
         start_catch_up(C, CS, t, x, on, S_ON, S_SUT, S_SUE, S_SUED, S_SUUP)
+    if abs(x[3]) * C[K_N] > C[H_VMAX]:
+        CS[S_RT] = -1.0
+    elif CS[S_RT] < 0.0:
+        CS[S_RT] = t
     CS[S_WM] = x[1]
     CS[S_WL] = x[3]
     CS[S_U] = u
