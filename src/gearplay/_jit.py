@@ -34,9 +34,10 @@ def _source_tag() -> str:
 
     A kernel source is a ``.py`` file that imports this module (every numba
     function of the package is compiled through :func:`njit`, so only those
-    files can contribute compiled code), plus ``layout.py``, whose slot
-    numbers the kernels compile in as constants; editing the CLI or the
-    report does not recompile the engines.
+    files can contribute compiled code), plus ``layout.py`` and every module
+    that allocates slots (``CL.block`` / ``CSL.block``, e.g.
+    ``control/hybrid_slots.py``), whose slot numbers the kernels compile in as
+    constants; editing the CLI or the report does not recompile the engines.
     """
     h = hashlib.sha1()
     for dirpath, dirnames, filenames in os.walk(_PKG_DIR):
@@ -46,8 +47,10 @@ def _source_tag() -> str:
                 path = os.path.join(dirpath, name)
                 with open(path, "rb") as fh:
                     text = fh.read()
-                # kernel sources, and the layout whose slot numbers they compile in as constants
-                if b"_jit import" not in text and os.path.relpath(path, _PKG_DIR) != "layout.py":
+                # kernel sources, and the layouts whose slot numbers they compile in as constants
+                # (layout.py and any module that allocates slots: CL.block / CSL.block)
+                slots = b"CL.block(" in text or b"CSL.block(" in text
+                if b"_jit import" not in text and not slots and os.path.relpath(path, _PKG_DIR) != "layout.py":
                     continue
                 h.update(os.path.relpath(path, _PKG_DIR).encode() + b"\0" + text)
     return h.hexdigest()[:12]

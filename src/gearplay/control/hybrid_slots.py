@@ -1,0 +1,93 @@
+"""The packed layout of hybrid-smc: its block of C (``H_*``), its discrete state CS (``S_*``), and
+:func:`pack_hybrid`, which fills both from :func:`~gearplay.control.hybrid_design.design_hybrid`.
+
+The kernels (:mod:`gearplay.control.hybrid_smc`) compile these slot numbers in as constants.
+"""
+
+from __future__ import annotations
+
+from gearplay.control.hybrid_design import design_hybrid
+from gearplay.layout import CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_H, PR_PROFILE, PR_SUA, PR_SUD, PR_SUTMAX, PR_SUV0, PR_SUX0, PR_TC
+
+# --- C: the kind's block (after the header K_* and the shared step-profile block PR_*) ----
+(
+    H_WB,  # contact bandwidth omega_b = lambda = K [1/s]
+    H_PHIC,  # contact boundary layer [rad/s, motor side]
+    H_KB,  # backlash reaching gain K_b [1/s]
+    H_KG,  # slope of the braking curve at the flank K_g [1/s]
+    H_AB,  # landing deceleration a_b [rad/s^2, motor side]
+    H_VMAX,  # landing speed limit [rad/s, motor side]
+    H_VMIN,  # creep speed [rad/s, motor side]
+    H_PHIB,  # backlash boundary layer [rad/s]
+    H_ALPHA,  # observer filter coefficient 1 - exp(-L h)
+    H_TH,  # flank hysteresis [N m, load side]
+    H_TS,  # "small need" threshold for the preview [N m]
+    H_TP,  # preview time [s]
+    H_AACC,  # nominal full-torque motor acceleration T_lim / J_m [rad/s^2]
+    H_JLO,  # smallest motor inertia of the bounds [kg m^2]
+    H_JHI,  # largest motor inertia of the bounds [kg m^2]
+    H_PJ,  # prior variance of the motor-inertia error [(kg m^2)^2]
+    H_PB,  # prior variance of the motor-damping error [(N m s)^2]
+    H_RLS,  # measurement variance of the estimator [(N m)^2]
+    H_MARGIN,  # contact-keeping gear torque of the clamp [N m, load side]
+    H_TLIM,  # planned torque limit, enforced inside the law [N m]
+    H_TLMAX,  # |T_L| bound of the uncertainty bounds [N m]
+    H_MW,  # mesh weight w = N^2 J_m / (N^2 J_m + J_l) of an elastic nominal mesh; 0: rigid
+    H_GAD,  # active mesh damping g_v [N m s/rad, motor-side relative speed]
+    H_FCM,  # nominal motor Coulomb friction F_c,m [N m] (exact-state path; the observer has its own)
+    H_RAMP,  # largest rise per sample of the contact law's torque into the flank [N m]; 0: none (exact state)
+) = CL.block("hybrid-smc", "wb phic kb kg a_b v_max v_min phib alpha t_h t_s t_p a_acc J_lo J_hi P_J P_B r_ls "
+                           "margin t_lim tl_max mesh_w g_ad F_cm ramp", uses=("nominal", "profile"))
+
+# --- CS: the kind's discrete state ---------------------------------------------------------
+(S_TL, S_DM, S_WM, S_WL, S_U, S_ON, S_INIT, S_LAST, S_VR, S_DPREV, S_TJ, S_TB, S_P11, S_P12, S_P22, S_HEAD,
+ S_GAP, S_TF, S_P13, S_P23, S_P33,
+ S_SUT,  # the start-up catch-up's start t_c [s]; -1: waiting for the first contact, -2: none (or over)
+ S_SUE, S_SUED, S_SUUP,  # its lag E, speed difference Edot at t_c, overspeed u_p [rad, rad/s] (control.profile)
+ S_RT,  # since when the load has stood still (N |omega_l| <= v_land at every sample) [s]; -1: it moves
+ ) = CSL.block("hybrid-smc", "T_L d_m w_m w_l u on init last v_r d_prev t_j t_b P11 P12 P22 "
+               "head gap t_f P13 P23 P33 su_t su_e su_ed su_up rest_t")
+
+
+def pack_hybrid(sc, C, CS) -> None:
+    """Fill the hybrid-smc slots of C and its initial discrete state CS."""
+    d = design_hybrid(sc)
+    C[H_WB] = d.bandwidth
+    C[H_PHIC] = d.boundary_layer
+    C[H_KB] = d.gap_bandwidth
+    C[H_KG] = d.curve_slope
+    C[H_AB] = d.a_b
+    C[H_VMAX] = d.landing_speed
+    C[H_VMIN] = d.creep_speed
+    C[H_PHIB] = d.gap_boundary_layer
+    C[H_ALPHA] = d.observer_alpha
+    C[H_TH] = d.flank_hysteresis
+    C[H_TS] = d.small_need
+    C[H_TP] = d.preview
+    C[PR_AREF] = d.a_ref
+    C[PR_TC] = d.coast_time
+    C[PR_H] = d.sample_period
+    C[PR_PROFILE] = 2.0 if d.move_profile else (1.0 if d.step_profile else 0.0)
+    C[PR_CDAMP] = d.coast_damping
+    C[PR_CFRIC] = d.coast_friction
+    C[PR_SUV0], C[PR_SUX0], C[PR_SUA], C[PR_SUD], C[PR_SUTMAX] = d.startup
+    C[H_AACC] = d.a_acc
+    C[H_MARGIN] = d.contact_margin
+    C[H_RAMP] = d.torque * d.sample_period / d.contact_ramp if d.contact_ramp > 0.0 else 0.0
+    C[H_TLIM] = d.torque
+    C[H_TLMAX] = d.load_torque_bound
+    C[H_MW] = d.mesh_weight
+    C[H_GAD] = d.mesh_damping_gain
+    C[H_JLO] = d.motor_inertia_range[0]
+    C[H_JHI] = d.motor_inertia_range[1]
+    nom = sc.nominal
+    C[H_PJ] = (0.5 * (d.motor_inertia_range[1] - d.motor_inertia_range[0])) ** 2
+    C[H_PB] = (0.5 * nom.motor_damping) ** 2
+    C[H_RLS] = (1e-3 * d.torque) ** 2
+    C[H_FCM] = nom.motor_coulomb
+    CS[:] = 0.0
+    CS[S_P11] = C[H_PJ]
+    CS[S_P22] = C[H_PB]
+    CS[S_P33] = (0.5 * nom.motor_coulomb) ** 2  # no friction in the model: none identified
+    CS[S_SUT] = -1.0 if d.startup[0] != 0.0 else -2.0
+    CS[S_RT] = -1.0
