@@ -115,8 +115,10 @@ def process_context():
     ``"forkserver"`` where the platform has it (Linux, macOS): a server process imports
     :data:`PRELOAD` (numba, scipy and the package: ~2 s of CPU) once per parent process, and each
     worker is forked from it; a worker still starts like a spawned one (the parent's ``sys.path``,
-    working directory and main module are set up again in it, nothing of the parent's state is
-    inherited), so the runs and their results are the same. ``"spawn"`` elsewhere (Windows).
+    working directory and main module are set up again in it, nothing else of the parent's state is
+    inherited), so the runs and their results are the same. One difference: the environment
+    variables are the parent's when the server started (its first pool), not at each pool.
+    ``"spawn"`` elsewhere (Windows).
     """
     import multiprocessing
 
