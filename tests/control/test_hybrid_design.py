@@ -186,7 +186,7 @@ def test_envelope_points_the_scatter_cap_brings_inside_the_targets(ov):
 def test_a_12_bit_motor_encoder_lands_softly():
     """The envelope's 2^12-count motor encoder (a count is 1.5e-3 rad): the landings hit at 0.32 rad/s
     until the contact ramp held from the landing sample on (docs/hybrid-smc.md item 13); now 0.030. Its rms
-    (2.06e-3 rad) and max (0.0134 rad) after 5 s are still beyond 2e-3 / 1e-2 (docs/robustness.md)."""
+    after 5 s is 1.98e-3 rad (2.06e-3 before item 15), its max 0.0129 rad still beyond 1e-2 (docs/robustness.md)."""
     import gearplay
     from gearplay.results.measures import flatten_metrics
 
@@ -195,6 +195,23 @@ def test_a_12_bit_motor_encoder_lands_softly():
     assert m["max_impact_velocity"] <= 0.05
     assert m["motor_torque.hf_rms"] <= 0.025 * 0.4
     assert m["load_tracking.rms_after_5s"] <= 2.5e-3 and m["load_tracking.max_abs_after_5s"] <= 0.015
+
+
+def test_coulomb_friction_at_15_percent_of_the_limit_turns_in_time():
+    """The envelope's Coulomb friction at 15 % of the torque limit (breakaway 1.5x): at each reversal of the
+    sine the load sticks while T_L_hat still holds its friction of the old direction, and the flank change
+    came 0.35 s late (max after 5 s 0.0103 rad against 0.01). The flank is now chosen with that friction
+    turned (docs/hybrid-smc.md item 15): max 0.0051, rms 7.2e-4 rad."""
+    import gearplay
+    from gearplay.results.measures import flatten_metrics
+
+    x, tlim, N = 0.15, 0.4, 4.0
+    fr = {"plant.motor_coulomb": x * tlim, "plant.load_coulomb": x * N * tlim,
+          "plant.motor_static": 1.5 * x * tlim, "plant.load_static": 1.5 * x * N * tlim}
+    m = flatten_metrics(gearplay.metrics(gearplay.simulate(_sc(**{"simulation.duration": 30.0, **fr}))))
+    assert m["load_tracking.max_abs_after_5s"] <= 0.7e-2
+    assert m["load_tracking.rms_after_5s"] <= 1e-3
+    assert m["max_impact_velocity"] <= 0.05 and m["motor_torque.hf_rms"] <= 0.025 * 0.4
 
 
 def test_landing_floor_keeps_the_crossing_within_its_stretch_of_bang_bang():

@@ -45,8 +45,9 @@ from gearplay.layout import CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_H, PR_PROFI
  S_SUT,  # the start-up catch-up's start t_c [s]; -1: waiting for the first contact, -2: none (or over)
  S_SUE, S_SUED, S_SUUP,  # its lag E, speed difference Edot at t_c, overspeed u_p [rad, rad/s] (control.profile)
  S_RT,  # since when the load has stood still (N |omega_l| <= v_land at every sample) [s]; -1: it moves
+ S_LDIR,  # the direction the load last moved in (sign omega_l while N |omega_l| > v_land); 0: not yet
  ) = CSL.block("hybrid-smc", "T_L d_m w_m w_l u on init last v_r d_prev t_j t_b P11 P12 P22 "
-               "head gap t_f P13 P23 P33 su_t su_e su_ed su_up rest_t")
+               "head gap t_f P13 P23 P33 su_t su_e su_ed su_up rest_t l_dir")
 
 
 def pack_hybrid(sc, C, CS) -> None:

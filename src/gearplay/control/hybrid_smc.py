@@ -131,7 +131,7 @@ from gearplay.control.hybrid_slots import (  # noqa: F401 - the slots, for the k
     H_WB, H_PHIC, H_KB, H_KG, H_AB, H_VMAX, H_VMIN, H_PHIB, H_ALPHA, H_TH, H_TS, H_TP, H_AACC, H_JLO, H_JHI,
     H_PJ, H_PB, H_RLS, H_MARGIN, H_TLIM, H_TLMAX, H_MW, H_GAD, H_FCM, H_RAMP, S_TL, S_DM, S_WM, S_WL, S_U,
     S_ON, S_INIT, S_LAST, S_VR, S_DPREV, S_TJ, S_TB, S_P11, S_P12, S_P22, S_HEAD, S_GAP, S_TF, S_P13, S_P23,
-    S_P33, S_SUT, S_SUE, S_SUED, S_SUUP, S_RT, pack_hybrid,
+    S_P33, S_SUT, S_SUE, S_SUED, S_SUUP, S_RT, S_LDIR, pack_hybrid,
 )
 
 
@@ -351,6 +351,13 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
         need_p = need + Jl * (ap - a3r) + Bl * (vp - v3r)
     else:
         need_p = need
+    if v3r * CS[S_LDIR] < 0.0 and abs(x[3]) * N <= C[H_VMAX] and not math.isnan(x[XH_MODE]):
+        # measured feedback: the reference has turned and the load not yet, and T_L_hat (its rate capped
+        # by the readings' scatter) still holds the load's Coulomb friction of the old direction, which
+        # turns with the load: the flank is chosen with it turned (docs/hybrid-smc.md item 15)
+        turn = -2.0 * Jl * C[PR_CFRIC] * CS[S_LDIR]
+        need += turn
+        need_p += turn
     sig, th = _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N, beta)
     x1d = N * x3r + sig * beta
     delta = x[0] - N * x[2]
@@ -610,6 +617,7 @@ def hybrid_post_sample(C, CS, t, x, u, cmode):
         start_catch_up(C, CS, t, x, on, S_ON, S_SUT, S_SUE, S_SUED, S_SUUP)
     if abs(x[3]) * C[K_N] > C[H_VMAX]:
         CS[S_RT] = -1.0
+        CS[S_LDIR] = 1.0 if x[3] > 0.0 else -1.0
     elif CS[S_RT] < 0.0:
         CS[S_RT] = t
     CS[S_WM] = x[1]
