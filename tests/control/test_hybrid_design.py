@@ -183,18 +183,41 @@ def test_envelope_points_the_scatter_cap_brings_inside_the_targets(ov):
     assert m["motor_torque.hf_rms"] <= 0.025 * 0.4
 
 
-def test_a_12_bit_motor_encoder_lands_softly():
-    """The envelope's 2^12-count motor encoder (a count is 1.5e-3 rad): the landings hit at 0.32 rad/s
-    until the contact ramp held from the landing sample on (docs/hybrid-smc.md item 13); now 0.030. Its rms
-    after 5 s is 1.98e-3 rad (2.06e-3 before item 15), its max 0.0129 rad still beyond 1e-2 (docs/robustness.md)."""
+@pytest.mark.parametrize("ov", [{"sensors.motor_counts": 4096}, {"sensors.load_counts": 16384},
+                                {"sensors.motor_noise": 3 * 2 * math.pi / 65536, "sensors.load_noise": 3 * 2 * math.pi / 262144}],
+                         ids=["12-bit-motor", "14-bit-load", "3-counts-noise"])
+def test_coarse_or_noisy_readings_land_faster_and_meet_every_target(ov):
+    """The envelope's coarsest readings. The 2^12-count motor encoder landed at 0.32 rad/s until the contact ramp
+    held from the landing sample on (docs/hybrid-smc.md item 13); then its max after 5 s was 0.0129 rad, the
+    14-bit load encoder's 0.0134, 3 counts of noise 0.0148 (rms 2.3e-3): the landing crept over the observer's
+    uncertain margin (two gap tolerances, 2.7-3.3e-3 rad) at 0.01 rad/s for 0.3 s. The landing speed now follows
+    that margin (item 16: 0.02 here; the built-ins' encoders keep 0.01)."""
     import gearplay
+    from gearplay.control.hybrid_design import LANDING_SPEED, LANDING_SPEED_MAX
     from gearplay.results.measures import flatten_metrics
 
-    m = flatten_metrics(gearplay.metrics(gearplay.simulate(_sc(**{"simulation.duration": 30.0,
-                                                                  "sensors.motor_counts": 4096}))))
+    sc = _sc(**{"simulation.duration": 30.0, **ov})
+    assert design_hybrid(sc).landing_speed == LANDING_SPEED_MAX
+    assert design_hybrid(_sc()).landing_speed == LANDING_SPEED  # realistic-test1's own encoders
+    m = flatten_metrics(gearplay.metrics(gearplay.simulate(sc)))
+    assert m["load_tracking.rms_after_5s"] <= 2e-3  # measured 6.7e-4 / 6.9e-4 / 7.8e-4
+    assert m["load_tracking.max_abs_after_5s"] <= 1e-2  # 4.6e-3 / 4.8e-3 / 5.4e-3
     assert m["max_impact_velocity"] <= 0.05
     assert m["motor_torque.hf_rms"] <= 0.025 * 0.4
-    assert m["load_tracking.rms_after_5s"] <= 2.5e-3 and m["load_tracking.max_abs_after_5s"] <= 0.015
+
+
+def test_the_landing_speed_follows_the_observers_margin():
+    from gearplay.control.hybrid_design import MARGIN_CREEP_TIME, gap_tolerance, sensed_landing_speed
+    from gearplay.control.observer import MU0_TOLS
+
+    one = _sc(**{"sensors.motor_noise": 2 * math.pi / 65536, "sensors.load_noise": 2 * math.pi / 262144})
+    assert sensed_landing_speed(one) == pytest.approx(MU0_TOLS * gap_tolerance(one) / MARGIN_CREEP_TIME)
+    assert 0.01 < sensed_landing_speed(one) < 0.02  # one count of noise: 0.0153
+    import gearplay
+
+    assert design_hybrid(gearplay.load_scenario("physical-test1")).landing_speed == 0.01  # exact state
+    assert design_hybrid(_sc(**{"controller.design.landing_speed": 0.005,
+                                "sensors.motor_counts": 4096})).landing_speed == 0.005  # the key still wins
 
 
 def test_coulomb_friction_at_15_percent_of_the_limit_turns_in_time():

@@ -298,6 +298,37 @@ def measurement_scatter(sc) -> float:
     return v
 
 
+#: The landing speed limit [rad/s, motor side] of exact state and of fine sensing, and the most it is raised to
+LANDING_SPEED = 0.01
+LANDING_SPEED_MAX = 0.02
+#: With [sensors] the landing crosses the observer's uncertain margin of two gap tolerances at v_land in at
+#: most this time [s] (docs/hybrid-smc.md item 16)
+MARGIN_CREEP_TIME = 0.1
+
+
+def gap_tolerance(sc) -> float:
+    """The observer's gap tolerance [rad, motor side]: one count of each encoder plus three standard
+    deviations of their noise (the load's scaled by N; the motor's alone without a load encoder)."""
+    se, nom = sc.sensors, sc.nominal
+    N = nom.gear_ratio
+    qm = 2 * math.pi / se.motor_counts if se.motor_counts else 0.0
+    ql = 2 * math.pi / se.load_counts if se.load_counts else 0.0
+    noise = 3.0 * (se.motor_noise + (N * se.load_noise if se.load_encoder else 0.0))
+    return qm + (N * ql if se.load_encoder else 0.0) + noise + 1e-9 * max(1.0, nom.backlash)
+
+
+def sensed_landing_speed(sc) -> float:
+    """The default landing speed [rad/s, motor side]: LANDING_SPEED, raised with coarse or noisy readings
+    so that the landing crosses the observer's uncertain margin (2 gap tolerances) in MARGIN_CREEP_TIME,
+    up to LANDING_SPEED_MAX (docs/hybrid-smc.md item 16). Exact state and the built-ins' encoders keep
+    LANDING_SPEED (their margin, 3.8e-4 rad, takes 0.04 s at it)."""
+    if not sc.senses:
+        return LANDING_SPEED
+    from gearplay.control.observer import MU0_TOLS
+
+    return min(LANDING_SPEED_MAX, max(LANDING_SPEED, MU0_TOLS * gap_tolerance(sc) / MARGIN_CREEP_TIME))
+
+
 def noise_bandwidth(sc, v_land: float) -> float:
     """The largest observer bandwidth L [1/s] whose relative-speed scatter stays below v_land / 15.
 
@@ -491,7 +522,10 @@ def design_hybrid(sc) -> HybridDesign:
     _check_disturbance_bounds(c, b)
     a_b = eta * tlim * bb_min
     a_acc = tlim / nom.motor_inertia
-    v_land = float(_opt(c, "landing_speed"))
+    v_land = _opt(c, "landing_speed")
+    if v_land is None:
+        v_land = sensed_landing_speed(sc)
+    v_land = float(v_land)
     v_creep = float(_opt(c, "creep_speed") or v_land / 1000.0)
     if not (0 < v_creep <= v_land):
         raise ValueError(

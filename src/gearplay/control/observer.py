@@ -188,7 +188,7 @@ def check_damping(nom, h: float) -> None:
 
 def pack(sc, SN, ES) -> None:
     """The observer's gains and thresholds from the nominal model, the encoders and the design keys."""
-    from gearplay.control.hybrid_design import design_hybrid
+    from gearplay.control.hybrid_design import design_hybrid, gap_tolerance
 
     d = design_hybrid(sc)
     nom = sc.nominal
@@ -202,11 +202,7 @@ def pack(sc, SN, ES) -> None:
     ES[O_LL1], ES[O_LL2], ES[O_LL3] = observer_gains(nom.load_inertia, h, wo)
     ES[O_LP1], ES[O_LP2], ES[O_LP3] = observer_gains(J, h, wo)
     ES[O_AO] = 1.0 - math.exp(-wo * h / 4.0)
-    se = sc.sensors
-    qm = 2 * math.pi / se.motor_counts if se.motor_counts else 0.0
-    ql = 2 * math.pi / se.load_counts if se.load_counts else 0.0
-    noise = 3.0 * (se.motor_noise + (N * se.load_noise if se.load_encoder else 0.0))
-    ES[O_TOL] = qm + (N * ql if se.load_encoder else 0.0) + noise + 1e-9 * max(1.0, nom.backlash)
+    ES[O_TOL] = gap_tolerance(sc)
     ES[O_WTHR] = 2.0 * nom.motor_breakaway + 1e-3 * d.torque
     ES[O_MU0] = MU0_TOLS * ES[O_TOL]
     ES[O_EPS] = 2.0 * d.landing_speed * h

@@ -54,8 +54,9 @@ CONTROLLERS: dict[str, ControllerSpec] = {
                           lo=1e-6, hi=1e9),
                 DesignKey("gap_bandwidth", _F, None, "1/s", "default 2 pi f_s / 20; with [sensors] 2 pi f_s / 200, at least "
                           "the landing whose crossing takes 1.6 x the bang-bang one (at most 2 pi f_s / 20)", lo=1e-6, hi=1e9),
-                DesignKey("landing_speed", _F, 0.01, "rad/s", "impact speed limit of the landing (motor side)",
-                          lo=1e-9, hi=1e6),
+                DesignKey("landing_speed", _F, None, "rad/s", "impact speed limit of the landing (motor side); "
+                          "default 0.01, with [sensors] raised so that the landing crosses the observer's margin "
+                          "of two gap tolerances in 0.1 s, up to 0.02", lo=1e-9, hi=1e6),
                 DesignKey("creep_speed", _F, None, "rad/s", "default landing_speed / 1000", lo=1e-12, hi=1e6),
                 DesignKey("torque_margin", _F, 0.85, "", "fraction of the worst-case torque-limited acceleration planned",
                           lo=0.001, hi=1.0),
