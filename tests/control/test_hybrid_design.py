@@ -207,8 +207,7 @@ def test_coarse_or_noisy_readings_land_faster_and_meet_every_target(ov):
 
 
 def test_the_landing_speed_follows_the_observers_margin():
-    from gearplay.control.hybrid_design import MARGIN_CREEP_TIME, gap_tolerance, sensed_landing_speed
-    from gearplay.control.observer import MU0_TOLS
+    from gearplay.control.hybrid_design import MARGIN_CREEP_TIME, MU0_TOLS, gap_tolerance, sensed_landing_speed
 
     one = _sc(**{"sensors.motor_noise": 2 * math.pi / 65536, "sensors.load_noise": 2 * math.pi / 262144})
     assert sensed_landing_speed(one) == pytest.approx(MU0_TOLS * gap_tolerance(one) / MARGIN_CREEP_TIME)

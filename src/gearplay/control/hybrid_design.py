@@ -304,6 +304,8 @@ LANDING_SPEED_MAX = 0.02
 #: With [sensors] the landing crosses the observer's uncertain margin of two gap tolerances at v_land in at
 #: most this time [s] (docs/hybrid-smc.md item 16)
 MARGIN_CREEP_TIME = 0.1
+#: The observer's reporting margin at the opening of the gap, in gap tolerances (:func:`gap_tolerance`)
+MU0_TOLS = 2.0
 
 
 def gap_tolerance(sc) -> float:
@@ -324,8 +326,6 @@ def sensed_landing_speed(sc) -> float:
     LANDING_SPEED (their margin, 3.8e-4 rad, takes 0.04 s at it)."""
     if not sc.senses:
         return LANDING_SPEED
-    from gearplay.control.observer import MU0_TOLS
-
     return min(LANDING_SPEED_MAX, max(LANDING_SPEED, MU0_TOLS * gap_tolerance(sc) / MARGIN_CREEP_TIME))
 
 
@@ -522,10 +522,7 @@ def design_hybrid(sc) -> HybridDesign:
     _check_disturbance_bounds(c, b)
     a_b = eta * tlim * bb_min
     a_acc = tlim / nom.motor_inertia
-    v_land = _opt(c, "landing_speed")
-    if v_land is None:
-        v_land = sensed_landing_speed(sc)
-    v_land = float(v_land)
+    v_land = float(_opt(c, "landing_speed") or sensed_landing_speed(sc))  # the key is > 0 when set
     v_creep = float(_opt(c, "creep_speed") or v_land / 1000.0)
     if not (0 < v_creep <= v_land):
         raise ValueError(

@@ -135,9 +135,6 @@ _N_BASE = B_TENV - B_THM + 1
 B_SAVED = _SAVED[0]
 
 
-#: The reporting margin at the opening of the gap, in gap tolerances (one count of each encoder)
-MU0_TOLS = 2.0
-
 #: Motor-only inertia identification: per-sample gain in units of omega_o h, the smallest |G(T_d)| (as a
 #: share of the torque limit) a sample needs to inform it, the contact test's allowance beyond its
 #: uncertainty and that uncertainty's floor (both relative to the drive torque)
@@ -188,7 +185,7 @@ def check_damping(nom, h: float) -> None:
 
 def pack(sc, SN, ES) -> None:
     """The observer's gains and thresholds from the nominal model, the encoders and the design keys."""
-    from gearplay.control.hybrid_design import design_hybrid, gap_tolerance
+    from gearplay.control.hybrid_design import MU0_TOLS, design_hybrid, gap_tolerance
 
     d = design_hybrid(sc)
     nom = sc.nominal
