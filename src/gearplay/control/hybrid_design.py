@@ -277,6 +277,11 @@ def _loop_rates(c, senses: bool, ws: float, l_noise: float = math.inf, crossing=
 SPEED_SCATTER = 15.0
 
 
+def _quantum(counts) -> float:
+    """One count of an encoder of ``counts`` per turn [rad]; 0 for an exact angle (counts 0)."""
+    return 2.0 * math.pi / counts if counts else 0.0
+
+
 def measurement_scatter(sc) -> float:
     """sigma_y^2 [rad^2, motor side]: the variance of one reading of the gap delta = theta_m - N theta_l.
 
@@ -289,7 +294,7 @@ def measurement_scatter(sc) -> float:
     N = sc.nominal.gear_ratio
 
     def var(counts, noise):
-        q = 2.0 * math.pi / counts if counts else 0.0
+        q = _quantum(counts)
         return q * q / 12.0 + noise * noise
 
     v = var(s.motor_counts, s.motor_noise)
@@ -313,10 +318,9 @@ def gap_tolerance(sc) -> float:
     deviations of their noise (the load's scaled by N; the motor's alone without a load encoder)."""
     se, nom = sc.sensors, sc.nominal
     N = nom.gear_ratio
-    qm = 2 * math.pi / se.motor_counts if se.motor_counts else 0.0
-    ql = 2 * math.pi / se.load_counts if se.load_counts else 0.0
     noise = 3.0 * (se.motor_noise + (N * se.load_noise if se.load_encoder else 0.0))
-    return qm + (N * ql if se.load_encoder else 0.0) + noise + 1e-9 * max(1.0, nom.backlash)
+    load = N * _quantum(se.load_counts) if se.load_encoder else 0.0
+    return _quantum(se.motor_counts) + load + noise + 1e-9 * max(1.0, nom.backlash)
 
 
 def sensed_landing_speed(sc) -> float:
