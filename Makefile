@@ -27,8 +27,11 @@ demo: install
 	$(BIN)/gearplay paper --out results/paper
 	@echo "outputs: results/paper/report.html, results/paper/report.md, results/paper/test1/, results/paper/test2/"
 
+# Python's byte-code cache is switched on for the tests even where the environment turns it off
+# (PYTHONDONTWRITEBYTECODE=1): otherwise every worker and every subprocess a test starts compiles
+# numpy, scipy, matplotlib, numba and gearplay from source again (15 s of pytest's collection alone).
 test: install
-	$(BIN)/python -m pytest -n $(TEST_WORKERS)
+	env -u PYTHONDONTWRITEBYTECODE $(BIN)/python -m pytest -n $(TEST_WORKERS)
 
 bench: install
 	$(BIN)/gearplay bench --out benchmarks/results.md
