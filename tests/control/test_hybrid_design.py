@@ -223,7 +223,8 @@ def test_coulomb_friction_at_15_percent_of_the_limit_turns_in_time():
     """The envelope's Coulomb friction at 15 % of the torque limit (breakaway 1.5x): at each reversal of the
     sine the load sticks while T_L_hat still holds its friction of the old direction, and the flank change
     came 0.35 s late (max after 5 s 0.0103 rad against 0.01). The flank is now chosen with that friction
-    turned (docs/hybrid-smc.md item 15): max 0.0051, rms 7.2e-4 rad."""
+    turned (docs/hybrid-smc.md item 15): max 0.0051, rms 7.2e-4 rad; with the crossing centred on the turn
+    (item 17) max 0.0067, rms 9.6e-4 rad."""
     import gearplay
     from gearplay.results.measures import flatten_metrics
 
@@ -232,6 +233,21 @@ def test_coulomb_friction_at_15_percent_of_the_limit_turns_in_time():
           "plant.motor_static": 1.5 * x * tlim, "plant.load_static": 1.5 * x * N * tlim}
     m = flatten_metrics(gearplay.metrics(gearplay.simulate(_sc(**{"simulation.duration": 30.0, **fr}))))
     assert m["load_tracking.max_abs_after_5s"] <= 0.7e-2
+    assert m["load_tracking.rms_after_5s"] <= 1e-3
+    assert m["max_impact_velocity"] <= 0.05 and m["motor_torque.hf_rms"] <= 0.025 * 0.4
+
+
+def test_a_wide_gap_crosses_centred_on_the_sines_turn():
+    """The envelope's gap of 0.5 rad: the flank change at each turn of the sine crosses 1 rad (0.73 s
+    planned), and started at the turn, the load stood on its friction while the reference left it: max
+    after 5 s 0.0112 rad, rms 2.3e-3 (targets 0.01, 2e-3). Started half a crossing before the turn
+    (docs/hybrid-smc.md item 17) the reference comes back to the stopped load while the motor crosses:
+    max 2.1e-3, rms 5.0e-4 rad."""
+    import gearplay
+    from gearplay.results.measures import flatten_metrics
+
+    m = flatten_metrics(gearplay.metrics(gearplay.simulate(_sc(**{"simulation.duration": 30.0, "plant.backlash": 0.5}))))
+    assert m["load_tracking.max_abs_after_5s"] <= 0.4e-2
     assert m["load_tracking.rms_after_5s"] <= 1e-3
     assert m["max_impact_velocity"] <= 0.05 and m["motor_torque.hf_rms"] <= 0.025 * 0.4
 

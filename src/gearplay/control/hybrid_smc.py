@@ -56,7 +56,10 @@ smooth (boundary-layer) switching term whose gain is the paper's bound
    (N |omega_l| <= v_land) for REST_DWELL / omega_b is held so within HOLD_BAND beta / N,
    the in-position window of a positioning servo); a
    crossing under way is not reversed unless the need now is large and
-   opposite. In contact the torque is clamped so that the predicted gear
+   opposite. With measured feedback, at a turn of the reference the need is read with the load's
+   Coulomb friction turned (-2 F_c,l sign(omega_l,last)): once the reference has turned and the load is
+   slow (docs/hybrid-smc.md item 15), and already while the reference turns within half a planned
+   crossing, so that the crossing is centred on the turn (item 17). In contact the torque is clamped so that the predicted gear
    torque stays at least a small margin on the wanted flank: the law never
    tears the teeth apart by itself. With a load encoder its push into the flank
    rises by at most T_lim h / t_r per sample (t_r = ``contact_ramp``; from the landing
@@ -358,6 +361,15 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
         turn = -2.0 * Jl * C[PR_CFRIC] * CS[S_LDIR]
         need += turn
         need_p += turn
+    elif tp > 0.0 and v3r * CS[S_LDIR] > 0.0 and C[PR_CFRIC] > 0.0 and not math.isnan(x[XH_MODE]):
+        # measured feedback: the reference turns within half a planned crossing; the load, released now,
+        # stops on its friction at once, and the reference comes back to it while the motor crosses, so the
+        # crossing is centred on the turn instead of starting there (docs/hybrid-smc.md item 17)
+        _, vh, _, _ = _reference(C, CS, R, RT, RV, t + 0.5 * tp)
+        if vh * CS[S_LDIR] < 0.0:
+            turn = -2.0 * Jl * C[PR_CFRIC] * CS[S_LDIR]
+            need += turn
+            need_p += turn
     sig, th = _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N, beta)
     x1d = N * x3r + sig * beta
     delta = x[0] - N * x[2]
