@@ -18,7 +18,7 @@ def main(argv=None) -> int:
     out = argv[0] if argv else os.path.join(os.path.dirname(__file__), "..", "docs", "figures", "realism-reversal.png")
     use_agg()
     r = simulate(load_scenario("realistic-test1", {"simulation.duration": 14.0}))
-    estimate_figure(r, out, window=(12.3, 13.6), title="realistic-test1: the reversal at 12.5 s, estimate vs truth")
+    estimate_figure(r, out, window=(12.05, 13.2), title="realistic-test1: the reversal at 12.5 s, estimate vs truth")
     print(out)
     return 0
 
