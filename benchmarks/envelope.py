@@ -13,10 +13,18 @@ Targets (issue 20, after 5 s): both encoders rms <= max(2e-3 rad, 5 load counts)
 rad, impact <= 0.05 rad/s, hf_rms <= 2.5 % of the torque limit; motor encoder only rms <= 5e-3,
 max <= 2e-2, impact <= 0.1.
 
+``--reference steps`` runs realistic-test2's steps instead (100 s: 1, -2, 0.5, -1.5, -0.75 rad at
+0, 15, 35, 55, 75 s) with the step targets of issue 20 as its Monte Carlo protocol checks them:
+overshoot <= 5 %, steady-state error <= 2e-3 rad, settling (2 %) within 1.5 s of the moment the
+shaped step comes to rest (hybrid-smc's profile, :func:`gearplay.control.profile.rest_to_rest` with the
+point's design; the pid is measured against the same moment), impact <= 0.05 rad/s (0.1 with the motor encoder only), hf_rms <= 2.5 % of
+the torque limit with both encoders.
+
 Run::
 
-    .venv/bin/python benchmarks/envelope.py            # runs (about 3 min on 2 cores), envelope.json
+    .venv/bin/python benchmarks/envelope.py            # runs (about 1 min on 2 cores), envelope.json
     .venv/bin/python benchmarks/envelope.py --replot   # figures + table from envelope.json
+    .venv/bin/python benchmarks/envelope.py --reference steps   # envelope_steps.json, envelope_steps_<axis>.png
 
 Writes ``benchmarks/envelope.json``, ``docs/figures/envelope_<axis>.png`` and prints the markdown
 table of docs/robustness.md ("The envelope").
@@ -78,51 +86,105 @@ AXES = {
 }
 KEYS = ("load_tracking.rms_after_5s", "load_tracking.max_abs_after_5s", "max_impact_velocity", "motor_torque.hf_rms")
 CONTROLLERS = (("hybrid-smc", BASE), ("pid (tuned)", PID))
+#: --reference steps: realistic-test2's steps on the same drive (realistic-test2 is realistic-test1 with them)
+STEPS = {"reference.kind": "steps", "reference.times": [0.0, 15.0, 35.0, 55.0, 75.0],
+         "reference.values": [1.0, -2.0, 0.5, -1.5, -0.75]}
+STEP_KEYS = ("steps.max_overshoot_pct", "steps.max_steady_state_error", "settling_after_rest",
+             "max_impact_velocity", "motor_torque.hf_rms")
+STEP_DURATION = 100.0
+NAMES = {"load_tracking.rms_after_5s": "rms after 5 s [rad]", "load_tracking.max_abs_after_5s": "max after 5 s [rad]",
+         "max_impact_velocity": "max impact [rad/s]", "motor_torque.hf_rms": "hf_rms [N m]",
+         "steps.max_overshoot_pct": "overshoot [%]", "steps.max_steady_state_error": "steady-state error [rad]",
+         "settling_after_rest": "settling (2 %) after the profile's rest [s]"}
 
 
-def _scenario(name, overrides, keep):
+def _rest_times(sc) -> list:
+    """[s] for each step of ``sc``: when hybrid-smc's shaped step (control.profile.rest_to_rest with the
+    scenario's design) comes to rest, from the step's time (0 where the step is not shaped)."""
+    from gearplay.control.hybrid_design import design_hybrid
+    from gearplay.control.profile import rest_to_rest
+
+    d = design_hybrid(sc)
+    out, x0 = [], 0.0
+    for x1 in sc.reference.values:
+        tau = 0.0
+        if d.step_profile:
+            while tau < 20.0 and rest_to_rest(x0, x1, tau, d.a_ref, d.coast_time, d.coast_damping, d.coast_friction) != (x1, 0.0, 0.0):
+                tau += 1e-3
+        out.append(tau)
+        x0 = x1
+    return out
+
+
+def _settling_after_rest(m: dict, rest: list) -> float:
+    """The worst settling time (2 %) of the steps counted from their profile's rest [s] (+inf: never settled)."""
+    worst = -math.inf
+    for s, r in zip(m["steps"], rest):
+        ts = s["settling_time_2pct"]
+        worst = max(worst, math.inf if ts is None else ts - r)
+    return worst
+
+
+def _mode(reference: str) -> tuple:
+    """(reference overrides, duration [s], metric keys, json path, figure prefix) of ``reference``."""
+    if reference == "steps":
+        return STEPS, STEP_DURATION, STEP_KEYS, os.path.join(HERE, "envelope_steps.json"), "envelope_steps"
+    return {}, DURATION, KEYS, OUT, "envelope"
+
+
+def _scenario(name, overrides, keep, reference="sine"):
     import gearplay
     from gearplay.studies.uncertainty import keep_nominal
 
-    base = gearplay.load_scenario(name, overrides={"simulation.duration": DURATION})
+    ref, duration, _, _, _ = _mode(reference)
+    common = {"simulation.duration": duration, **ref}
+    base = gearplay.load_scenario(name, overrides=common)
     if overrides.get("rigid"):  # rigid teeth: the file's mesh keys go (an override cannot remove a key)
         return replace(base, plant=base.plant.replace(contact="rigid", mesh_stiffness=0.0, mesh_damping=0.0))
     if keep:
         # the controller keeps the built-in's model; the plant moves
-        sc = gearplay.load_scenario(name, overrides={"simulation.duration": DURATION, **overrides})
+        sc = gearplay.load_scenario(name, overrides={**common, **overrides})
         return replace(keep_nominal(base), plant=sc.plant, sensors=sc.sensors, actuator=sc.actuator)
-    return gearplay.load_scenario(name, overrides={"simulation.duration": DURATION, **overrides})
+    return gearplay.load_scenario(name, overrides={**common, **overrides})
 
 
-def targets(sc) -> dict:
-    """The issue's targets for this scenario's sensing (KEYS order), None where there is none."""
+def targets(sc, reference="sine") -> dict:
+    """The issue's targets for this scenario's sensing (KEYS or STEP_KEYS order), None where there is none."""
     s = sc.sensors
     motor_only = s is not None and not s.load_encoder
     lim = sc.controller.torque_limit
+    if reference == "steps":
+        return dict(zip(STEP_KEYS, (5.0, 2e-3, 1.5, 0.1 if motor_only else 0.05, None if motor_only else 0.025 * lim)))
     if motor_only:
         return dict(zip(KEYS, (5e-3, 2e-2, 0.1, None)))
     q = TAU / s.load_counts if (s is not None and s.load_counts) else 0.0
     return dict(zip(KEYS, (max(2e-3, 5 * q), 1e-2, 0.05, 0.025 * lim)))
 
 
-def run(out_path=OUT) -> dict:
+def run(out_path=OUT, reference="sine") -> dict:
     """Every point of every axis for both controllers; written to ``out_path`` (None: not written)."""
     import gearplay
     from gearplay.results.measures import flatten_metrics
 
+    keys = _mode(reference)[2]
     jobs, where = [], []
     for axis, (_, _, points) in AXES.items():
         for value, ov, keep in points:
             for label, name in CONTROLLERS:
-                jobs.append(_scenario(name, ov, keep))
+                jobs.append(_scenario(name, ov, keep, reference))
                 where.append((axis, value, label))
     res = gearplay.simulate_batch(jobs, workers=2)
     out: dict = {}
+    rest = None
     for (axis, value, label), sc, m in zip(where, jobs, res):
-        row = {"value": value, "targets": targets(sc)}
+        row = {"value": value, "targets": targets(sc, reference)}
+        if reference == "steps" and label == "hybrid-smc":
+            rest = _rest_times(sc)  # the pid row of the same point is measured against the same rest
         if isinstance(m, dict):
             f = flatten_metrics(m)
-            row.update({k: f.get(k) for k in KEYS})
+            if reference == "steps":
+                f["settling_after_rest"] = _settling_after_rest(m, rest)
+            row.update({k: f.get(k) for k in keys})
         else:
             row["error"] = str(m)
         out.setdefault(axis, {}).setdefault(label, []).append(row)
@@ -137,47 +199,52 @@ def passes(row) -> bool:
                                       for k, t in row["targets"].items())
 
 
-def plot(data) -> None:
+def plot(data, reference="sine") -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    _, duration, keys, _, prefix = _mode(reference)
     os.makedirs(FIG, exist_ok=True)
-    names = {"load_tracking.rms_after_5s": "rms after 5 s [rad]", "load_tracking.max_abs_after_5s": "max after 5 s [rad]",
-             "max_impact_velocity": "max impact [rad/s]", "motor_torque.hf_rms": "hf_rms [N m]"}
     for axis, (label, unit, _) in AXES.items():
-        fig, axs = plt.subplots(1, 4, figsize=(13, 3.1))
+        fig, axs = plt.subplots(1, len(keys), figsize=(3.25 * len(keys), 3.1))
         for ctrl, marker in (("hybrid-smc", "o-"), ("pid (tuned)", "s--")):
             rows = data[axis][ctrl]
             xs = list(range(len(rows)))
-            for ax, k in zip(axs, KEYS):
-                ys = [r.get(k) if r.get(k) is not None else float("nan") for r in rows]
-                ax.semilogy(xs, [max(y, 1e-9) for y in ys], marker, label=ctrl)
+            for ax, k in zip(axs, keys):
+                ys = [r.get(k) if r.get(k) is not None and math.isfinite(r[k]) else float("nan") for r in rows]
+                if k == "settling_after_rest":  # a time, negative where the load settles before the profile rests
+                    ax.plot(xs, ys, marker, label=ctrl)
+                else:
+                    ax.semilogy(xs, [max(y, 1e-9) for y in ys], marker, label=ctrl)
                 if ctrl == "hybrid-smc":
                     tg = [r["targets"][k] if r["targets"][k] is not None else float("nan") for r in rows]
                     ax.plot(xs, tg, "k:", lw=1, label="target (hybrid-smc's sensing)")
                 ax.set_xticks(xs, [f"{r['value']:g}" for r in rows], fontsize=8)
-                ax.set_title(names[k], fontsize=9)
+                ax.set_title(NAMES[k], fontsize=9)
                 ax.grid(True, alpha=0.3)
         for ax in axs:
             ax.set_xlabel(f"{label} [{unit}]" if unit else label, fontsize=8)
         axs[0].legend(fontsize=7)
-        fig.suptitle(f"realistic-test1 (30 s): {label}", fontsize=10)
+        what = "realistic-test2's steps" if reference == "steps" else "realistic-test1"
+        fig.suptitle(f"{what} ({duration:g} s): {label}", fontsize=10)
         fig.tight_layout()
-        fig.savefig(os.path.join(FIG, f"envelope_{axis}.png"), dpi=90)
+        fig.savefig(os.path.join(FIG, f"{prefix}_{axis}.png"), dpi=90)
         plt.close(fig)
 
 
-def table(data) -> str:
-    lines = ["| axis | values | hybrid-smc meets every target at | worst hybrid-smc rms / max / impact / hf | pid (tuned) meets at |",
+def table(data, reference="sine") -> str:
+    keys = _mode(reference)[2]
+    what = "overshoot / sse / settling / impact / hf" if reference == "steps" else "rms / max / impact / hf"
+    lines = [f"| axis | values | hybrid-smc meets every target at | worst hybrid-smc {what} | pid (tuned) meets at |",
              "|---|---|---|---|---|"]
     for axis, (label, unit, _) in AXES.items():
         h, p = data[axis]["hybrid-smc"], data[axis]["pid (tuned)"]
         vals = ", ".join(f"{r['value']:g}" for r in h)
         ok_h = ", ".join(f"{r['value']:g}" for r in h if passes(r)) or "none"
         ok_p = ", ".join(f"{r['value']:g}" for r in p if passes(r)) or "none"
-        worst = " / ".join(f"{max((r.get(k) or 0.0) for r in h):.2g}" for k in KEYS)
+        worst = " / ".join(f"{max((r.get(k) if r.get(k) is not None else math.inf) for r in h):.2g}" for k in keys)
         name = f"{label} [{unit}]" if unit else label
         lines.append(f"| {name} | {vals} | {ok_h} | {worst} | {ok_p} |")
     return "\n".join(lines)
@@ -185,15 +252,18 @@ def table(data) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--replot", action="store_true", help="figures and table from envelope.json")
+    ap.add_argument("--replot", action="store_true", help="figures and table from the committed json")
+    ap.add_argument("--reference", choices=("sine", "steps"), default="sine",
+                    help="realistic-test1's sine (default) or realistic-test2's steps")
     args = ap.parse_args(argv)
+    out = _mode(args.reference)[3]
     if args.replot:
-        with open(OUT) as fh:
+        with open(out) as fh:
             data = json.load(fh)
     else:
-        data = run()
-    plot(data)
-    print(table(data))
+        data = run(out, args.reference)
+    plot(data, args.reference)
+    print(table(data, args.reference))
     return 0
 
 

@@ -21,21 +21,49 @@ envelope = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(envelope)
 
 
-def test_every_axis_has_a_figure_and_the_committed_sweep_covers_it():
-    with open(envelope.OUT) as fh:
+@pytest.mark.parametrize("reference", ["sine", "steps"])
+def test_every_axis_has_a_figure_and_the_committed_sweep_covers_it(reference):
+    _, _, keys, out, prefix = envelope._mode(reference)
+    with open(out) as fh:
         data = json.load(fh)
     assert set(data) == set(envelope.AXES)
     for axis, (_, _, points) in envelope.AXES.items():
-        assert os.path.exists(os.path.join(envelope.FIG, f"envelope_{axis}.png"))
+        assert os.path.exists(os.path.join(envelope.FIG, f"{prefix}_{axis}.png"))
         for label, _ in envelope.CONTROLLERS:
-            assert [r["value"] for r in data[axis][label]] == [v for v, _, _ in points]
+            rows = data[axis][label]
+            assert [r["value"] for r in rows] == [v for v, _, _ in points]
+            assert all(set(r["targets"]) == set(keys) for r in rows)
+
+
+def test_settling_is_counted_from_the_profiles_rest():
+    m = {"steps": [{"settling_time_2pct": 2.0}, {"settling_time_2pct": 4.5}, {"settling_time_2pct": 1.0}]}
+    assert envelope._settling_after_rest(m, [1.0, 2.5, 0.0]) == 2.0
+    m["steps"][2]["settling_time_2pct"] = None  # a level that never settled
+    assert envelope._settling_after_rest(m, [1.0, 2.5, 0.0]) == float("inf")
+
+
+def test_the_shaped_steps_rest_when_the_profile_says():
+    """realistic-test2's five steps come to rest 1.5-3 s after their start (the 3 rad step the longest)."""
+    from gearplay.control.profile import rest_to_rest
+    from gearplay.control.hybrid_design import design_hybrid
+
+    sc = envelope._scenario(envelope.BASE, {}, False, "steps")
+    rest = envelope._rest_times(sc)
+    d = design_hybrid(sc)
+    assert len(rest) == 5 and rest[1] == max(rest) and 1.0 < min(rest) and max(rest) < 3.5
+    x0 = 0.0
+    for x1, r in zip(sc.reference.values, rest):
+        assert rest_to_rest(x0, x1, r, d.a_ref, d.coast_time, d.coast_damping, d.coast_friction) == (x1, 0.0, 0.0)
+        assert rest_to_rest(x0, x1, r - 2e-3, d.a_ref, d.coast_time, d.coast_damping, d.coast_friction)[1] != 0.0
+        x0 = x1
 
 
 @pytest.mark.slow
-def test_no_point_that_passed_fails_now():
-    with open(envelope.OUT) as fh:
+@pytest.mark.parametrize("reference", ["sine", "steps"])
+def test_no_point_that_passed_fails_now(reference):
+    with open(envelope._mode(reference)[3]) as fh:
         committed = json.load(fh)
-    now = envelope.run(out_path=None)
+    now = envelope.run(out_path=None, reference=reference)
     regressions = [(axis, old["value"]) for axis in committed
                    for old, new in zip(committed[axis]["hybrid-smc"], now[axis]["hybrid-smc"])
                    if envelope.passes(old) and not envelope.passes(new)]
