@@ -307,6 +307,28 @@ def _reference(C, CS, R, RT, RV, t):
 
 
 @njit
+def _friction_turns(C, CS, R, RT, RV, t, x, v3r, tp, N):
+    """True where, with measured feedback, the need that chooses the flank is read with the load's Coulomb
+    friction turned (-2 F_c,l sign of the load's last direction):
+
+    * the reference has turned and the load not yet (it is slow): T_L_hat (its rate capped by the
+      readings' scatter) still holds the friction of the old direction, which turns with the load
+      (docs/hybrid-smc.md item 15);
+    * the reference turns within half a planned crossing: the load, released now, stops on its friction
+      at once and the reference comes back to it while the motor crosses, so the crossing is centred on
+      the turn instead of starting there (item 17).
+    """
+    if math.isnan(x[XH_MODE]):
+        return False
+    if v3r * CS[S_LDIR] < 0.0:
+        return abs(x[3]) * N <= C[H_VMAX]
+    if tp > 0.0 and v3r * CS[S_LDIR] > 0.0 and C[PR_CFRIC] > 0.0:
+        _, vh, _, _ = _reference(C, CS, R, RT, RV, t + 0.5 * tp)
+        return vh * CS[S_LDIR] < 0.0
+    return False
+
+
+@njit
 def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
     """Torque of the hybrid SMC; returns (u [N m], s, x1d, x3d)."""
     N = C[K_N]
@@ -354,22 +376,10 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
         need_p = need + Jl * (ap - a3r) + Bl * (vp - v3r)
     else:
         need_p = need
-    if v3r * CS[S_LDIR] < 0.0 and abs(x[3]) * N <= C[H_VMAX] and not math.isnan(x[XH_MODE]):
-        # measured feedback: the reference has turned and the load not yet, and T_L_hat (its rate capped
-        # by the readings' scatter) still holds the load's Coulomb friction of the old direction, which
-        # turns with the load: the flank is chosen with it turned (docs/hybrid-smc.md item 15)
+    if _friction_turns(C, CS, R, RT, RV, t, x, v3r, tp, N):
         turn = -2.0 * Jl * C[PR_CFRIC] * CS[S_LDIR]
         need += turn
         need_p += turn
-    elif tp > 0.0 and v3r * CS[S_LDIR] > 0.0 and C[PR_CFRIC] > 0.0 and not math.isnan(x[XH_MODE]):
-        # measured feedback: the reference turns within half a planned crossing; the load, released now,
-        # stops on its friction at once, and the reference comes back to it while the motor crosses, so the
-        # crossing is centred on the turn instead of starting there (docs/hybrid-smc.md item 17)
-        _, vh, _, _ = _reference(C, CS, R, RT, RV, t + 0.5 * tp)
-        if vh * CS[S_LDIR] < 0.0:
-            turn = -2.0 * Jl * C[PR_CFRIC] * CS[S_LDIR]
-            need += turn
-            need_p += turn
     sig, th = _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N, beta)
     x1d = N * x3r + sig * beta
     delta = x[0] - N * x[2]
