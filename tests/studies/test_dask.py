@@ -83,3 +83,19 @@ def test_dask_scheduler_and_worker_processes(tmp_path):
                 p.wait(timeout=20)
             except subprocess.TimeoutExpired:
                 p.kill()
+
+
+def test_a_scheduler_without_workers_is_one_line_after_the_worker_wait():
+    """Connecting is bounded by 5 s; the first worker gets WORKER_WAIT (a fresh `dask worker` with the
+    preload imports numba and the package, more than 5 s on a busy machine)."""
+    from distributed import LocalCluster
+
+    from gearplay.studies.executor import WORKER_WAIT, DaskExecutor, SchedulerError
+
+    assert DaskExecutor("tcp://127.0.0.1:1").worker_timeout == WORKER_WAIT >= 30.0
+    with LocalCluster(n_workers=0, processes=False, dashboard_address=None) as cluster:
+        t0 = time.monotonic()
+        with pytest.raises(SchedulerError, match=r"no worker joined within 0\.5 s"):
+            with DaskExecutor(cluster.scheduler_address, worker_timeout=0.5):
+                pass
+        assert time.monotonic() - t0 < 5.0

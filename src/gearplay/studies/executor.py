@@ -235,13 +235,22 @@ def _probe_tcp(address: str, timeout: float) -> None:
         pass
 
 
+#: How long a study waits for the first Dask worker to join [s]: a freshly started ``dask worker`` with
+#: gearplay's preload imports numba, scipy and the package (5-10 s on a busy 2-core machine)
+WORKER_WAIT = 60.0
+
+
 class DaskExecutor:
-    """Chunks submitted to a Dask distributed scheduler; a window of 2 chunks per worker thread."""
+    """Chunks submitted to a Dask distributed scheduler; a window of 2 chunks per worker thread.
+
+    ``timeout`` [s] bounds the connection to the scheduler (nothing listening fails at once);
+    ``worker_timeout`` [s] how long to wait for the first worker to join.
+    """
 
     backend = "dask"
 
-    def __init__(self, address: str, chunk: int = 1, timeout: float = 5.0):
-        self.address, self.chunk, self.timeout = address, max(1, chunk), timeout
+    def __init__(self, address: str, chunk: int = 1, timeout: float = 5.0, worker_timeout: float = WORKER_WAIT):
+        self.address, self.chunk, self.timeout, self.worker_timeout = address, max(1, chunk), timeout, worker_timeout
         self.client = None
         self.workers = 0
 
@@ -256,10 +265,10 @@ class DaskExecutor:
         except (OSError, TimeoutError, ValueError) as exc:
             raise SchedulerError(f"--scheduler {self.address}: cannot connect ({' '.join(str(exc).split()) or type(exc).__name__})") from None
         try:
-            self.client.wait_for_workers(1, timeout=self.timeout)
+            self.client.wait_for_workers(1, timeout=self.worker_timeout)
         except (TimeoutError, OSError):
             self.client.close()
-            raise SchedulerError(f"--scheduler {self.address}: no worker joined within {self.timeout:g} s") from None
+            raise SchedulerError(f"--scheduler {self.address}: no worker joined within {self.worker_timeout:g} s") from None
         self.workers = sum(self.client.nthreads().values())
         return self
 
