@@ -46,6 +46,7 @@ PAIRS = {
     "elastic:hybrid-smc": ("elastic-test1", "hybrid-smc", 10000.0),  # exact state, mesh and friction
     "realistic:hybrid-smc": ("realistic-test1", "hybrid-smc", -1.0),  # the measurement chain (its own rate)
     "realistic:pid": ("realistic-test1", "pid", -1.0),
+    "realistic-steps:hybrid-smc": ("realistic-test2", "hybrid-smc", -1.0),  # the chain with steps (rests, moves ahead)
 }
 
 

@@ -39,7 +39,8 @@ def test_no_catch_up_when_the_load_is_not_behind():
 
 
 def test_the_design_plans_it_only_for_a_sine_that_starts_from_rest():
-    from gearplay.control.hybrid_design import STARTUP_LINEAR_TOL, design_hybrid
+    from gearplay.control.hybrid_design import design_hybrid
+    from gearplay.control.hybrid_plans import STARTUP_LINEAR_TOL
     from gearplay.scenario.load import load_scenario
 
     V, x0, a, d, t_max = design_hybrid(load_scenario("realistic-test1")).startup

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, replace
 
+from gearplay.control.hybrid_plans import plan_startup, rest_bands
 from gearplay.control.registry import CONTROLLERS
 from gearplay.textio import fmt_num
 
@@ -53,7 +54,9 @@ class HybridDesign:
     mesh_weight: float = 0.0  # w = N^2 J_m / (N^2 J_m + J_l) of an elastic nominal mesh; 0: rigid
     mesh_damping_gain: float = 0.0  # g_v [N m s/rad] on the motor-side relative speed (active damping)
     move_profile: bool = False  # point-to-point moves shaped too (the planned coast >= MOVE_COAST_SHARE T)
+    rest_bands: tuple = (0.0, 0.0)  # (rest, hold) bands [rad, motor side]: rest_bands()
     contact_ramp: float = 0.0  # [s] full-limit rise time of the contact law's torque into the flank; 0: none
+    start_delay: float = 0.0  # [s] the first shaped level's wait for the crossing to its driving flank (plan_start_delay)
     startup: tuple = (0.0,) * 5  # start-up catch-up (V [rad/s], x0 [rad], a, d [rad/s^2], t_max [s]); V = 0: none
 
     def as_dict(self) -> dict:
@@ -407,50 +410,30 @@ def _contact_ramp(c, sc, t_c: float) -> float:
     return float(CONTACT_RAMP_SHARE * t_c if r is None else r)
 
 
-#: longest deceleration phase of the start-up catch-up [s]: a load with (almost) no friction is braked harder
-STARTUP_DECEL_MAX = 2.5
-#: the catch-up starts at the first contact only until the reference is x0 + V t to within this [rad]
-STARTUP_LINEAR_TOL = 1e-4
+def plan_start_delay(sc, step_profile, a_acc, a_b, v_creep, k_g) -> float:
+    """[s] How long the first shaped level's profile waits (docs/hybrid-smc.md item 19).
 
-
-def plan_startup(sc, share: float, a: float, t_c: float) -> tuple:
-    """The start-up catch-up's numbers (V, x0, a, d, t_max) (:mod:`gearplay.control.profile`), or zeros.
-
-    Parameters
-    ----------
-    sc : Scenario
-        Its reference's initial speed V and angle x0 and the initial state; planned only if the
-        drive starts at rest (omega_m = omega_l = 0) and V != 0 (a sine; steps and moves start at rest).
-    share : float
-        The deceleration d as a share of the nominal load's own, (F_c,l + B_l |V|) / J_l; 0: none.
-    a : float
-        The catch-up's acceleration [rad/s^2, load side] (the step profile's a_ref).
-    t_c : float
-        The planned crossing time [s]: with the lag E ~ V t_c, d is raised so that the
-        deceleration lasts at most STARTUP_DECEL_MAX (a load without friction).
-
-    Returns
-    -------
-    tuple
-        (V [rad/s], x0 [rad], a, d [rad/s^2], t_max [s]); t_max: the latest first contact that starts it,
-        while the sine is x0 + V t to within STARTUP_LINEAR_TOL (A (w t)^3 / 6).
+    The planned crossing from the initial gap to the flank that drives the first step
+    (:func:`crossing_time` over that distance), for a drive with measured feedback that starts at rest; 0
+    where the reference is not a shaped step, the teeth start on that flank, or the state is exact.
+    Point-to-point moves have no wait: with it (and item 18) their settling shortens (the 60 % move of
+    benchmarks/moves.py 2.48 -> 1.8 s from the move's start) but the 60 % move's hf_rms rises 0.0096 ->
+    0.012 N m, beyond its 0.01 target. A profile that
+    starts while the motor still crosses leaves the load behind it by the crossing, and a wide gap then
+    costs a second drive and coast (beta = 0.3 rad with the encoders: the first step settled 2.44 s after
+    its profile came to rest). With exact state the contact law catches that lag up inside the profile
+    (physical-test2's first step settles in 1.55 s, 1.74 s with the wait), so there is none.
     """
     ref, nom = sc.reference, sc.nominal
-    w_m, w_l = sc.simulation.initial_state[1], sc.simulation.initial_state[3]
-    if ref.kind != "sine" or not ref.period > 0 or share <= 0 or w_m != 0.0 or w_l != 0.0 or not a > 0:
-        return (0.0,) * 5
-    w = 2.0 * math.pi / ref.period
-    V = ref.amplitude * w * math.cos(ref.phase)
-    if V == 0.0 or abs(math.sin(ref.phase)) > 1e-12:  # a sine that starts accelerating: not planned
-        return (0.0,) * 5
-    W = abs(V)
-    e = W * t_c + W * W / (2.0 * a)  # u_p^2 (1/(2a) + 1/(2d)) = e
-    d = share * (nom.load_coulomb + nom.load_damping * W) / nom.load_inertia
-    T = STARTUP_DECEL_MAX
-    # the d whose deceleration lasts T (u_p = d T): (T^2 / (2a)) d^2 + (T^2 / 2) d - e = 0
-    d_min = (-(T * T / 2.0) + math.sqrt(T ** 4 / 4.0 + 2.0 * T * T * e / a)) / (T * T / a)
-    t_max = (6.0 * STARTUP_LINEAR_TOL / abs(ref.amplitude)) ** (1.0 / 3.0) / w
-    return (V, ref.offset, a, max(d, d_min), t_max)
+    x = sc.simulation.initial_state
+    if not (step_profile and ref.kind == "steps" and sc.senses) or x[1] != 0.0 or x[3] != 0.0 or not ref.values:
+        return 0.0
+    d = ref.values[0] - x[2]
+    if d == 0.0:
+        return 0.0
+    sg = 1.0 if d > 0.0 else -1.0
+    dist = nom.backlash - sg * (x[0] - nom.gear_ratio * x[2])
+    return crossing_time(dist, a_acc, a_b, v_creep, k_g) if dist > 0.0 else 0.0
 
 
 #: A point-to-point move is shaped like a step once the planned coast is this share of its transition
@@ -509,8 +492,7 @@ def design_hybrid(sc) -> HybridDesign:
     tlim = design_torque(c, "hybrid-smc")
     h = 1.0 / c.sample_rate
     ws = 2 * math.pi * c.sample_rate
-    N = nom.gear_ratio
-    beta = nom.backlash
+    N, beta = nom.gear_ratio, nom.backlash
     check_design_value("gap_tolerance", c.option("gap_tolerance", 0.0))  # packed by gearplay.control.packing
     eta = float(_opt(c, "torque_margin"))
     if not 0 < eta <= 1:
@@ -580,6 +562,8 @@ def design_hybrid(sc) -> HybridDesign:
         move_profile=_shapes_moves(sc, step_profile, coast),
         contact_ramp=_contact_ramp(c, sc, t_c),
         startup=plan_startup(sc, float(_opt(c, "startup_share")), a_ref, t_c),
+        rest_bands=rest_bands(beta, N, float(_opt(c, "rest_tolerance"))),
+        start_delay=plan_start_delay(sc, step_profile, a_acc, a_b, v_creep, kg),
         coast_damping=nom.load_damping / nom.load_inertia,
         coast_friction=nom.load_coulomb / nom.load_inertia,
         # the estimator's safety clamp: twice the range the bounds allow

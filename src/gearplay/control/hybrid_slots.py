@@ -7,7 +7,7 @@ The kernels (:mod:`gearplay.control.hybrid_smc`) compile these slot numbers in a
 from __future__ import annotations
 
 from gearplay.control.hybrid_design import design_hybrid
-from gearplay.layout import CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_H, PR_PROFILE, PR_SUA, PR_SUD, PR_SUTMAX, PR_SUV0, PR_SUX0, PR_TC
+from gearplay.layout import CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_D0, PR_H, PR_PROFILE, PR_SUA, PR_SUD, PR_SUTMAX, PR_SUV0, PR_SUX0, PR_TC
 
 # --- C: the kind's block (after the header K_* and the shared step-profile block PR_*) ----
 (
@@ -36,8 +36,10 @@ from gearplay.layout import CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_H, PR_PROFI
     H_GAD,  # active mesh damping g_v [N m s/rad, motor-side relative speed]
     H_FCM,  # nominal motor Coulomb friction F_c,m [N m] (exact-state path; the observer has its own)
     H_RAMP,  # largest rise per sample of the contact law's torque into the flank [N m]; 0: none (exact state)
+    H_REST,  # the rest band [rad, motor side] (hybrid_plans.rest_bands)
+    H_HOLD,  # the hold band [rad, motor side]
 ) = CL.block("hybrid-smc", "wb phic kb kg a_b v_max v_min phib alpha t_h t_s t_p a_acc J_lo J_hi P_J P_B r_ls "
-                           "margin t_lim tl_max mesh_w g_ad F_cm ramp", uses=("nominal", "profile"))
+                           "margin t_lim tl_max mesh_w g_ad F_cm ramp rest hold", uses=("nominal", "profile"))
 
 # --- CS: the kind's discrete state ---------------------------------------------------------
 (S_TL, S_DM, S_WM, S_WL, S_U, S_ON, S_INIT, S_LAST, S_VR, S_DPREV, S_TJ, S_TB, S_P11, S_P12, S_P22, S_HEAD,
@@ -72,6 +74,8 @@ def pack_hybrid(sc, C, CS) -> None:
     C[PR_CDAMP] = d.coast_damping
     C[PR_CFRIC] = d.coast_friction
     C[PR_SUV0], C[PR_SUX0], C[PR_SUA], C[PR_SUD], C[PR_SUTMAX] = d.startup
+    C[PR_D0] = d.start_delay
+    C[H_REST], C[H_HOLD] = d.rest_bands
     C[H_AACC] = d.a_acc
     C[H_MARGIN] = d.contact_margin
     C[H_RAMP] = d.torque * d.sample_period / d.contact_ramp if d.contact_ramp > 0.0 else 0.0

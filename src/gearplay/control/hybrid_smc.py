@@ -51,15 +51,19 @@ smooth (boundary-layer) switching term whose gain is the paper's bound
    decide, so that the crossing happens while the load coasts at almost no
    error; inside a dead band T_h (hysteresis) the current flank is kept (widened by the
    load's Coulomb friction F_c,l once the reference is at rest, the load too and within
-   REST_BAND beta / N of it: friction then holds the load on either flank, and a need
+   the rest band of it (REST_BAND beta / N, at most 5/8 of ``rest_tolerance``): friction then holds the load on either flank, and a need
    must exceed that band before it decides the flank; a load that has stood still
-   (N |omega_l| <= v_land) for REST_DWELL / omega_b is held so within HOLD_BAND beta / N,
+   (N |omega_l| <= v_land) for REST_DWELL / omega_b is held so within the hold band (HOLD_BAND beta / N, at most
+   7/8 of ``rest_tolerance``),
    the in-position window of a positioning servo); a
    crossing under way is not reversed unless the need now is large and
    opposite. With measured feedback, at a turn of the reference the need is read with the load's
    Coulomb friction turned (-2 F_c,l sign(omega_l,last)): once the reference has turned and the load is
    slow (docs/hybrid-smc.md item 15), and already while the reference turns within half a planned
-   crossing, so that the crossing is centred on the turn (item 17). In contact the torque is clamped so that the predicted gear
+   crossing, so that the crossing is centred on the turn (item 17). While the reference rests and the
+   load stands on its friction (measured feedback), a step that begins within two planned crossings
+   chooses the flank: its driving one, with the need J_l (a_ref + F_c,l / J_l) of its start (the need
+   read at rest is the friction's reaction to whatever the law pushes with, item 18). In contact the torque is clamped so that the predicted gear
    torque stays at least a small margin on the wanted flank: the law never
    tears the teeth apart by itself. With a load encoder its push into the flank
    rises by at most T_lim h / t_r per sample (t_r = ``contact_ramp``; from the landing
@@ -100,7 +104,9 @@ smooth (boundary-layer) switching term whose gain is the paper's bound
    transition T gets the same profile, with the acceleration that fits it in T
    (4 D / (T^2 - t_coast^2), at most a_ref); shorter coasts leave the quintic
    as it is. During a profile's coast and deceleration the braking flank is
-   kept (item 3). A sine is used as it is, except for a start from rest: a catch-up that keeps
+   kept (item 3). With measured feedback the first step of a drive that starts at rest waits for the planned
+   crossing from the initial gap to its driving flank (:func:`~gearplay.control.hybrid_design.plan_start_delay`,
+   item 19). A sine is used as it is, except for a start from rest: a catch-up that keeps
    the driving flank (:mod:`gearplay.control.profile`, docs/hybrid-smc.md item 14). The
    metrics still compare the load with the raw reference.
 
@@ -126,13 +132,14 @@ from __future__ import annotations
 import math
 
 from gearplay._jit import njit
-from gearplay.control.profile import _profiled, caught_up, shaped_reference, start_catch_up
+from gearplay.control.hybrid_ahead import _friction_turns, _move_ahead, _reference
+from gearplay.control.profile import _profiled, start_catch_up
 from gearplay.control.hybrid_design import design_hybrid
-from gearplay.layout import PR_CFRIC, PR_H, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_CMESH, K_GAPTOL, K_JL, K_JM, K_KMESH, K_N, LOG_S, LOG_X1D, XH_DM, XH_MODE, XH_TL
+from gearplay.layout import PR_AREF, PR_CFRIC, PR_H, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_CMESH, K_GAPTOL, K_JL, K_JM, K_KMESH, K_N, LOG_S, LOG_X1D, XH_DM, XH_MODE, XH_TL
 
 from gearplay.control.hybrid_slots import (  # noqa: F401 - the slots, for the kernels and their users
     H_WB, H_PHIC, H_KB, H_KG, H_AB, H_VMAX, H_VMIN, H_PHIB, H_ALPHA, H_TH, H_TS, H_TP, H_AACC, H_JLO, H_JHI,
-    H_PJ, H_PB, H_RLS, H_MARGIN, H_TLIM, H_TLMAX, H_MW, H_GAD, H_FCM, H_RAMP, S_TL, S_DM, S_WM, S_WL, S_U,
+    H_PJ, H_PB, H_RLS, H_MARGIN, H_TLIM, H_TLMAX, H_MW, H_GAD, H_FCM, H_RAMP, H_REST, H_HOLD, S_TL, S_DM, S_WM, S_WL, S_U,
     S_ON, S_INIT, S_LAST, S_VR, S_DPREV, S_TJ, S_TB, S_P11, S_P12, S_P22, S_HEAD, S_GAP, S_TF, S_P13, S_P23,
     S_P33, S_SUT, S_SUE, S_SUED, S_SUUP, S_RT, S_LDIR, pack_hybrid,
 )
@@ -229,27 +236,25 @@ def hybrid_supervise(C, CS, t, x):
     return BM
 
 
-#: The rest band's reach: a load at rest within REST_BAND beta / N of a resting reference (inside the
-#: steady-state target of the steps, 2e-3 rad on the Table 2 drive: 1.25e-3 rad; docs/hybrid-smc.md item 7)
-REST_BAND = 0.05
-#: The hold band: a load that has stood still for REST_DWELL / omega_b (about 0.14 s on the Table 2 drive)
-#: within HOLD_BAND beta / N of a resting reference (1.75e-3 rad there, inside the 2e-3 rad steady-state
-#: target) is in position: the law holds it where it is instead of breaking it loose again for the rest
-#: (docs/hybrid-smc.md item 7). A load still arriving is not held (it has not stood still).
-HOLD_BAND = 0.07
+#: The rest and hold bands (C[H_REST], C[H_HOLD], motor side: hybrid_plans.rest_bands): a load at rest within
+#: the rest band of a resting reference (REST_BAND beta / N, at most 5/8 of ``rest_tolerance``: 1.25e-3 rad on
+#: the Table 2 drive) lets its friction hold it on either flank; a load that has stood still for
+#: REST_DWELL / omega_b (about 0.14 s on the Table 2 drive) within the hold band (HOLD_BAND beta / N, at most 7/8
+#: of ``rest_tolerance``: 1.75e-3 rad there) is in position: the law holds it where it is instead of breaking it
+#: loose again for the rest (docs/hybrid-smc.md item 7). A load still arriving is not held (it has not stood still).
 REST_DWELL = 0.5
 
 
 @njit
 def _in_position(C, CS, t, x, el, v3r, N, beta):
     """True where the law holds the load where it stands: the reference at rest, the load still for
-    REST_DWELL / omega_b, between REST_BAND and HOLD_BAND beta / N off (inside REST_BAND the rest band
-    of :func:`_wanted_flank` holds it, on the reference), and the teeth on the flank that would push it
+    REST_DWELL / omega_b, between the rest band and the hold band off (C[H_REST] < N |e_l| <= C[H_HOLD]; inside
+    the rest band :func:`_wanted_flank` holds it, on the reference), and the teeth on the flank that would push it
     back (its friction held it against that push; a load on the other flank is corrected: the crossing
     that needs is the one the next move back needs too)."""
     if v3r != 0.0 or CS[S_RT] < 0.0 or (t - CS[S_RT]) * C[H_WB] < REST_DWELL or CS[S_LAST] * el >= 0.0:
         return False
-    return abs(x[3]) * N <= C[H_VMAX] and REST_BAND * beta < abs(el) * N <= HOLD_BAND * beta
+    return abs(x[3]) * N <= C[H_VMAX] and C[H_REST] < abs(el) * N <= C[H_HOLD]
 
 
 @njit
@@ -257,7 +262,7 @@ def _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N, b
     """(sig, T_h): the flank (+-1) the load should sit on -- need, preview, hysteresis, the crossing
     under way, a step profile's braking phases (module docstring, item 3) -- and the dead band used."""
     th = C[H_TH]
-    if v3r == 0.0 and abs(x[3]) * N <= C[H_VMAX] and abs(el) * N <= REST_BAND * beta:
+    if v3r == 0.0 and abs(x[3]) * N <= C[H_VMAX] and abs(el) * N <= C[H_REST]:
         # the reference at rest (a step's or a move's end) and the load too, stopped near it: its Coulomb
         # friction holds it on either flank, so a need within that band is no reason to change flanks
         th += Jl * C[PR_CFRIC]
@@ -295,37 +300,6 @@ def _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N, b
         # load that lags is caught up after the move, not by crossing back (two more crossings)
         sig = 1.0 if a3r > 0.0 else -1.0
     return sig, th
-
-
-@njit
-def _reference(C, CS, R, RT, RV, t):
-    """The reference the law tracks: :func:`shaped_reference`, with the start-up catch-up while it runs."""
-    x3r, v3r, a3r, x3d = shaped_reference(C, R, RT, RV, t)
-    if CS[S_SUT] >= 0.0:
-        x3r, v3r, a3r = caught_up(C, CS, t, x3r, v3r, a3r, S_SUT, S_SUE, S_SUED, S_SUUP)
-    return x3r, v3r, a3r, x3d
-
-
-@njit
-def _friction_turns(C, CS, R, RT, RV, t, x, v3r, tp, N):
-    """True where, with measured feedback, the need that chooses the flank is read with the load's Coulomb
-    friction turned (-2 F_c,l sign of the load's last direction):
-
-    * the reference has turned and the load not yet (it is slow): T_L_hat (its rate capped by the
-      readings' scatter) still holds the friction of the old direction, which turns with the load
-      (docs/hybrid-smc.md item 15);
-    * the reference turns within half a planned crossing: the load, released now, stops on its friction
-      at once and the reference comes back to it while the motor crosses, so the crossing is centred on
-      the turn instead of starting there (item 17).
-    """
-    if math.isnan(x[XH_MODE]):
-        return False
-    if v3r * CS[S_LDIR] < 0.0:
-        return abs(x[3]) * N <= C[H_VMAX]
-    if tp > 0.0 and v3r * CS[S_LDIR] > 0.0 and C[PR_CFRIC] > 0.0:
-        _, vh, _, _ = _reference(C, CS, R, RT, RV, t + 0.5 * tp)
-        return vh * CS[S_LDIR] < 0.0
-    return False
 
 
 @njit
@@ -374,6 +348,9 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
     if tp > 0.0:
         _, vp, ap, _ = _reference(C, CS, R, RT, RV, t + tp)
         need_p = need + Jl * (ap - a3r) + Bl * (vp - v3r)
+        mv = _move_ahead(C, CS, R, RT, RV, t, x, v3r, vp, tp, N)
+        if mv != 0.0:  # a move from rest ahead: its driving flank (item 18)
+            need = need_p = mv * Jl * (C[PR_AREF] + C[PR_CFRIC])
     else:
         need_p = need
     if _friction_turns(C, CS, R, RT, RV, t, x, v3r, tp, N):

@@ -10,7 +10,10 @@ give it, then deceleration -a to rest at the target. The peak speed v_p solves
 
 (docs/hybrid-smc.md, item 5 of the module docstring of :mod:`gearplay.control.hybrid_smc`). The
 parameters live in the shared step-profile block ``C[PR_*]`` of :mod:`gearplay.layout`, filled by
-each kind that shapes its reference. The metrics still compare the load with the raw reference.
+each kind that shapes its reference. The first level's profile starts ``C[PR_D0]`` after t = 0
+(hybrid-smc with measured feedback: the planned crossing from the initial gap to the first step's
+driving flank, :func:`gearplay.control.hybrid_design.plan_start_delay`; 0 otherwise). The metrics
+still compare the load with the raw reference.
 
 **Start-up catch-up** (:func:`plan_catch_up`, :func:`catch_up`). A reference that starts moving at
 speed V while the drive rests (the sine of Test 1) is ahead of the load by E = V t_c, at the speed
@@ -34,7 +37,7 @@ from __future__ import annotations
 import math
 
 from gearplay._jit import _bool, njit
-from gearplay.layout import (PR_AREF, PR_CDAMP, PR_CFRIC, PR_PROFILE, PR_SUA, PR_SUD, PR_SUTMAX, PR_SUV0, PR_SUX0, PR_TC,
+from gearplay.layout import (PR_AREF, PR_CDAMP, PR_CFRIC, PR_D0, PR_PROFILE, PR_SUA, PR_SUD, PR_SUTMAX, PR_SUV0, PR_SUX0, PR_TC,
                              R_KIND, R_NLEVELS, R_TRANSITION, R_X3D0)
 from gearplay.model.reference import P2P, STEPS, _level_index, load_reference
 
@@ -108,7 +111,10 @@ def shaped_reference(C, R, RT, RV, t):
         D = abs(RV[i] - prev)
         if T > tc and D > 0.0:
             acc = min(acc, 4.0 * D / (T * T - tc * tc))
-    xr, vr, ar = rest_to_rest(prev, RV[i], t - t0, acc, C[PR_TC], C[PR_CDAMP], C[PR_CFRIC])
+    tau = t - t0
+    if i == 0:
+        tau -= C[PR_D0]  # the first level waits for the crossing to its driving flank
+    xr, vr, ar = rest_to_rest(prev, RV[i], tau, acc, C[PR_TC], C[PR_CDAMP], C[PR_CFRIC])
     return xr, vr, ar, x
 
 

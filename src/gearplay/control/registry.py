@@ -63,6 +63,9 @@ CONTROLLERS: dict[str, ControllerSpec] = {
                 DesignKey("preview", _F, None, "s", "default the planned crossing time; 0 disables", lo=0.0, hi=1e9),
                 DesignKey("flank_hysteresis", _F, None, "N m", "load side; default 0.25 x the T_L bound (mesh-aware law: at least 4 x the need's jump at a landing; with a load encoder at least 10 x the need's change for the observer's speed scatter)",
                           lo=0.0, hi=1e6),
+                DesignKey("rest_tolerance", _F, 2e-3, "rad", "load side: the error a load at rest may be left with; "
+                          "its friction holds it on either flank within 5/8 of it, the law holds a still load where it "
+                          "stands within 7/8 of it (at most 0.05 and 0.07 beta / N)", lo=1e-9, hi=10.0),
                 DesignKey("coast_tolerance", _F, None, "rad", "load side; default 0.01 beta / N", lo=0.0, hi=10.0),
                 DesignKey("contact_ramp", _F, None, "s", "with a load encoder: the time in which the contact law's torque "
                           "into the flank may rise by the full torque limit (a parting the encoders cannot see closes "

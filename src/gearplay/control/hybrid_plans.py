@@ -1,0 +1,76 @@
+"""Plans hybrid-smc's design makes for the reference and for a load at rest.
+
+* the start-up catch-up of a sine that starts moving while the drive rests (:func:`plan_startup`,
+  :mod:`gearplay.control.profile`, docs/hybrid-smc.md item 14);
+* the rest and hold bands of a load at rest (:func:`rest_bands`, docs/hybrid-smc.md item 7).
+
+Pure functions of the scenario and the design's numbers (:func:`gearplay.control.hybrid_design.design_hybrid`
+calls them).
+"""
+
+from __future__ import annotations
+
+import math
+
+
+#: longest deceleration phase of the start-up catch-up [s]: a load with (almost) no friction is braked harder
+STARTUP_DECEL_MAX = 2.5
+#: the catch-up starts at the first contact only until the reference is x0 + V t to within this [rad]
+STARTUP_LINEAR_TOL = 1e-4
+
+
+def plan_startup(sc, share: float, a: float, t_c: float) -> tuple:
+    """The start-up catch-up's numbers (V, x0, a, d, t_max) (:mod:`gearplay.control.profile`), or zeros.
+
+    Parameters
+    ----------
+    sc : Scenario
+        Its reference's initial speed V and angle x0 and the initial state; planned only if the
+        drive starts at rest (omega_m = omega_l = 0) and V != 0 (a sine; steps and moves start at rest).
+    share : float
+        The deceleration d as a share of the nominal load's own, (F_c,l + B_l |V|) / J_l; 0: none.
+    a : float
+        The catch-up's acceleration [rad/s^2, load side] (the step profile's a_ref).
+    t_c : float
+        The planned crossing time [s]: with the lag E ~ V t_c, d is raised so that the
+        deceleration lasts at most STARTUP_DECEL_MAX (a load without friction).
+
+    Returns
+    -------
+    tuple
+        (V [rad/s], x0 [rad], a, d [rad/s^2], t_max [s]); t_max: the latest first contact that starts it,
+        while the sine is x0 + V t to within STARTUP_LINEAR_TOL (A (w t)^3 / 6).
+    """
+    ref, nom = sc.reference, sc.nominal
+    w_m, w_l = sc.simulation.initial_state[1], sc.simulation.initial_state[3]
+    if ref.kind != "sine" or not ref.period > 0 or share <= 0 or w_m != 0.0 or w_l != 0.0 or not a > 0:
+        return (0.0,) * 5
+    w = 2.0 * math.pi / ref.period
+    V = ref.amplitude * w * math.cos(ref.phase)
+    if V == 0.0 or abs(math.sin(ref.phase)) > 1e-12:  # a sine that starts accelerating: not planned
+        return (0.0,) * 5
+    W = abs(V)
+    e = W * t_c + W * W / (2.0 * a)  # u_p^2 (1/(2a) + 1/(2d)) = e
+    d = share * (nom.load_coulomb + nom.load_damping * W) / nom.load_inertia
+    T = STARTUP_DECEL_MAX
+    # the d whose deceleration lasts T (u_p = d T): (T^2 / (2a)) d^2 + (T^2 / 2) d - e = 0
+    d_min = (-(T * T / 2.0) + math.sqrt(T ** 4 / 4.0 + 2.0 * T * T * e / a)) / (T * T / a)
+    t_max = (6.0 * STARTUP_LINEAR_TOL / abs(ref.amplitude)) ** (1.0 / 3.0) / w
+    return (V, ref.offset, a, max(d, d_min), t_max)
+
+
+#: the rest band and the hold band in units of beta (motor side) where the gap is small, and as shares of the
+#: design's rest_tolerance (load side) where it is not (docs/hybrid-smc.md item 7)
+REST_BAND, HOLD_BAND = 0.05, 0.07
+REST_SHARE, HOLD_SHARE = 0.625, 0.875
+
+
+def rest_bands(beta: float, N: float, tol: float) -> tuple:
+    """(rest, hold) [rad, motor side]: REST_BAND beta and HOLD_BAND beta, or REST_SHARE / HOLD_SHARE of the
+    rest tolerance (load side, x N) where those are smaller (a wide gap: the bands stay inside the error a
+    resting load may be left with)."""
+    out = []
+    for band, share in ((REST_BAND, REST_SHARE), (HOLD_BAND, HOLD_SHARE)):
+        b, cap = band * beta, share * tol * N
+        out.append(cap if cap < b * (1.0 - 1e-9) else b)
+    return tuple(out)

@@ -1,0 +1,97 @@
+"""hybrid-smc with steps: the rest and hold bands, the move that begins from rest, the first step's wait.
+
+docs/hybrid-smc.md items 7, 18 and 19; the envelope with steps in docs/robustness.md. The two runs
+here are the envelope's points that these changes brought inside the step targets (each fails on the
+tree before them): the gap of 0.5 rad and Coulomb friction at 5 % of the torque limit.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+import gearplay
+from gearplay.control.hybrid_design import crossing_time, design_hybrid
+from gearplay.control.hybrid_plans import HOLD_BAND, HOLD_SHARE, REST_BAND, REST_SHARE, rest_bands
+
+TLIM = 0.4  # the realistic built-ins' torque limit [N m]
+
+
+def _steps(**ov):
+    return gearplay.load_scenario("realistic-test2", overrides=ov)
+
+
+def _rest_times(sc):
+    """[s] after each step: when hybrid-smc's shaped step comes to rest (as benchmarks/envelope.py counts it:
+    from the step, without the first step's wait, so the wait counts against the target)."""
+    from gearplay.control.profile import rest_to_rest
+
+    d = design_hybrid(sc)
+    out, x0 = [], sc.simulation.initial_state[2]
+    for x1 in sc.reference.values:
+        tau = 0.0
+        while tau < 20.0 and rest_to_rest(x0, x1, tau, d.a_ref, d.coast_time, d.coast_damping, d.coast_friction) != (x1, 0.0, 0.0):
+            tau += 1e-3
+        out.append(tau)
+        x0 = x1
+    return out
+
+
+def test_the_bands_scale_with_the_gap_and_stay_inside_the_rest_tolerance():
+    # the Table 2 drive (beta / N = 0.025 rad): the beta-scaled bands, bit for bit
+    assert rest_bands(0.1, 4.0, 2e-3) == (REST_BAND * 0.1, HOLD_BAND * 0.1)
+    assert rest_bands(0.01, 4.0, 2e-3) == (REST_BAND * 0.01, HOLD_BAND * 0.01)
+    # a wide gap: 5/8 and 7/8 of the tolerance (load side), motor side
+    assert rest_bands(0.5, 4.0, 2e-3) == (REST_SHARE * 2e-3 * 4.0, HOLD_SHARE * 2e-3 * 4.0)
+    rest, hold = rest_bands(0.5, 4.0, 1e-3)
+    assert hold / 4.0 < 1e-3 and rest < hold
+    assert design_hybrid(_steps(**{"plant.backlash": 0.3})).rest_bands == rest_bands(0.3, 4.0, 2e-3)
+    d = design_hybrid(_steps(**{"controller.design.rest_tolerance": 5e-4}))
+    assert d.rest_bands == (REST_SHARE * 5e-4 * 4.0, HOLD_SHARE * 5e-4 * 4.0)
+
+
+def test_a_bad_rest_tolerance_is_a_one_line_error():
+    with pytest.raises(ValueError, match=r"^controller.design.rest_tolerance: must be in"):
+        _steps(**{"controller.design.rest_tolerance": -1.0})
+
+
+def test_the_first_step_waits_for_its_crossing_only_with_measured_feedback():
+    sc = _steps()
+    d = design_hybrid(sc)
+    beta = sc.nominal.backlash  # the teeth start centred: half the play to the driving flank
+    assert d.start_delay == crossing_time(beta, d.a_acc, d.a_b, d.creep_speed, d.curve_slope) > 0.0
+    assert design_hybrid(gearplay.load_scenario("physical-test2", overrides={"controller.kind": "hybrid-smc"})).start_delay == 0.0
+    assert design_hybrid(gearplay.load_scenario("realistic-test1")).start_delay == 0.0  # a sine
+    # the teeth already on the flank that drives the first step (+1 rad): no wait; on the other one: the whole play
+    assert design_hybrid(_steps(**{"simulation.initial_state": [beta, 0.0, 0.0, 0.0]})).start_delay == 0.0
+    far = design_hybrid(_steps(**{"simulation.initial_state": [-beta, 0.0, 0.0, 0.0]}))
+    assert far.start_delay == pytest.approx(crossing_time(2 * beta, d.a_acc, d.a_b, d.creep_speed, d.curve_slope), rel=1e-12)
+    assert design_hybrid(_steps(**{"controller.design.step_profile": False})).start_delay == 0.0
+
+
+def test_a_wide_gap_steps_settle_and_rest_within_the_targets():
+    """beta = 0.5 rad, the first two steps: the first (from the centre of the gap) settled 3.32 s after its
+    profile came to rest while the profile ran ahead of the crossing, and the second left the load 4.1e-3 rad
+    off inside the old hold band (0.07 beta / N = 8.75e-3 rad). With the wait and the bands capped by the rest
+    tolerance: 0.43 s (the wait included) and 9e-5 rad."""
+    sc = _steps(**{"plant.backlash": 0.5, "simulation.duration": 34.0})
+    m = gearplay.metrics(gearplay.simulate(sc))
+    for s, rest in zip(m["steps"], _rest_times(sc)):
+        assert s["settling_time_2pct"] - rest <= 1.5
+        assert s["steady_state_error"] <= 2e-3 and s["overshoot_pct"] <= 5.0
+    assert m["max_impact_velocity"] <= 0.05
+
+
+def test_a_move_from_rest_on_friction_crosses_before_it_starts():
+    """Coulomb friction at 5 % of the limit: before the step at 75 s the load stood 1.6e-3 rad short on the
+    flank the next move does not drive on; the observer's T_L_hat was the friction's reaction to the hold
+    torque, so the preview's need never reached the dead band and the crossing began at the step: the load
+    started 0.4 s late and stopped 0.32 rad short (settled 2.11 s after its profile's rest). The move ahead
+    now chooses the flank two planned crossings before it begins: -0.11 s."""
+    fr = 0.05
+    sc = _steps(**{"plant.motor_coulomb": fr * TLIM, "plant.load_coulomb": fr * 4 * TLIM,
+                   "plant.motor_static": 1.5 * fr * TLIM, "plant.load_static": 1.5 * fr * 4 * TLIM})
+    m = gearplay.metrics(gearplay.simulate(sc))
+    for s, rest in zip(m["steps"], _rest_times(sc)):
+        assert s["settling_time_2pct"] - rest <= 1.5
+        assert s["steady_state_error"] <= 2e-3 and s["overshoot_pct"] <= 5.0
+    assert m["max_impact_velocity"] <= 0.05 and m["motor_torque"]["hf_rms"] <= 0.025 * TLIM
