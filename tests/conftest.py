@@ -19,6 +19,17 @@ from gearplay.model.config import ControllerConfig, DisturbanceConfig, Reference
 from gearplay.model.params import paper_table2
 
 
+def load_benchmark(name: str):
+    """The script ``benchmarks/<name>.py`` as a module (the benchmark scripts are not a package)."""
+    import importlib.util
+
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "benchmarks", f"{name}.py")
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def make_scenario(plant=None, *, controller=None, reference=None, disturbance=None, name="test", **sim) -> Scenario:
     """A Scenario from parts; defaults: Table 2 plant, paper-smc at 10 kHz, sine reference, no load torque.
 

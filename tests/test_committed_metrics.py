@@ -12,17 +12,14 @@ last digit).
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 
 import pytest
+from conftest import load_benchmark
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-_spec = importlib.util.spec_from_file_location("make_committed_metrics",
-                                               os.path.join(HERE, "..", "benchmarks", "make_committed_metrics.py"))
-gen = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(gen)
+gen = load_benchmark("make_committed_metrics")
 
 with open(os.path.join(HERE, "data", "committed_metrics.json")) as _f:
     COMMITTED = json.load(_f)

@@ -8,17 +8,13 @@ still meet them. The short corner tests of the default set are in tests/control/
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 
 import pytest
+from conftest import load_benchmark
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-_path = os.path.join(HERE, "..", "..", "benchmarks", "envelope.py")
-_spec = importlib.util.spec_from_file_location("envelope", _path)
-envelope = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(envelope)
+envelope = load_benchmark("envelope")
 
 
 @pytest.mark.parametrize("reference", ["sine", "steps"])

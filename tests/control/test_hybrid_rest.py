@@ -9,31 +9,20 @@ from __future__ import annotations
 
 import pytest
 
+from conftest import load_benchmark
+
 import gearplay
 from gearplay.control.hybrid_design import crossing_time, design_hybrid
 from gearplay.control.hybrid_plans import HOLD_BAND, HOLD_SHARE, REST_BAND, REST_SHARE, rest_bands
 
 TLIM = 0.4  # the realistic built-ins' torque limit [N m]
+#: when each shaped step comes to rest, counted as the envelope counts it (from the step, without the first
+#: step's wait: the wait counts against the target)
+_rest_times = load_benchmark("envelope")._rest_times
 
 
 def _steps(**ov):
     return gearplay.load_scenario("realistic-test2", overrides=ov)
-
-
-def _rest_times(sc):
-    """[s] after each step: when hybrid-smc's shaped step comes to rest (as benchmarks/envelope.py counts it:
-    from the step, without the first step's wait, so the wait counts against the target)."""
-    from gearplay.control.profile import rest_to_rest
-
-    d = design_hybrid(sc)
-    out, x0 = [], sc.simulation.initial_state[2]
-    for x1 in sc.reference.values:
-        tau = 0.0
-        while tau < 20.0 and rest_to_rest(x0, x1, tau, d.a_ref, d.coast_time, d.coast_damping, d.coast_friction) != (x1, 0.0, 0.0):
-            tau += 1e-3
-        out.append(tau)
-        x0 = x1
-    return out
 
 
 def test_the_bands_scale_with_the_gap_and_stay_inside_the_rest_tolerance():
