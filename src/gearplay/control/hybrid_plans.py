@@ -72,5 +72,7 @@ def rest_bands(beta: float, N: float, tol: float) -> tuple:
     out = []
     for band, share in ((REST_BAND, REST_SHARE), (HOLD_BAND, HOLD_SHARE)):
         b, cap = band * beta, share * tol * N
+        # the cap only where it is really smaller: on the Table 2 drive both are 1.25e-3 / 1.75e-3 rad (load side)
+        # but 0.05 * 0.1 rounds one ulp above 0.625 * 2e-3 * 4, and the beta-scaled value keeps its runs bit for bit
         out.append(cap if cap < b * (1.0 - 1e-9) else b)
     return tuple(out)

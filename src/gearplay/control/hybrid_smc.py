@@ -246,7 +246,7 @@ REST_DWELL = 0.5
 
 
 @njit
-def _in_position(C, CS, t, x, el, v3r, N, beta):
+def _in_position(C, CS, t, x, el, v3r, N):
     """True where the law holds the load where it stands: the reference at rest, the load still for
     REST_DWELL / omega_b, between the rest band and the hold band off (C[H_REST] < N |e_l| <= C[H_HOLD]; inside
     the rest band :func:`_wanted_flank` holds it, on the reference), and the teeth on the flank that would push it
@@ -258,7 +258,7 @@ def _in_position(C, CS, t, x, el, v3r, N, beta):
 
 
 @njit
-def _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N, beta):
+def _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N):
     """(sig, T_h): the flank (+-1) the load should sit on -- need, preview, hysteresis, the crossing
     under way, a step profile's braking phases (module docstring, item 3) -- and the dead band used."""
     th = C[H_TH]
@@ -316,7 +316,7 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
     B = Bm + Bl / (N * N)
     TL = CS[S_TL]  # load-side lumped disturbance (T_L + load model errors)
     x3r, v3r, a3r, x3d = _reference(C, CS, R, RT, RV, t)
-    if _in_position(C, CS, t, x, x[2] - x3r, v3r, N, beta):
+    if _in_position(C, CS, t, x, x[2] - x3r, v3r, N):
         x3r = x[2]  # in position: held where it stands (no push toward the reference, none off the flank)
     lam = C[H_WB]
     K = lam
@@ -357,7 +357,7 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
         turn = -2.0 * Jl * C[PR_CFRIC] * CS[S_LDIR]
         need += turn
         need_p += turn
-    sig, th = _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N, beta)
+    sig, th = _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N)
     x1d = N * x3r + sig * beta
     delta = x[0] - N * x[2]
     d = beta - sig * delta
