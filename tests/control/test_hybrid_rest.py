@@ -1,8 +1,9 @@
-"""hybrid-smc with steps: the rest and hold bands, the move that begins from rest, the first step's wait.
+"""hybrid-smc with steps: the rest and hold bands, the move that begins from rest, the first step's wait,
+the motor parked by its flank.
 
-docs/hybrid-smc.md items 7, 18 and 19; the envelope with steps in docs/robustness.md. The two runs
+docs/hybrid-smc.md items 7, 18, 19 and 20; the envelope with steps in docs/robustness.md. The runs
 here are the envelope's points that these changes brought inside the step targets (each fails on the
-tree before them): the gap of 0.5 rad and Coulomb friction at 5 % of the torque limit.
+tree before them): the gap of 0.5 rad, Coulomb friction at 5 % of the torque limit, a 20 kHz loop.
 """
 
 from __future__ import annotations
@@ -12,7 +13,9 @@ import pytest
 from conftest import load_benchmark
 
 import gearplay
-from gearplay.control.hybrid_design import crossing_time, design_hybrid
+import numpy as np
+
+from gearplay.control.hybrid_design import MU0_TOLS, crossing_time, design_hybrid, gap_tolerance
 from gearplay.control.hybrid_plans import HOLD_BAND, HOLD_SHARE, REST_BAND, REST_SHARE, rest_bands
 
 TLIM = 0.4  # the realistic built-ins' torque limit [N m]
@@ -84,3 +87,27 @@ def test_a_move_from_rest_on_friction_crosses_before_it_starts():
         assert s["settling_time_2pct"] - rest <= 1.5
         assert s["steady_state_error"] <= 2e-3 and s["overshoot_pct"] <= 5.0
     assert m["max_impact_velocity"] <= 0.05 and m["motor_torque"]["hf_rms"] <= 0.025 * TLIM
+
+
+def test_the_parking_distance_is_two_observer_margins_sensed_steps_only():
+    sc = _steps()
+    assert design_hybrid(sc).at_flank == 2.0 * MU0_TOLS * gap_tolerance(sc) > 0.0
+    assert design_hybrid(gearplay.load_scenario("realistic-test1")).at_flank == 0.0  # a sine: unchanged
+    exact = gearplay.load_scenario("physical-test2", overrides={"controller.kind": "hybrid-smc"})
+    assert design_hybrid(exact).at_flank == 0.0  # exact state: no parking, no guard (bit for bit as before)
+
+
+def test_a_motor_by_its_flank_at_rest_is_parked_not_turned_around():
+    """A 20 kHz loop, the first step's rest (15-35 s): the landing stopped at the observer's margin
+    (4e-4 rad short of the flank), crept on at 3e-4 rad/s estimated while its friction held it, broke away
+    and slipped back and forth, and a scatter of the relative-speed estimate past v_land / 2 read as a
+    heading for the other flank: a full-torque crossing every 0.43 s of the rest (hf_rms 0.021 N m). Now
+    the motor parks there: no crossing between the landing after the step and the move ahead of the next."""
+    sc = _steps(**{"controller.sample_rate": 20000.0, "simulation.duration": 34.0})
+    r = gearplay.simulate(sc)
+    t = r.t
+    N, beta = sc.plant.gear_ratio, sc.plant.backlash
+    gap = r.theta_m - N * r.theta_l
+    w = (t >= 19.0) & (t <= 34.0)
+    assert np.all(gap[w] < -0.9 * beta) or np.all(gap[w] > 0.9 * beta)  # on one flank all through the rest
+    assert gearplay.metrics(r)["motor_torque"]["hf_rms"] <= 0.025 * TLIM

@@ -56,6 +56,7 @@ class HybridDesign:
     move_profile: bool = False  # point-to-point moves shaped too (the planned coast >= MOVE_COAST_SHARE T)
     rest_bands: tuple = (0.0, 0.0)  # (rest, hold) bands [rad, motor side]: rest_bands()
     contact_ramp: float = 0.0  # [s] full-limit rise time of the contact law's torque into the flank; 0: none
+    at_flank: float = 0.0  # [rad, motor side] sensed steps: a motor this close to its flank is at it (at_flank()); 0: none
     start_delay: float = 0.0  # [s] the first shaped level's wait for the crossing to its driving flank (plan_start_delay)
     startup: tuple = (0.0,) * 5  # start-up catch-up (V [rad/s], x0 [rad], a, d [rad/s^2], t_max [s]); V = 0: none
 
@@ -326,6 +327,17 @@ def gap_tolerance(sc) -> float:
     return _quantum(se.motor_counts) + load + noise + 1e-9 * max(1.0, nom.backlash)
 
 
+def at_flank(sc) -> float:
+    """The distance [rad, motor side] within which a sensed motor counts as at its flank (docs/hybrid-smc.md
+    item 20): two observer margins, 2 MU0_TOLS gap tolerances, with [sensors] and a step reference; 0 (no
+    parking, no guard of the flank memory) otherwise -- exact state, sines and point-to-point moves are
+    unchanged (moves: the 30 % move of tests/control/test_hybrid_design.py rose 0.0095 -> 0.0115 N m in
+    hf_rms with it)."""
+    if not sc.senses or sc.reference.kind != "steps":
+        return 0.0
+    return 2.0 * MU0_TOLS * gap_tolerance(sc)
+
+
 def sensed_landing_speed(sc) -> float:
     """The default landing speed [rad/s, motor side]: LANDING_SPEED, raised with coarse or noisy readings
     so that the landing crosses the observer's uncertain margin (2 gap tolerances) in MARGIN_CREEP_TIME,
@@ -557,8 +569,7 @@ def design_hybrid(sc) -> HybridDesign:
         preview=prev,
         a_ref=a_ref,
         crossing_time=t_c,
-        coast_time=coast,
-        step_profile=step_profile,
+        coast_time=coast, step_profile=step_profile, at_flank=at_flank(sc),
         move_profile=_shapes_moves(sc, step_profile, coast),
         contact_ramp=_contact_ramp(c, sc, t_c),
         startup=plan_startup(sc, float(_opt(c, "startup_share")), a_ref, t_c),

@@ -38,8 +38,9 @@ from gearplay.layout import CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_D0, PR_H, P
     H_RAMP,  # largest rise per sample of the contact law's torque into the flank [N m]; 0: none (exact state)
     H_REST,  # the rest band [rad, motor side] (hybrid_plans.rest_bands)
     H_HOLD,  # the hold band [rad, motor side]
+    H_ATF,  # with [sensors]: within this of its flank the motor is at it, not heading away [rad, motor side]; 0: none
 ) = CL.block("hybrid-smc", "wb phic kb kg a_b v_max v_min phib alpha t_h t_s t_p a_acc J_lo J_hi P_J P_B r_ls "
-                           "margin t_lim tl_max mesh_w g_ad F_cm ramp rest hold", uses=("nominal", "profile"))
+                           "margin t_lim tl_max mesh_w g_ad F_cm ramp rest hold at_flank", uses=("nominal", "profile"))
 
 # --- CS: the kind's discrete state ---------------------------------------------------------
 (S_TL, S_DM, S_WM, S_WL, S_U, S_ON, S_INIT, S_LAST, S_VR, S_DPREV, S_TJ, S_TB, S_P11, S_P12, S_P22, S_HEAD,
@@ -76,6 +77,7 @@ def pack_hybrid(sc, C, CS) -> None:
     C[PR_SUV0], C[PR_SUX0], C[PR_SUA], C[PR_SUD], C[PR_SUTMAX] = d.startup
     C[PR_D0] = d.start_delay
     C[H_REST], C[H_HOLD] = d.rest_bands
+    C[H_ATF] = d.at_flank
     C[H_AACC] = d.a_acc
     C[H_MARGIN] = d.contact_margin
     C[H_RAMP] = d.torque * d.sample_period / d.contact_ramp if d.contact_ramp > 0.0 else 0.0

@@ -139,7 +139,7 @@ from gearplay.layout import PR_AREF, PR_CFRIC, PR_H, BM, CM, K_BETA, K_BLD, K_BM
 
 from gearplay.control.hybrid_slots import (  # noqa: F401 - the slots, for the kernels and their users
     H_WB, H_PHIC, H_KB, H_KG, H_AB, H_VMAX, H_VMIN, H_PHIB, H_ALPHA, H_TH, H_TS, H_TP, H_AACC, H_JLO, H_JHI,
-    H_PJ, H_PB, H_RLS, H_MARGIN, H_TLIM, H_TLMAX, H_MW, H_GAD, H_FCM, H_RAMP, H_REST, H_HOLD, S_TL, S_DM, S_WM, S_WL, S_U,
+    H_PJ, H_PB, H_RLS, H_MARGIN, H_TLIM, H_TLMAX, H_MW, H_GAD, H_FCM, H_RAMP, H_REST, H_HOLD, H_ATF, S_TL, S_DM, S_WM, S_WL, S_U,
     S_ON, S_INIT, S_LAST, S_VR, S_DPREV, S_TJ, S_TB, S_P11, S_P12, S_P22, S_HEAD, S_GAP, S_TF, S_P13, S_P23,
     S_P33, S_SUT, S_SUE, S_SUED, S_SUUP, S_RT, S_LDIR, pack_hybrid,
 )
@@ -385,6 +385,12 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
             u = CS[S_U] + sig * C[H_RAMP]
         return _clip(u, C[H_TLIM]), N * sl, x1d, x3d
     # --- backlash-mode law: soft landing on flank sig -----------------------
+    if (d <= C[H_ATF] and abs(va) <= 0.5 * C[H_VMAX] and v3r == 0.0 and abs(x[3]) * N <= C[H_VMAX]
+            and abs(el) * N <= C[H_REST] and abs(need) <= th and abs(need_p) <= th):
+        # parked (with [sensors]; docs/hybrid-smc.md item 20): the reference and the load rest, in place, the
+        # load needing nothing, and the motor has crept to within the observer's margin of its flank; no torque
+        # (creeping on, it sticks and slips on its own friction, and the reading's scatter turns it around)
+        return 0.0, 0.0, x1d, x3d
     m1 = Jm
     m2 = Jl / (N * N)
     # post-impact load speed wanted: on the sliding surface (v3r - lambda e),
@@ -609,7 +615,9 @@ def hybrid_post_sample(C, CS, t, x, u, cmode):
             if _left_flank(C, CS, u, on, _motor_friction(C, CS, x, CS[S_WM])):
                 CS[S_LAST] = -on  # elastic mesh, still engaged: a flank change was commanded, the crossing is under way
                 CS[S_HEAD] = 1.0
-    elif abs(vr) > 0.5 * C[H_VMAX]:
+    elif abs(vr) > 0.5 * C[H_VMAX] and not (vr * CS[S_LAST] < 0.0 and C[K_BETA] - CS[S_LAST] * (x[0] - C[K_N] * x[2]) <= C[H_ATF]):
+        # (with [sensors], a motor still within C[H_ATF] of the flank it landed on is at that flank: its
+        # creep and stick-slip there are no heading for the other one; docs/hybrid-smc.md item 20)
         CS[S_LAST] = 1.0 if vr > 0.0 else -1.0
         CS[S_HEAD] = 1.0
     if CS[S_SUT] != -2.0:
