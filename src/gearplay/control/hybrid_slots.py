@@ -38,7 +38,7 @@ from gearplay.layout import CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_D0, PR_H, P
     H_RAMP,  # largest rise per sample of the contact law's torque into the flank [N m]; 0: none (exact state)
     H_REST,  # the rest band [rad, motor side] (hybrid_plans.rest_bands)
     H_HOLD,  # the hold band [rad, motor side]
-    H_ATF,  # with [sensors]: within this of its flank the motor is at it, not heading away [rad, motor side]; 0: none
+    H_ATF,  # sensed steps: within this of its flank the motor is at it, not heading away [rad, motor side]; 0: none
 ) = CL.block("hybrid-smc", "wb phic kb kg a_b v_max v_min phib alpha t_h t_s t_p a_acc J_lo J_hi P_J P_B r_ls "
                            "margin t_lim tl_max mesh_w g_ad F_cm ramp rest hold at_flank", uses=("nominal", "profile"))
 

@@ -92,7 +92,10 @@ smooth (boundary-layer) switching term whose gain is the paper's bound
    approach speed that leaves the load at the speed the contact law wants
    (v3r - lambda e_l) is chosen, clipped to [creep_speed, landing_speed]. On
    the sample in which the teeth meet the contact law already acts, so the
-   torque after the impact pushes instead of braking.
+   torque after the impact pushes instead of braking. With measured feedback and steps, a motor within
+   ``at_flank`` (two observer margins) of its flank is at it: no heading away from it is read there, and
+   while the reference and the load rest in place (both needs inside the dead band) a motor that has
+   crept that close is parked with u = 0 (docs/hybrid-smc.md item 20).
 
 5. **Torque-consistent references**: a step reference is replaced by the
    rest-to-rest profile accelerate / coast / decelerate whose acceleration
@@ -387,7 +390,7 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
     # --- backlash-mode law: soft landing on flank sig -----------------------
     if (d <= C[H_ATF] and abs(va) <= 0.5 * C[H_VMAX] and v3r == 0.0 and abs(x[3]) * N <= C[H_VMAX]
             and abs(el) * N <= C[H_REST] and abs(need) <= th and abs(need_p) <= th):
-        # parked (with [sensors]; docs/hybrid-smc.md item 20): the reference and the load rest, in place, the
+        # parked (sensed steps; docs/hybrid-smc.md item 20): the reference and the load rest, in place, the
         # load needing nothing, and the motor has crept to within the observer's margin of its flank; no torque
         # (creeping on, it sticks and slips on its own friction, and the reading's scatter turns it around)
         return 0.0, 0.0, x1d, x3d
@@ -616,7 +619,7 @@ def hybrid_post_sample(C, CS, t, x, u, cmode):
                 CS[S_LAST] = -on  # elastic mesh, still engaged: a flank change was commanded, the crossing is under way
                 CS[S_HEAD] = 1.0
     elif abs(vr) > 0.5 * C[H_VMAX] and not (vr * CS[S_LAST] < 0.0 and C[K_BETA] - CS[S_LAST] * (x[0] - C[K_N] * x[2]) <= C[H_ATF]):
-        # (with [sensors], a motor still within C[H_ATF] of the flank it landed on is at that flank: its
+        # (sensed steps: a motor still within C[H_ATF] of the flank it landed on is at that flank: its
         # creep and stick-slip there are no heading for the other one; docs/hybrid-smc.md item 20)
         CS[S_LAST] = 1.0 if vr > 0.0 else -1.0
         CS[S_HEAD] = 1.0
