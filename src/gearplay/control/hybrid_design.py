@@ -327,15 +327,18 @@ def gap_tolerance(sc) -> float:
     return _quantum(se.motor_counts) + load + noise + 1e-9 * max(1.0, nom.backlash)
 
 
+def _sensed_steps(sc) -> bool:
+    """Measured feedback and a step reference: where items 19-20 of docs/hybrid-smc.md apply."""
+    return bool(sc.senses and sc.reference.kind == "steps")
+
+
 def at_flank(sc) -> float:
     """The distance [rad, motor side] within which a sensed motor counts as at its flank (docs/hybrid-smc.md
     item 20): two observer margins, 2 MU0_TOLS gap tolerances, with [sensors] and a step reference; 0 (no
     parking, no guard of the flank memory) otherwise -- exact state, sines and point-to-point moves are
     unchanged (moves: the 30 % move of tests/control/test_hybrid_design.py rose 0.0095 -> 0.0115 N m in
     hf_rms with it)."""
-    if not sc.senses or sc.reference.kind != "steps":
-        return 0.0
-    return 2.0 * MU0_TOLS * gap_tolerance(sc)
+    return 2.0 * MU0_TOLS * gap_tolerance(sc) if _sensed_steps(sc) else 0.0
 
 
 def sensed_landing_speed(sc) -> float:
@@ -438,7 +441,7 @@ def plan_start_delay(sc, step_profile, a_acc, a_b, v_creep, k_g) -> float:
     """
     ref, nom = sc.reference, sc.nominal
     x = sc.simulation.initial_state
-    if not (step_profile and ref.kind == "steps" and sc.senses) or x[1] != 0.0 or x[3] != 0.0 or not ref.values:
+    if not (step_profile and _sensed_steps(sc)) or x[1] != 0.0 or x[3] != 0.0 or not ref.values:
         return 0.0
     d = ref.values[0] - x[2]
     if d == 0.0:

@@ -261,11 +261,17 @@ def _in_position(C, CS, t, x, el, v3r, N):
 
 
 @njit
+def _resting(C, x, el, v3r, N):
+    """The reference at rest (a step's or a move's end) and the load too, stopped in the rest band of it."""
+    return v3r == 0.0 and abs(x[3]) * N <= C[H_VMAX] and abs(el) * N <= C[H_REST]
+
+
+@njit
 def _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N):
     """(sig, T_h): the flank (+-1) the load should sit on -- need, preview, hysteresis, the crossing
     under way, a step profile's braking phases (module docstring, item 3) -- and the dead band used."""
     th = C[H_TH]
-    if v3r == 0.0 and abs(x[3]) * N <= C[H_VMAX] and abs(el) * N <= C[H_REST]:
+    if _resting(C, x, el, v3r, N):
         # the reference at rest (a step's or a move's end) and the load too, stopped near it: its Coulomb
         # friction holds it on either flank, so a need within that band is no reason to change flanks
         th += Jl * C[PR_CFRIC]
@@ -388,8 +394,8 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
             u = CS[S_U] + sig * C[H_RAMP]
         return _clip(u, C[H_TLIM]), N * sl, x1d, x3d
     # --- backlash-mode law: soft landing on flank sig -----------------------
-    if (d <= C[H_ATF] and abs(va) <= 0.5 * C[H_VMAX] and v3r == 0.0 and abs(x[3]) * N <= C[H_VMAX]
-            and abs(el) * N <= C[H_REST] and abs(need) <= th and abs(need_p) <= th):
+    if (d <= C[H_ATF] and abs(va) <= 0.5 * C[H_VMAX] and _resting(C, x, el, v3r, N)
+            and abs(need) <= th and abs(need_p) <= th):
         # parked (sensed steps; docs/hybrid-smc.md item 20): the reference and the load rest, in place, the
         # load needing nothing, and the motor has crept to within the observer's margin of its flank; no torque
         # (creeping on, it sticks and slips on its own friction, and the reading's scatter turns it around)
