@@ -1,7 +1,7 @@
 """hybrid-smc with steps: the rest and hold bands, the move that begins from rest, the first step's wait,
-the motor parked by its flank.
+the motor parked by its flank, the landing at the observer floor.
 
-docs/hybrid-smc.md items 7, 18, 19 and 20; the envelope with steps in docs/robustness.md. The runs
+docs/hybrid-smc.md items 7, 18, 19, 20 and 21; the envelope with steps in docs/robustness.md. The runs
 here are the envelope's points that these changes brought inside the step targets (each fails on the
 tree before them): the gap of 0.5 rad, Coulomb friction at 5 % of the torque limit, a 20 kHz loop.
 """
@@ -111,3 +111,41 @@ def test_a_motor_by_its_flank_at_rest_is_parked_not_turned_around():
     w = (t >= 19.0) & (t <= 34.0)
     assert np.all(gap[w] < -0.9 * beta) or np.all(gap[w] > 0.9 * beta)  # on one flank all through the rest
     assert gearplay.metrics(r)["motor_torque"]["hf_rms"] <= 0.025 * TLIM
+
+
+def test_a_landing_at_the_observer_floor_does_not_hover_while_the_braking_is_due():
+    """Three counts of encoder noise, the step at 75 s (docs/hybrid-smc.md item 21): the landing on the
+    braking flank at the coast's end reached the observer's floor (2 v_land h) with the teeth still 3-4e-3 rad
+    apart, and the matched landing speed of a load that lags its profile was the creep speed: the motor hovered
+    0.45 s short of the flank while the deceleration began, and the load overshot 11.3 %. Now it lands at
+    v_land / 2 there: 1.57 % (the first step 4.84 -> 1.57 %)."""
+    tau = 2.0 * np.pi
+    noise = {"sensors.motor_noise": 3 * tau / 65536, "sensors.load_noise": 3 * tau / 262144}
+    base = _steps(**{"simulation.duration": 78.0})
+    noisy = _steps(**{"simulation.duration": 78.0, **noise})
+    from dataclasses import replace
+
+    from gearplay.studies.uncertainty import keep_nominal
+
+    sc = replace(keep_nominal(base), plant=noisy.plant, sensors=noisy.sensors)  # as the envelope's noise point
+    m = gearplay.metrics(gearplay.simulate(sc))
+    assert max(s["overshoot_pct"] for s in m["steps"]) <= 5.0  # measured 1.57 (11.3 before)
+    assert m["max_impact_velocity"] <= 0.05
+
+
+@pytest.mark.parametrize("ov, what", [({"controller.sample_rate": 20000.0, "simulation.duration": 77.0}, "impact"),
+                                      ({"plant.backlash": 0.3, "simulation.duration": 75.0}, "hf")])
+def test_the_floor_landing_brings_20_khz_and_the_03_rad_gap_inside(ov, what):
+    """The same change at 20 kHz (the landing at 76.02 s met the braking flank at 0.0515 rad/s; now the worst
+    after 75 s is 0.0175) and with a gap of 0.3 rad (the step at 55 s stopped 2.58e-3 rad short, beyond the hold
+    band, and the motor hunted between contact and free flight until 75 s: 91 impacts, hf_rms 0.037 N m after
+    57 s; now it stops 1.21e-3 rad short and rests: 24 impacts, 0.0068 N m)."""
+    from gearplay.results.highpass import hf_rms
+
+    r = gearplay.simulate(_steps(**ov))
+    if what == "impact":
+        late = [abs(e["relative_velocity"]) for e in r.events if e["type"] == "impact" and e["time"] > 75.0]
+        assert late and max(late) <= 0.05  # measured 0.0175 (0.0515 before)
+    else:
+        w = r.t >= 57.0
+        assert hf_rms(r.torque[w], 1.0 / (r.t[1] - r.t[0])) <= 0.025 * TLIM  # measured 0.0068 (0.037 before)

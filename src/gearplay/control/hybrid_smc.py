@@ -95,7 +95,9 @@ smooth (boundary-layer) switching term whose gain is the paper's bound
    torque after the impact pushes instead of braking. With measured feedback and steps, a motor within
    ``at_flank`` (two observer margins) of its flank is at it: no heading away from it is read there, and
    while the reference and the load rest in place (both needs inside the dead band) a motor that has
-   crept that close is parked with u = 0 (docs/hybrid-smc.md item 20).
+   crept that close is parked with u = 0 (docs/hybrid-smc.md item 20). There too, a landing whose reported
+   distance is at the observer's floor (2 v_land h: the teeth may still be a margin apart) while the load needs
+   that flank by more than FLOOR_NEEDS dead bands lands at FLOOR_LANDING v_land at least (item 21).
 
 5. **Torque-consistent references**: a step reference is replaced by the
    rest-to-rest profile accelerate / coast / decelerate whose acceleration
@@ -246,6 +248,11 @@ def hybrid_supervise(C, CS, t, x):
 #: of ``rest_tolerance``: 1.75e-3 rad there) is in position: the law holds it where it is instead of breaking it
 #: loose again for the rest (docs/hybrid-smc.md item 7). A load still arriving is not held (it has not stood still).
 REST_DWELL = 0.5
+
+#: Sensed steps (docs/hybrid-smc.md item 21): a landing whose reported distance is at the observer's floor while
+#: the load needs the wanted flank by more than FLOOR_NEEDS dead bands T_h lands at FLOOR_LANDING v_land at least.
+FLOOR_NEEDS = 10.0
+FLOOR_LANDING = 0.5
 
 
 @njit
@@ -412,6 +419,12 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
         vl = C[H_VMIN]
     if vl > C[H_VMAX]:
         vl = C[H_VMAX]
+    if (C[H_ATF] > 0.0 and d <= 2.0 * C[H_VMAX] * C[PR_H] * (1.0 + 1e-9) and sig * need > FLOOR_NEEDS * th
+            and vl < FLOOR_LANDING * C[H_VMAX]):
+        # sensed steps (docs/hybrid-smc.md item 21): the reported distance is at the observer's floor (2 v_land h)
+        # with the teeth still up to a margin apart, and the load needs the flank now; not the creep speed of a
+        # matched landing for a load that lags its profile (the motor would hover there while the braking is due)
+        vl = FLOOR_LANDING * C[H_VMAX]
     ab = C[H_AB]
     cc = ab / C[H_KG]
     r = math.sqrt(2.0 * ab * d + cc * cc)
