@@ -339,6 +339,19 @@ def test_moves_near_the_torque_limit_meet_the_step_targets(share):
     assert m["motor_torque"]["hf_rms"] <= 0.025 * 0.4
 
 
+def test_four_moves_are_untouched_by_the_steps_parking():
+    """benchmarks/moves.py's four 30 % moves (40 s): item 20's parking (docs/hybrid-smc.md) is for sensed steps
+    only (at_flank > 0), but its test d <= at_flank also held with at_flank = 0 wherever the estimate put the
+    motor at or past its flank (d clamped to 0), and the moves' hf_rms rose 0.0093 -> 0.0102 N m, beyond 0.01.
+    Guarded by at_flank > 0 (the parking and the flank guard) they are the moves of the tree before item 20
+    again, bit for bit."""
+    from conftest import load_benchmark
+
+    r = load_benchmark("moves").row(0.3, {})
+    assert r["hf_rms"] <= 0.025 * 0.4  # measured 0.00933 (0.0102 unguarded)
+    assert r["overshoot_pct"] <= 5.0 and r["settling_s"] <= 2.5 and r["sse_rad"] <= 2e-3 and r["impact"] <= 0.05
+
+
 def test_the_sensed_flank_dead_band_covers_the_needs_scatter():
     """With a load encoder the dead band is at least NEED_SCATTER times the need's change for the
     observer's speed scatter sigma_y sqrt(h L^3); without one (the load's state is the observer's

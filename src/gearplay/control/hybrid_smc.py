@@ -401,7 +401,7 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
             u = CS[S_U] + sig * C[H_RAMP]
         return _clip(u, C[H_TLIM]), N * sl, x1d, x3d
     # --- backlash-mode law: soft landing on flank sig -----------------------
-    if (d <= C[H_ATF] and abs(va) <= 0.5 * C[H_VMAX] and _resting(C, x, el, v3r, N)
+    if (C[H_ATF] > 0.0 and d <= C[H_ATF] and abs(va) <= 0.5 * C[H_VMAX] and _resting(C, x, el, v3r, N)
             and abs(need) <= th and abs(need_p) <= th):
         # parked (sensed steps; docs/hybrid-smc.md item 20): the reference and the load rest, in place, the
         # load needing nothing, and the motor has crept to within the observer's margin of its flank; no torque
@@ -637,9 +637,11 @@ def hybrid_post_sample(C, CS, t, x, u, cmode):
             if _left_flank(C, CS, u, on, _motor_friction(C, CS, x, CS[S_WM])):
                 CS[S_LAST] = -on  # elastic mesh, still engaged: a flank change was commanded, the crossing is under way
                 CS[S_HEAD] = 1.0
-    elif abs(vr) > 0.5 * C[H_VMAX] and not (vr * CS[S_LAST] < 0.0 and C[K_BETA] - CS[S_LAST] * (x[0] - C[K_N] * x[2]) <= C[H_ATF]):
+    elif abs(vr) > 0.5 * C[H_VMAX] and not (C[H_ATF] > 0.0 and vr * CS[S_LAST] < 0.0
+                                            and C[K_BETA] - CS[S_LAST] * (x[0] - C[K_N] * x[2]) <= C[H_ATF]):
         # (sensed steps: a motor still within C[H_ATF] of the flank it landed on is at that flank: its
-        # creep and stick-slip there are no heading for the other one; docs/hybrid-smc.md item 20)
+        # creep and stick-slip there are no heading for the other one; docs/hybrid-smc.md item 20. Without
+        # them (C[H_ATF] = 0) nothing changes, also where the estimated gap reaches the flank or beyond it)
         CS[S_LAST] = 1.0 if vr > 0.0 else -1.0
         CS[S_HEAD] = 1.0
     if CS[S_SUT] != -2.0:
