@@ -315,6 +315,8 @@ LANDING_SPEED_MAX = 0.02
 MARGIN_CREEP_TIME = 0.1
 #: The observer's reporting margin at the opening of the gap, in gap tolerances (:func:`gap_tolerance`)
 MU0_TOLS = 2.0
+#: The smallest distance to a flank the observer reports until it sees the contact, in v_land h (O_EPS)
+REPORT_FLOOR = 2.0
 
 
 def gap_tolerance(sc) -> float:

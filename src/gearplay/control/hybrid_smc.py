@@ -139,7 +139,7 @@ import math
 from gearplay._jit import njit
 from gearplay.control.hybrid_ahead import _friction_turns, _move_ahead, _reference
 from gearplay.control.profile import _profiled, start_catch_up
-from gearplay.control.hybrid_design import design_hybrid
+from gearplay.control.hybrid_design import REPORT_FLOOR, design_hybrid
 from gearplay.layout import PR_AREF, PR_CFRIC, PR_H, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_CMESH, K_GAPTOL, K_JL, K_JM, K_KMESH, K_N, LOG_S, LOG_X1D, XH_DM, XH_MODE, XH_TL
 
 from gearplay.control.hybrid_slots import (  # noqa: F401 - the slots, for the kernels and their users
@@ -265,6 +265,13 @@ def _in_position(C, CS, t, x, el, v3r, N):
     if v3r != 0.0 or CS[S_RT] < 0.0 or (t - CS[S_RT]) * C[H_WB] < REST_DWELL or CS[S_LAST] * el >= 0.0:
         return False
     return abs(x[3]) * N <= C[H_VMAX] and C[H_REST] < abs(el) * N <= C[H_HOLD]
+
+
+@njit
+def _sensed_steps(C):
+    """True with measured feedback and a step reference (C[H_ATF] > 0: hybrid_design.at_flank), where items 20-21
+    of docs/hybrid-smc.md act; everywhere else they change nothing."""
+    return C[H_ATF] > 0.0
 
 
 @njit
@@ -401,7 +408,7 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
             u = CS[S_U] + sig * C[H_RAMP]
         return _clip(u, C[H_TLIM]), N * sl, x1d, x3d
     # --- backlash-mode law: soft landing on flank sig -----------------------
-    if (C[H_ATF] > 0.0 and d <= C[H_ATF] and abs(va) <= 0.5 * C[H_VMAX] and _resting(C, x, el, v3r, N)
+    if (_sensed_steps(C) and d <= C[H_ATF] and abs(va) <= 0.5 * C[H_VMAX] and _resting(C, x, el, v3r, N)
             and abs(need) <= th and abs(need_p) <= th):
         # parked (sensed steps; docs/hybrid-smc.md item 20): the reference and the load rest, in place, the
         # load needing nothing, and the motor has crept to within the observer's margin of its flank; no torque
@@ -419,7 +426,7 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
         vl = C[H_VMIN]
     if vl > C[H_VMAX]:
         vl = C[H_VMAX]
-    if (C[H_ATF] > 0.0 and d <= 2.0 * C[H_VMAX] * C[PR_H] * (1.0 + 1e-9) and sig * need > FLOOR_NEEDS * th
+    if (_sensed_steps(C) and d <= REPORT_FLOOR * C[H_VMAX] * C[PR_H] * (1.0 + 1e-9) and sig * need > FLOOR_NEEDS * th
             and vl < FLOOR_LANDING * C[H_VMAX]):
         # sensed steps (docs/hybrid-smc.md item 21): the reported distance is at the observer's floor (2 v_land h)
         # with the teeth still up to a margin apart, and the load needs the flank now; not the creep speed of a
@@ -637,7 +644,7 @@ def hybrid_post_sample(C, CS, t, x, u, cmode):
             if _left_flank(C, CS, u, on, _motor_friction(C, CS, x, CS[S_WM])):
                 CS[S_LAST] = -on  # elastic mesh, still engaged: a flank change was commanded, the crossing is under way
                 CS[S_HEAD] = 1.0
-    elif abs(vr) > 0.5 * C[H_VMAX] and not (C[H_ATF] > 0.0 and vr * CS[S_LAST] < 0.0
+    elif abs(vr) > 0.5 * C[H_VMAX] and not (_sensed_steps(C) and vr * CS[S_LAST] < 0.0
                                             and C[K_BETA] - CS[S_LAST] * (x[0] - C[K_N] * x[2]) <= C[H_ATF]):
         # (sensed steps: a motor still within C[H_ATF] of the flank it landed on is at that flank: its
         # creep and stick-slip there are no heading for the other one; docs/hybrid-smc.md item 20. Without

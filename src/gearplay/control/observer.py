@@ -185,7 +185,7 @@ def check_damping(nom, h: float) -> None:
 
 def pack(sc, SN, ES) -> None:
     """The observer's gains and thresholds from the nominal model, the encoders and the design keys."""
-    from gearplay.control.hybrid_design import MU0_TOLS, design_hybrid, gap_tolerance
+    from gearplay.control.hybrid_design import MU0_TOLS, REPORT_FLOOR, design_hybrid, gap_tolerance
 
     d = design_hybrid(sc)
     nom = sc.nominal
@@ -202,7 +202,7 @@ def pack(sc, SN, ES) -> None:
     ES[O_TOL] = gap_tolerance(sc)
     ES[O_WTHR] = 2.0 * nom.motor_breakaway + 1e-3 * d.torque
     ES[O_MU0] = MU0_TOLS * ES[O_TOL]
-    ES[O_EPS] = 2.0 * d.landing_speed * h
+    ES[O_EPS] = REPORT_FLOOR * d.landing_speed * h
     ES[O_FCL] = nom.load_coulomb
     ES[O_FSL] = nom.load_breakaway
     ES[O_TLMAX] = d.load_torque_bound
