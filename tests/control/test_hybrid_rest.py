@@ -119,16 +119,11 @@ def test_a_landing_at_the_observer_floor_does_not_hover_while_the_braking_is_due
     apart, and the matched landing speed of a load that lags its profile was the creep speed: the motor hovered
     0.45 s short of the flank while the deceleration began, and the load overshot 11.3 %. Now it lands at
     v_land / 2 there: 1.57 % (the first step 4.84 -> 1.57 %)."""
-    tau = 2.0 * np.pi
-    noise = {"sensors.motor_noise": 3 * tau / 65536, "sensors.load_noise": 3 * tau / 262144}
-    base = _steps(**{"simulation.duration": 78.0})
-    noisy = _steps(**{"simulation.duration": 78.0, **noise})
     from dataclasses import replace
 
-    from gearplay.studies.uncertainty import keep_nominal
-
-    sc = replace(keep_nominal(base), plant=noisy.plant, sensors=noisy.sensors)  # as the envelope's noise point
-    m = gearplay.metrics(gearplay.simulate(sc))
+    env = load_benchmark("envelope")
+    sc = env._scenario(env.BASE, env._noise(3.0), True, "steps")  # the envelope's noise point, 78 s of it
+    m = gearplay.metrics(gearplay.simulate(sc.replace(simulation=replace(sc.simulation, duration=78.0))))
     assert max(s["overshoot_pct"] for s in m["steps"]) <= 5.0  # measured 1.57 (11.3 before)
     assert m["max_impact_velocity"] <= 0.05
 

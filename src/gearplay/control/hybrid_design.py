@@ -330,7 +330,7 @@ def gap_tolerance(sc) -> float:
 
 
 def _sensed_steps(sc) -> bool:
-    """Measured feedback and a step reference: where items 19-20 of docs/hybrid-smc.md apply."""
+    """Measured feedback and a step reference: where items 19-21 of docs/hybrid-smc.md apply."""
     return bool(sc.senses and sc.reference.kind == "steps")
 
 
