@@ -97,7 +97,10 @@ smooth (boundary-layer) switching term whose gain is the paper's bound
    while the reference and the load rest in place (both needs inside the dead band) a motor that has
    crept that close is parked with u = 0 (docs/hybrid-smc.md item 20). There too, a landing whose reported
    distance is at the observer's floor (2 v_land h: the teeth may still be a margin apart) while the load needs
-   that flank by more than FLOOR_NEEDS dead bands lands at FLOOR_LANDING v_land at least (item 21).
+   that flank by more than FLOOR_NEEDS dead bands lands at FLOOR_LANDING v_land at least (item 21). The free
+   load's own deceleration that the motor follows here (and the contact clamp) reads T_L_hat only within
+   FREE_LOAD_BOUNDS (F_c,l + |T_L| bound): beyond, the estimate holds a model error of the push itself
+   (:func:`~gearplay.control.hybrid_torques.free_load_torque`, item 22).
 
 5. **Torque-consistent references**: a step reference is replaced by the
    rest-to-rest profile accelerate / coast / decelerate whose acceleration
@@ -138,6 +141,7 @@ import math
 
 from gearplay._jit import njit
 from gearplay.control.hybrid_ahead import _friction_turns, _move_ahead, _reference
+from gearplay.control.hybrid_torques import _clamp_torque, _clip, _friction_shape, _motor_friction, free_load_torque, sat
 from gearplay.control.profile import _profiled, start_catch_up
 from gearplay.control.hybrid_design import REPORT_FLOOR, design_hybrid
 from gearplay.layout import PR_AREF, PR_CFRIC, PR_H, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_CMESH, K_GAPTOL, K_JL, K_JM, K_KMESH, K_N, LOG_S, LOG_X1D, XH_DM, XH_MODE, XH_TL
@@ -153,51 +157,6 @@ from gearplay.control.hybrid_slots import (  # noqa: F401 - the slots, for the k
 # ----------------------------------------------------------------------------
 # kernels
 # ----------------------------------------------------------------------------
-@njit
-def sat(v):
-    if v > 1.0:
-        return 1.0
-    if v < -1.0:
-        return -1.0
-    return v
-
-
-@njit
-def _clip(u, lim):
-    if u > lim:
-        return lim
-    if u < -lim:
-        return -lim
-    return u
-
-
-@njit
-def _friction_shape(C, x, w):
-    """sat(w / v_land): the sign of the motor's Coulomb friction, faded out below the landing speed (a
-    pair at rest is held by static friction: a sign flipping with the speed's rounding would flip the
-    torque); 0 with measured feedback (the observer's own model carries the friction there)."""
-    if not math.isnan(x[XH_MODE]):
-        return 0.0
-    return sat(w / C[H_VMAX])
-
-
-@njit
-def _motor_friction(C, CS, x, w):
-    """(F_c,m + theta_F) sat(w / v_land) [N m]: the motor's Coulomb friction at motor speed w on the
-    exact-state path, the nominal level plus the one identified in the backlash phases
-    (:func:`_rls_update`).
-
-    In contact the rigid-pair balance N (u - B w - J w') holds T_L + N F_m(w); the free load holds T_L
-    alone. Taking N F_m(w) out of the contact estimate (and adding F_m(w) to the torques the pair model
-    computes) gives T_L_hat one meaning in both modes, so the load's need does not jump at every change
-    of mode. Fitted as a damping instead (theta_B), the friction is right only at the speeds it was
-    fitted at; where the need is near zero, the need read in contact and the one read in free motion
-    then pick different flanks, and the drive hunts between them (elastic-drive-n10: hf_rms 0.18 N m,
-    docs/robustness.md, 'Resonant drives').
-    """
-    return (C[H_FCM] + CS[S_TF]) * _friction_shape(C, x, w)
-
-
 @njit
 def gap_side(C, x):
     """+1 / -1 if the teeth are in contact on the +beta / -beta flank, else 0.
@@ -439,21 +398,9 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
     sb = va - vs
     kb = C[K_DA1] * abs(x[1]) + N * (C[K_DA2] * abs(x[3]) + C[K_DB])  # eq 38 gain
     arel = -(ab / r) * va - C[H_KB] * sb - kb * sat(sb * C[H_KB] / kb)
-    wdl = -(Bl * x[3] + TL) / Jl
+    wdl = -(Bl * x[3] + free_load_torque(C, TL)) / Jl  # the free load's own deceleration (item 22)
     u = Jm * (sig * arel + N * wdl) + Bm * x[1] + _motor_friction(C, CS, x, x[1]) + CS[S_DM]
     return _clip(u, C[H_TLIM]), sb, x1d, x3d
-
-
-@njit
-def _clamp_torque(C, w, Jm, Bm, TL, sig, fm):
-    """The contact law's clamp [N m]: the motor torque at which the rigid pair, at motor speed ``w``
-    with motor inertia / damping ``Jm``, ``Bm``, motor friction ``fm`` (:func:`_motor_friction`) and
-    load-side disturbance ``TL``, keeps the gear torque at ``sig`` x the contact margin (the motor then
-    decelerates like the free load)."""
-    N = C[K_N]
-    Jl = C[K_JL]
-    J = Jm + Jl / (N * N)
-    return w * (Bm - Jm * C[K_BLD] / Jl) + fm - Jm * N / Jl * TL + sig * C[H_MARGIN] * N * J / Jl
 
 
 @njit
