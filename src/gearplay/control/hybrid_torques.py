@@ -74,12 +74,7 @@ def _motor_friction(C, CS, x, w):
 @njit
 def free_load_torque(C, TL):
     """T_L_hat [N m, load side] as the free load's own torque: within +-FREE_LOAD_BOUNDS (F_c,l + |T_L| bound)."""
-    lim = FREE_LOAD_BOUNDS * (C[K_JL] * C[PR_CFRIC] + C[H_TLMAX])
-    if TL > lim:
-        return lim
-    if TL < -lim:
-        return -lim
-    return TL
+    return _clip(TL, FREE_LOAD_BOUNDS * (C[K_JL] * C[PR_CFRIC] + C[H_TLMAX]))
 
 
 @njit

@@ -63,6 +63,37 @@ def _copy_function(py, g, qualname):
     return f2
 
 
+def _identity(obj) -> str:
+    """What a substituted global is, the same in every process: module and qualified name (plus the hash of
+    its source file for a user's function), the wrapped function of a :class:`Pointer`, else ``repr``."""
+    obj = getattr(obj, "fn", obj) if isinstance(obj, Pointer) else obj
+    py = getattr(obj, "py_func", obj)
+    if isinstance(py, _pytypes.FunctionType):
+        mod = py.__module__ or ""
+        return f"{mod}.{py.__qualname__}" + ("" if mod.startswith("gearplay.") else ":" + source_hash(py))
+    return repr(obj)
+
+
+_SUBS_TAGS: dict = {}
+
+
+def _subs_tag(subs) -> str:
+    """A short hash of a substitution set (:func:`inline_clone`'s ``subs``), for the names of the copies it reaches.
+
+    numba names a compiled function's symbol after its qualified name and a per-process counter; a copy of one
+    function under two substitution sets with one name could then meet, in a process that loads one loop from
+    the disk cache and compiles another, a symbol of the same name and other code (numba issues 5128, 10486).
+    Copies reaching different substitutions get different names; the same ones, the same name."""
+    key = id(subs)
+    hit = _SUBS_TAGS.get(key)
+    if hit is None or hit[0] is not subs:
+        import hashlib
+
+        text = "\0".join(f"{k}={_identity(v)}" for k, v in sorted(subs.items()))
+        hit = _SUBS_TAGS[key] = (subs, hashlib.sha1(text.encode()).hexdigest()[:10])
+    return hit[1]
+
+
 def _builtin(spec) -> bool:
     """True for gearplay's own kinds; a registered user's (or plugin's) spec is not built in: its cache
     names carry the hash of its sources, so two users' kinds of one name never share a cache entry."""
@@ -161,7 +192,10 @@ def inline_clone(fn, _memo=None, inline=True, subs=None):
         # a shared copy of one of gearplay's own functions is cached on disk too (its whole tree is
         # gearplay's, so the tag in its name covers every source compiled into it)
         cached = shared and JIT and not PLAIN and bool(TAG) and py.__qualname__.endswith("_" + TAG)
-        qualname = f"{py.__qualname__[:-len(TAG) - 1]}_{'i' if inline else 'o'}_{TAG}" if cached else py.__qualname__
+        if cached:
+            qualname = f"{py.__qualname__[:-len(TAG) - 1]}_{'i' if inline else 'o'}_{TAG}"
+        else:  # a copy for this loop's substitutions: named after them
+            qualname = py.__qualname__ if shared else f"{py.__qualname__}_s{_subs_tag(subs)}"
         f2 = _copy_function(py, g, qualname)
         if not JIT:
             out = f2
