@@ -144,3 +144,55 @@ def test_the_floor_landing_brings_20_khz_and_the_03_rad_gap_inside(ov, what):
     else:
         w = r.t >= 57.0
         assert hf_rms(r.torque[w], 1.0 / (r.t[1] - r.t[0])) <= 0.025 * TLIM  # measured 0.0068 (0.037 before)
+
+
+def test_a_resting_load_is_pushed_only_toward_its_target():
+    """docs/hybrid-smc.md item 23, the rule alone: beyond the rest band, at a resting reference, a need that points
+    away from the target is set to 0 (the flank is kept); one that points toward it, a load inside the rest band,
+    a load arriving faster than its friction stops it, and a drive whose |T_L| bound exceeds its friction are
+    left alone."""
+    from gearplay.control.hybrid_smc import _toward_target
+    from gearplay.control.registry import spec_of
+    from gearplay.control.hybrid_slots import H_REST, H_TLMAX
+    from gearplay.layout import PR_CFRIC
+    from gearplay.sim.packing import packed
+
+    sc = _steps()
+    C = packed(sc, spec_of("hybrid-smc"))[5]
+    N, Jl = sc.nominal.gear_ratio, sc.nominal.load_inertia
+    fc = Jl * C[PR_CFRIC]
+    assert fc > C[H_TLMAX] > 0.0
+    el = 2.0 * C[H_REST] / N  # past the target by twice the rest band (load side)
+    still = np.zeros(8)
+    assert _toward_target(C, still, el, 0.01, 0.02, Jl, N) == (0.0, 0.0)  # away from the target: kept out
+    assert _toward_target(C, still, el, -0.01, 0.02, Jl, N) == (-0.01, 0.0)
+    assert _toward_target(C, still, -el, 0.01, -0.02, Jl, N) == (0.01, 0.0)
+    assert _toward_target(C, still, 0.5 * C[H_REST] / N, 0.01, 0.02, Jl, N) == (0.01, 0.02)  # in the rest band
+    fast = still.copy()
+    fast[3] = -1.01 * np.sqrt(2.0 * fc * el / Jl)  # arriving: friction alone does not stop it short
+    assert _toward_target(C, fast, el, 0.01, 0.02, Jl, N) == (0.01, 0.02)
+    fast[3] *= 0.98
+    assert _toward_target(C, fast, el, 0.01, 0.02, Jl, N) == (0.0, 0.0)
+    C2 = C.copy()
+    C2[H_TLMAX] = 1.01 * fc  # an external torque that friction may not hold
+    assert _toward_target(C2, still, el, 0.01, 0.02, Jl, N) == (0.01, 0.02)
+
+
+def test_a_coarse_motor_encoder_rest_is_not_hunted():
+    """The envelope's 2^12-count motor encoder, the first rest (5-15 s): the load stopped 3.2e-3 rad past its
+    target, beyond the hold band; the push back broke it loose, and the disturbance estimate's transient (static
+    -> Coulomb friction, the mesh unloading) turned the need's sign: a full-torque crossing to the other flank and
+    back, again and again (22 impacts after 5 s, hf_rms 0.049 N m over 5-15 s). Now only the push toward the
+    target decides: measured 0 impacts after 5 s, hf_rms 0.0050 N m, the step's steady-state error
+    1.9e-3 -> 2.1e-4 rad."""
+    from dataclasses import replace
+
+    from gearplay.results.highpass import hf_rms
+
+    env = load_benchmark("envelope")
+    sc = env._scenario(env.BASE, {"sensors.motor_counts": 2**12}, True, "steps")
+    r = gearplay.simulate(sc.replace(simulation=replace(sc.simulation, duration=15.0)))
+    w = r.t >= 5.0
+    assert hf_rms(r.torque[w], 1.0 / (r.t[1] - r.t[0])) <= 0.025 * TLIM  # measured 0.0050 (0.049 before)
+    assert sum(1 for e in r.events if e["type"] == "impact" and e["time"] > 5.0) <= 2  # measured 0 (22 before)
+    assert gearplay.metrics(r)["steps"][0]["steady_state_error"] <= 1e-3  # measured 2.1e-4 (1.9e-3 before)

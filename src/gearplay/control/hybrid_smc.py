@@ -228,8 +228,8 @@ def _in_position(C, CS, t, x, el, v3r, N):
 
 @njit
 def _sensed_steps(C):
-    """True with measured feedback and a step reference (C[H_ATF] > 0: hybrid_design.at_flank), where items 20-21
-    of docs/hybrid-smc.md act; everywhere else they change nothing."""
+    """True with measured feedback and a step reference (C[H_ATF] > 0: hybrid_design.at_flank), where items 20, 21
+    and 23 of docs/hybrid-smc.md act; everywhere else they change nothing."""
     return C[H_ATF] > 0.0
 
 
@@ -237,6 +237,32 @@ def _sensed_steps(C):
 def _resting(C, x, el, v3r, N):
     """The reference at rest (a step's or a move's end) and the load too, stopped in the rest band of it."""
     return v3r == 0.0 and abs(x[3]) * N <= C[H_VMAX] and abs(el) * N <= C[H_REST]
+
+
+@njit
+def _toward_target(C, x, el, need, need_p, Jl, N):
+    """(need, need_p) at a resting step reference, with a part that points away from the target set to 0.
+
+    docs/hybrid-smc.md item 23. Where the load's nominal Coulomb friction F_c,l = J_l a_f exceeds the bounds'
+    |T_L| bound, friction holds a resting load anywhere: beyond the rest band (N |e_l| > C[H_REST]) the one
+    correction is a push toward the target, on flank s = -sign(e_l), and a need of the other sign is the
+    disturbance estimate's transient (a stuck load breaking loose: static -> Coulomb, the mesh unloading).
+    Such a need is no reason to change flanks: it is set to 0 (inside the dead band, the flank is kept).
+    Unchanged where the load arrives faster than its friction stops it short of the target
+    (s omega_l > 0 and J_l omega_l^2 >= 2 F_c,l |e_l|: braking may be due).
+    """
+    fc = Jl * C[PR_CFRIC]
+    if fc <= C[H_TLMAX] or abs(el) * N <= C[H_REST]:
+        return need, need_p
+    s = -1.0 if el > 0.0 else 1.0
+    wl = x[3]
+    if s * wl > 0.0 and Jl * wl * wl >= 2.0 * fc * abs(el):
+        return need, need_p
+    if s * need < 0.0:
+        need = 0.0
+    if s * need_p < 0.0:
+        need_p = 0.0
+    return need, need_p
 
 
 @njit
@@ -327,6 +353,7 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
     need = Jl * a3l + Bl * x[3] + TL
     # flank choice (hysteresis + preview)
     tp = C[H_TP]
+    mv = 0.0
     if tp > 0.0:
         _, vp, ap, _ = _reference(C, CS, R, RT, RV, t + tp)
         need_p = need + Jl * (ap - a3r) + Bl * (vp - v3r)
@@ -339,6 +366,9 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
         turn = -2.0 * Jl * C[PR_CFRIC] * CS[S_LDIR]
         need += turn
         need_p += turn
+    if _sensed_steps(C) and v3r == 0.0 and mv == 0.0:
+        # sensed steps at rest, no move ahead: only the push toward the target decides (item 23)
+        need, need_p = _toward_target(C, x, x[2] - x3r, need, need_p, Jl, N)
     sig, th = _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N)
     x1d = N * x3r + sig * beta
     delta = x[0] - N * x[2]
