@@ -25,6 +25,11 @@ Run::
     .venv/bin/python benchmarks/envelope.py            # runs (about 1 min on 2 cores), envelope.json
     .venv/bin/python benchmarks/envelope.py --replot   # figures + table from envelope.json
     .venv/bin/python benchmarks/envelope.py --reference steps   # envelope_steps.json, envelope_steps_<axis>.png
+    .venv/bin/python benchmarks/envelope.py --reference steps --perturb 7   # each point in 8 runs: envelope_steps_perturbed.json
+
+A single run at a point is one draw of what the quantisation and the event timing make of it: where a metric sits
+near its target (a braking landing at 0.046 rad/s against 0.05), moving the initial load angle by a twentieth of a
+count moves it across. ``--perturb N`` counts, per point, the runs beyond a target among 1 + N such runs.
 
 Writes ``benchmarks/envelope.json``, ``docs/figures/envelope_<axis>.png`` and prints the markdown
 table of docs/robustness.md ("The envelope").
@@ -194,6 +199,75 @@ def run(out_path=OUT, reference="sine") -> dict:
     return out
 
 
+#: --perturb N: the k-th extra run of a point starts with the load PERTURB_STEP x k rad off (k = 1..N), a twentieth
+#: of a count of the built-ins' 2^18-count load encoder at 1e-6: the same drive and design, another draw of what the
+#: quantisation and the event timing make of it
+PERTURB_STEP = 1e-6
+
+
+def perturbed(n: int, reference="sine", out_path=None) -> dict:
+    """hybrid-smc at every point, in 1 + ``n`` runs (the point itself, then :data:`PERTURB_STEP` x k of initial load
+    angle, k = 1..n): per point the count of runs beyond a target and the worst of each key over the runs."""
+    import gearplay
+    from gearplay.results.measures import flatten_metrics
+
+    keys = _mode(reference)[2]
+    jobs, where = [], []
+    for axis, (_, _, points) in AXES.items():
+        for value, ov, keep in points:
+            sc = _scenario(BASE, ov, keep, reference)
+            for k in range(n + 1):
+                x0 = (0.0, 0.0, PERTURB_STEP * k, 0.0)
+                jobs.append(sc.replace(simulation=replace(sc.simulation, initial_state=x0)))
+                where.append((axis, value))
+    res = gearplay.simulate_batch(jobs, workers=2)
+    out: dict = {}
+    rest: dict = {}
+    for (axis, value), sc, m in zip(where, jobs, res):
+        row = {"value": value, "targets": targets(sc, reference)}
+        if isinstance(m, dict):
+            f = flatten_metrics(m)
+            if reference == "steps":
+                if (axis, value) not in rest:
+                    rest[(axis, value)] = _rest_times(sc)
+                f["settling_after_rest"] = _settling_after_rest(m, rest[(axis, value)])
+            row.update({k: f.get(k) for k in keys})
+        else:
+            row["error"] = str(m)
+        pts = out.setdefault(axis, [])
+        if not pts or pts[-1]["value"] != value:
+            pts.append({"value": value, "targets": row["targets"], "runs": 0, "beyond": 0,
+                        "worst": {k: -math.inf for k in keys}})
+        p = pts[-1]
+        p["runs"] += 1
+        p["beyond"] += 0 if passes(row) else 1
+        for k in keys:
+            v = row.get(k)
+            p["worst"][k] = max(p["worst"][k], math.inf if v is None else v)
+    if out_path is not None:
+        with open(out_path, "w") as fh:
+            json.dump(out, fh, indent=1)
+    return out
+
+
+def perturbed_table(data, reference="sine") -> str:
+    """The points with a run beyond a target: runs beyond, and the worst over the runs of each target's key."""
+    keys = _mode(reference)[2]
+    lines = ["| axis | value | runs beyond a target | worst " + " / ".join(NAMES[k] for k in keys) + " |",
+             "|---|---|---|---|"]
+    n_pts = n_ok = 0
+    for axis, (label, unit, _) in AXES.items():
+        for p in data[axis]:
+            n_pts += 1
+            if p["beyond"] == 0:
+                n_ok += 1
+                continue
+            worst = " / ".join(f"{p['worst'][k]:.2g}" for k in keys)
+            lines.append(f"| {label} | {p['value']:g} | {p['beyond']} of {p['runs']} | {worst} |")
+    lines.append(f"\n{n_ok} of {n_pts} points have every run inside every target.")
+    return "\n".join(lines)
+
+
 def passes(row) -> bool:
     return "error" not in row and all(t is None or (row[k] is not None and row[k] <= t)
                                       for k, t in row["targets"].items())
@@ -255,8 +329,15 @@ def main(argv=None) -> int:
     ap.add_argument("--replot", action="store_true", help="figures and table from the committed json")
     ap.add_argument("--reference", choices=("sine", "steps"), default="sine",
                     help="realistic-test1's sine (default) or realistic-test2's steps")
+    ap.add_argument("--perturb", type=int, default=0, metavar="N",
+                    help="hybrid-smc only, each point in 1 + N runs with the initial load angle moved by 1e-6 rad x k: "
+                         "how many runs of each point are beyond a target (envelope[_steps]_perturbed.json)")
     args = ap.parse_args(argv)
     out = _mode(args.reference)[3]
+    if args.perturb > 0:
+        data = perturbed(args.perturb, args.reference, out.replace(".json", "_perturbed.json"))
+        print(perturbed_table(data, args.reference))
+        return 0
     if args.replot:
         with open(out) as fh:
             data = json.load(fh)

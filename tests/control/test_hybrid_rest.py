@@ -147,8 +147,8 @@ def test_the_floor_landing_brings_20_khz_and_the_03_rad_gap_inside(ov, what):
 
 
 def test_a_resting_load_is_pushed_only_toward_its_target():
-    """docs/hybrid-smc.md item 23, the rule alone: beyond the rest band, at a resting reference, a need that points
-    away from the target is set to 0 (the flank is kept); one that points toward it, a load inside the rest band,
+    """docs/hybrid-smc.md item 23, the rule alone: beyond the rest band, at a resting reference, the flank is the one
+    toward the target and a need that points away from it is set to 0; one that points toward it, a load inside the rest band,
     a load arriving faster than its friction stops it, and a drive whose |T_L| bound exceeds its friction are
     left alone."""
     from gearplay.control.hybrid_smc import _toward_target
@@ -164,18 +164,23 @@ def test_a_resting_load_is_pushed_only_toward_its_target():
     assert fc > C[H_TLMAX] > 0.0
     el = 2.0 * C[H_REST] / N  # past the target by twice the rest band (load side)
     still = np.zeros(8)
-    assert _toward_target(C, still, el, 0.01, 0.02, Jl, N) == (0.0, 0.0)  # away from the target: kept out
-    assert _toward_target(C, still, el, -0.01, 0.02, Jl, N) == (-0.01, 0.0)
-    assert _toward_target(C, still, -el, 0.01, -0.02, Jl, N) == (0.01, 0.0)
-    assert _toward_target(C, still, 0.5 * C[H_REST] / N, 0.01, 0.02, Jl, N) == (0.01, 0.02)  # in the rest band
+    assert _toward_target(C, still, el, 0.01, 0.02, Jl, N, 0.0, 0.0) == (0.0, 0.0, -1.0)  # away from the target: kept out
+    assert _toward_target(C, still, el, -0.01, 0.02, Jl, N, 0.0, 0.0) == (-0.01, 0.0, -1.0)
+    assert _toward_target(C, still, -el, 0.01, -0.02, Jl, N, 0.0, 0.0) == (0.01, 0.0, 1.0)
+    assert _toward_target(C, still, 0.5 * C[H_REST] / N, 0.01, 0.02, Jl, N, 0.0, 0.0) == (0.01, 0.02, 0.0)  # in the rest band
     fast = still.copy()
     fast[3] = -1.01 * np.sqrt(2.0 * fc * el / Jl)  # arriving: friction alone does not stop it short
-    assert _toward_target(C, fast, el, 0.01, 0.02, Jl, N) == (0.01, 0.02)
+    assert _toward_target(C, fast, el, 0.01, 0.02, Jl, N, 0.0, 0.0) == (0.01, 0.02, 0.0)
     fast[3] *= 0.98
-    assert _toward_target(C, fast, el, 0.01, 0.02, Jl, N) == (0.0, 0.0)
+    assert _toward_target(C, fast, el, 0.01, 0.02, Jl, N, 0.0, 0.0) == (0.0, 0.0, -1.0)
     C2 = C.copy()
     C2[H_TLMAX] = 1.01 * fc  # an external torque that friction may not hold
-    assert _toward_target(C2, still, el, 0.01, 0.02, Jl, N) == (0.01, 0.02)
+    assert _toward_target(C2, still, el, 0.01, 0.02, Jl, N, 0.0, 0.0) == (0.01, 0.02, 0.0)
+    # a moving reference, a move ahead (item 18), measured feedback on a sine (at_flank = 0): no rule
+    assert _toward_target(C, still, el, 0.01, 0.02, Jl, N, 0.1, 0.0) == (0.01, 0.02, 0.0)
+    assert _toward_target(C, still, el, 0.01, 0.02, Jl, N, 0.0, 1.0) == (0.01, 0.02, 0.0)
+    sine = packed(gearplay.load_scenario("realistic-test1"), spec_of("hybrid-smc"))[5]
+    assert _toward_target(sine, still, el, 0.01, 0.02, Jl, N, 0.0, 0.0) == (0.01, 0.02, 0.0)
 
 
 def test_a_coarse_motor_encoder_rest_is_not_hunted():

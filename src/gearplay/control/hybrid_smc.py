@@ -240,29 +240,32 @@ def _resting(C, x, el, v3r, N):
 
 
 @njit
-def _toward_target(C, x, el, need, need_p, Jl, N):
-    """(need, need_p) at a resting step reference, with a part that points away from the target set to 0.
+def _toward_target(C, x, el, need, need_p, Jl, N, v3r, mv):
+    """(need, need_p, s) at a resting step reference: a part that points away from the target set to 0, and the
+    flank s the load must be pushed from (0: no such flank, the law's own choice stands). Only with sensed steps
+    (:func:`_sensed_steps`), the reference at rest (v3r = 0) and no move ahead (``mv`` = 0, item 18).
 
     docs/hybrid-smc.md item 23. Where the load's nominal Coulomb friction F_c,l = J_l a_f exceeds the bounds'
     |T_L| bound, friction holds a resting load anywhere: beyond the rest band (N |e_l| > C[H_REST]) the one
     correction is a push toward the target, on flank s = -sign(e_l), and a need of the other sign is the
-    disturbance estimate's transient (a stuck load breaking loose: static -> Coulomb, the mesh unloading).
-    Such a need is no reason to change flanks: it is set to 0 (inside the dead band, the flank is kept).
-    Unchanged where the load arrives faster than its friction stops it short of the target
-    (s omega_l > 0 and J_l omega_l^2 >= 2 F_c,l |e_l|: braking may be due).
+    disturbance estimate's transient (a stuck load breaking loose: static -> Coulomb, the mesh unloading), as is
+    a heading for the other flank (the creep of a motor at its flank). The caller takes s as the wanted flank;
+    the need's other part is set to 0 (no floor landing, no parking on it). s = 0 where the load arrives faster
+    than its friction stops it short of the target (s omega_l > 0 and J_l omega_l^2 >= 2 F_c,l |e_l|: braking
+    may be due).
     """
     fc = Jl * C[PR_CFRIC]
-    if fc <= C[H_TLMAX] or abs(el) * N <= C[H_REST]:
-        return need, need_p
+    if not _sensed_steps(C) or v3r != 0.0 or mv != 0.0 or fc <= C[H_TLMAX] or abs(el) * N <= C[H_REST]:
+        return need, need_p, 0.0
     s = -1.0 if el > 0.0 else 1.0
     wl = x[3]
     if s * wl > 0.0 and Jl * wl * wl >= 2.0 * fc * abs(el):
-        return need, need_p
+        return need, need_p, 0.0
     if s * need < 0.0:
         need = 0.0
     if s * need_p < 0.0:
         need_p = 0.0
-    return need, need_p
+    return need, need_p, s
 
 
 @njit
@@ -366,10 +369,10 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
         turn = -2.0 * Jl * C[PR_CFRIC] * CS[S_LDIR]
         need += turn
         need_p += turn
-    if _sensed_steps(C) and v3r == 0.0 and mv == 0.0:
-        # sensed steps at rest, no move ahead: only the push toward the target decides (item 23)
-        need, need_p = _toward_target(C, x, x[2] - x3r, need, need_p, Jl, N)
+    need, need_p, toward = _toward_target(C, x, x[2] - x3r, need, need_p, Jl, N, v3r, mv)
     sig, th = _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N)
+    if toward != 0.0:
+        sig = toward  # sensed steps at rest, beyond the rest band: only the push toward the target (item 23)
     x1d = N * x3r + sig * beta
     delta = x[0] - N * x[2]
     d = beta - sig * delta
