@@ -64,3 +64,30 @@ def test_no_point_that_passed_fails_now(reference):
                    for old, new in zip(committed[axis]["hybrid-smc"], now[axis]["hybrid-smc"])
                    if envelope.passes(old) and not envelope.passes(new)]
     assert not regressions, regressions
+
+
+def test_the_perturbed_runs_count_every_run_of_a_point(monkeypatch):
+    """``--perturb N``: each point in 1 + N runs whose initial load angle moves by PERTURB_STEP x k; a point counts as
+    inside only if every run is. One point of the 2^12-count motor encoder (3 s of the sine), 2 runs."""
+    monkeypatch.setattr(envelope, "AXES", {"motor_counts": ("motor encoder", "bits", envelope.AXES["motor_counts"][2][:1])})
+    monkeypatch.setattr(envelope, "DURATION", 3.0)
+    seen = []
+    import gearplay
+
+    orig = gearplay.simulate_batch
+
+    def spy(jobs, workers=None, **kw):
+        seen.extend(sc.simulation.initial_state for sc in jobs)
+        return orig(jobs, workers=workers, **kw)
+
+    monkeypatch.setattr(gearplay, "simulate_batch", spy)
+    data = envelope.perturbed(1, "sine")
+    assert seen == [(0.0, 0.0, 0.0, 0.0), (0.0, 0.0, envelope.PERTURB_STEP, 0.0)]
+    (p,) = data["motor_counts"]
+    assert p["value"] == 12 and p["runs"] == 2 and 0 <= p["beyond"] <= 2
+    assert set(p["worst"]) == set(envelope.KEYS) and all(v >= 0.0 for v in p["worst"].values())
+    # the table lists a point with a run beyond, and counts the points with every run inside
+    p["beyond"] = 1
+    assert "| motor encoder | 12 | 1 of 2 |" in envelope.perturbed_table(data, "sine")
+    p["beyond"] = 0
+    assert envelope.perturbed_table(data, "sine").endswith("1 of 1 points have every run inside every target.")
