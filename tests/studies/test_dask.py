@@ -34,7 +34,7 @@ def _same(a, b):
 def _cluster():
     from distributed import LocalCluster
 
-    return LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None)
+    return LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=":0")
 
 
 def test_local_cluster_gives_the_local_results(tmp_path):
@@ -93,7 +93,7 @@ def test_a_scheduler_without_workers_is_one_line_after_the_worker_wait():
     from gearplay.studies.executor import WORKER_WAIT, DaskExecutor, SchedulerError
 
     assert DaskExecutor("tcp://127.0.0.1:1").worker_timeout == WORKER_WAIT >= 30.0
-    with LocalCluster(n_workers=0, processes=False, dashboard_address=None) as cluster:
+    with LocalCluster(n_workers=0, processes=False, dashboard_address=":0") as cluster:
         t0 = time.monotonic()
         with pytest.raises(SchedulerError, match=r"no worker joined within 0\.5 s"):
             with DaskExecutor(cluster.scheduler_address, worker_timeout=0.5):

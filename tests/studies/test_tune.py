@@ -183,7 +183,7 @@ def test_a_tune_on_a_dask_cluster_is_the_local_tune(tmp_path):
     distributed = pytest.importorskip("distributed")
     args = ["--keys", "speed_bandwidth:3:150", "--budget", "100"]
     assert tune(tmp_path, *args, "--workers", "2", out="local") == 0
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=":0") as cluster:
         assert tune(tmp_path, *args, "--scheduler", cluster.scheduler_address, out="dask") == 0
     assert json.loads((tmp_path / "dask" / "tune.json").read_text())["execution"]["backend"] == "dask"
     assert doc(tmp_path / "dask") == doc(tmp_path / "local")

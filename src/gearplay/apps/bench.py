@@ -382,7 +382,7 @@ def _bench_studies(rep: dict, quick: bool, log) -> None:
 
         log(f"[bench] study: {n} draws of physical-test1 on a local Dask cluster ...")
         workers = machine()["usable_cores"]
-        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
                           preload=["gearplay.studies.dask_preload"]) as cluster, tempfile.TemporaryDirectory() as d:
             dask = _run_study([*argv, "--scheduler", cluster.scheduler_address], d)
         with tempfile.TemporaryDirectory() as d:
