@@ -166,12 +166,26 @@ def targets(sc, reference="sine") -> dict:
     return dict(zip(KEYS, (max(2e-3, 5 * q), 1e-2, 0.05, 0.025 * lim)))
 
 
+def _row(value, sc, m, reference, rest) -> dict:
+    """A point's row: its value, its targets and the metric keys of ``reference`` from the metrics ``m`` (or the error
+    of a run that failed); with steps the settling counted from ``rest`` (:func:`_rest_times`)."""
+    from gearplay.results.measures import flatten_metrics
+
+    row = {"value": value, "targets": targets(sc, reference)}
+    if isinstance(m, dict):
+        f = flatten_metrics(m)
+        if reference == "steps":
+            f["settling_after_rest"] = _settling_after_rest(m, rest)
+        row.update({k: f.get(k) for k in _mode(reference)[2]})
+    else:
+        row["error"] = str(m)
+    return row
+
+
 def run(out_path=OUT, reference="sine") -> dict:
     """Every point of every axis for both controllers; written to ``out_path`` (None: not written)."""
     import gearplay
-    from gearplay.results.measures import flatten_metrics
 
-    keys = _mode(reference)[2]
     jobs, where = [], []
     for axis, (_, _, points) in AXES.items():
         for value, ov, keep in points:
@@ -182,17 +196,9 @@ def run(out_path=OUT, reference="sine") -> dict:
     out: dict = {}
     rest = None
     for (axis, value, label), sc, m in zip(where, jobs, res):
-        row = {"value": value, "targets": targets(sc, reference)}
         if reference == "steps" and label == "hybrid-smc":
             rest = _rest_times(sc)  # the pid row of the same point is measured against the same rest
-        if isinstance(m, dict):
-            f = flatten_metrics(m)
-            if reference == "steps":
-                f["settling_after_rest"] = _settling_after_rest(m, rest)
-            row.update({k: f.get(k) for k in keys})
-        else:
-            row["error"] = str(m)
-        out.setdefault(axis, {}).setdefault(label, []).append(row)
+        out.setdefault(axis, {}).setdefault(label, []).append(_row(value, sc, m, reference, rest))
     if out_path is not None:
         with open(out_path, "w") as fh:
             json.dump(out, fh, indent=1)
@@ -209,7 +215,6 @@ def perturbed(n: int, reference="sine", out_path=None) -> dict:
     """hybrid-smc at every point, in 1 + ``n`` runs (the point itself, then :data:`PERTURB_STEP` x k of initial load
     angle, k = 1..n): per point the count of runs beyond a target and the worst of each key over the runs."""
     import gearplay
-    from gearplay.results.measures import flatten_metrics
 
     keys = _mode(reference)[2]
     jobs, where = [], []
@@ -224,16 +229,9 @@ def perturbed(n: int, reference="sine", out_path=None) -> dict:
     out: dict = {}
     rest: dict = {}
     for (axis, value), sc, m in zip(where, jobs, res):
-        row = {"value": value, "targets": targets(sc, reference)}
-        if isinstance(m, dict):
-            f = flatten_metrics(m)
-            if reference == "steps":
-                if (axis, value) not in rest:
-                    rest[(axis, value)] = _rest_times(sc)
-                f["settling_after_rest"] = _settling_after_rest(m, rest[(axis, value)])
-            row.update({k: f.get(k) for k in keys})
-        else:
-            row["error"] = str(m)
+        if reference == "steps" and (axis, value) not in rest:
+            rest[(axis, value)] = _rest_times(sc)
+        row = _row(value, sc, m, reference, rest.get((axis, value)))
         pts = out.setdefault(axis, [])
         if not pts or pts[-1]["value"] != value:
             pts.append({"value": value, "targets": row["targets"], "runs": 0, "beyond": 0,
