@@ -31,6 +31,7 @@ from gearplay._jit import njit
 from gearplay.control import ControllerSpec, DesignKey, kernel, register
 from gearplay.layout import (
     CL,
+    CSL,
     D_OFFSET,
     K_N,
     LK_COUPLED,
@@ -356,3 +357,42 @@ def test_a_registered_kind_is_cached_under_a_hash_of_its_sources():
 
     assert spec_slug(CONTROLLERS["toy-p"]).startswith("toy_p_u")
     assert spec_slug(CONTROLLERS["pid"]) == "pid"
+
+
+# ---------------------------------------------------------------------------------------------
+# a post_sample that reads the sample's own law record (the seventh argument, control/spec.py)
+# ---------------------------------------------------------------------------------------------
+TL_SEEN, TL_BAD = CSL.block("toy-log", "seen bad")
+
+
+@kernel
+def _log_law(C, CS, t, y, cmode, R, RT, RV, LOG):
+    LOG[LOG_S] = t  # the record says which call wrote it
+    return 1e-3 * (CS[TL_BAD] + (1.0 if t > 0.0 and CS[TL_SEEN] == 0.0 else 0.0))
+
+
+@kernel
+def _log_post(C, CS, t, y, u, cmode, LOG):
+    CS[TL_SEEN] += 1.0
+    if LOG[LOG_S] != t:  # another call's record (an output row's): counted, and the law then pushes
+        CS[TL_BAD] += 1.0
+
+
+TOY_LOG = ControllerSpec("toy-log", pack=lambda sc, C, CS: None, supervise=_supervise, law=_log_law,
+                         post_sample=_log_post, sampled_only=True, doc="a test's record reader")
+
+
+@pytest.mark.parametrize("name", ["physical-test1", "realistic-test1"])
+def test_post_sample_reads_the_record_of_the_samples_own_law_call(name):
+    import gearplay
+
+    register(TOY_LOG)
+    try:
+        assert TOY_LOG.post_reads_log and not TOY_P.post_reads_log
+        sc = gearplay.load_scenario(name, overrides={"controller.kind": "toy-log", "simulation.duration": 0.05})
+        res = gearplay.simulate(sc)
+        assert res.engine == "driver" and np.all(res.torque_zoh == 0.0)  # every sample saw its own record
+    finally:
+        from gearplay.control.registry import CONTROLLERS
+
+        CONTROLLERS.pop("toy-log", None)

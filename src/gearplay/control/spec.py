@@ -20,10 +20,12 @@ parts are:
     write ``LOG[LOG_S]`` (the active sliding or error variable, the result's ``sliding`` column),
     ``LOG[LOG_X1D]`` (the motor reference, column ``x1d``) and, from ``LOG_EXTRA`` on, the spec's
     ``signals`` in order (``Result.signals``); slots it leaves alone read 0.
-``post_sample(C, CS, t, y, u, cmode) -> None``
+``post_sample(C, CS, t, y, u, cmode) -> None`` or ``post_sample(C, CS, t, y, u, cmode, LOG) -> None``
     the discrete-state update after a sample (integrators, hysteresis, observers), given the applied
-    (limited) torque u. Sampled control only: in continuous time CS stays at its initial value, as
-    a right-hand side must hold no hidden state.
+    (limited) torque u, and with the seventh argument the record ``LOG`` the sample's own ``law``
+    call wrote (a decision of the law that the state must remember: the law itself never writes
+    ``CS``, since the engines call it again at output rows). Sampled control only: in continuous
+    time CS stays at its initial value, as a right-hand side must hold no hidden state.
 ``describe(scenario) -> list[str]``
     the design's derived values in a few lines (``gearplay compare``).
 
@@ -218,6 +220,12 @@ class ControllerSpec:
     def kernels(self) -> tuple:
         """(supervise, law, post_sample)."""
         return self.part("supervise"), self.part("law"), self.part("post_sample")
+
+    @property
+    def post_reads_log(self) -> bool:
+        """True if ``post_sample`` takes the law's record ``LOG`` as a seventh argument."""
+        fn = self.part("post_sample")
+        return getattr(fn, "py_func", fn).__code__.co_argcount == 7
 
     def estimator_parts(self) -> tuple:
         """(pack, estimate) of the spec's estimator (:mod:`gearplay.control.estimators`)."""

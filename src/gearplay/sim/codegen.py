@@ -236,17 +236,30 @@ def kernel_clones(py, memo, calls=None, subs=None):
     return out
 
 
+@njit
+def _post_without_log(C, CS, t, y, u, cmode, LOG):
+    """A spec's six-argument ``post_sample`` as the loop calls it (``_k_post6``, bound per spec): LOG unread."""
+    _k_post6(C, CS, t, y, u, cmode)
+
+
+_k_post6 = None  # bound by spec_kernels
+
+
 def spec_kernels(spec, memo):
     """``{"_k_supervise": ..., "_k_law": ..., "_k_post_sample": ...}``: the spec's kernels as a loop calls them.
 
     Inlined clones (:func:`inline_clone`); with ``GEARPLAY_ENGINE_PLAIN`` or
-    without numba the kernels themselves.
+    without numba the kernels themselves. The loop calls ``_k_post_sample(C, CS, t, y, u, cmode, LOG)``
+    with the record of the sample's own law call; a spec's ``post_sample`` without that argument
+    (:attr:`~gearplay.control.spec.ControllerSpec.post_reads_log` False) is called through
+    :func:`_post_without_log`.
     """
     sup, law, post = spec.kernels()
-    if PLAIN or not JIT:
-        return {"_k_supervise": sup, "_k_law": law, "_k_post_sample": post}
-    return {"_k_supervise": inline_clone(sup, memo), "_k_law": inline_clone(law, memo),
-            "_k_post_sample": inline_clone(post, memo)}
+    if not (PLAIN or not JIT):
+        sup, law, post = inline_clone(sup, memo), inline_clone(law, memo), inline_clone(post, memo)
+    if not spec.post_reads_log:
+        post = inline_clone(_post_without_log, {}, subs={"_k_post6": post})
+    return {"_k_supervise": sup, "_k_law": law, "_k_post_sample": post}
 
 
 def estimator_kernel(spec, memo):

@@ -337,7 +337,7 @@ def _driver_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_ev
         if pend_z >= 0:
             OUT[pend_z, OUT_TZOH] = u
             pend_z = -1
-        _k_post_sample(C, CS, tk, xc, u, cmode)
+        _k_post_sample(C, CS, tk, xc, u, cmode, LOG)  # LOG: this sample's own law call's record
         if k == 0:
             mode, dm, dl, aux = initial(P, D, tk, x, u + x[4])
         elif fr:

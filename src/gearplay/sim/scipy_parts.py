@@ -179,6 +179,7 @@ class _PackedController:
         spec = spec or spec_of(sc.controller.kind)
         _, _, self.R, self.RT, self.RV, self.C, self.CS, _ = packed(sc, spec)
         self._sup, self._law, self._post = spec.kernels()
+        self._post_log = spec.post_reads_log
         self.limit = float(self.C[K_LIMIT])
         self.is_paper = spec is CONTROLLERS["paper-smc"]
         self._N = float(self.C[K_N])
@@ -205,7 +206,8 @@ class _PackedController:
         return float(u), float(self._log[LOG_S]), float(self._log[LOG_X1D]), float(x3d)
 
     def post_sample(self, t, x, u, cmode):
-        self._post(self.C, self.CS, float(t), self._record(x), float(u), int(cmode))
+        args = (self.C, self.CS, float(t), self._record(x), float(u), int(cmode))
+        self._post(*args, self._log) if self._post_log else self._post(*args)  # the last torque call's record
 
     def switch_function(self, cmode):
         """Continuous phi(t, x) > 0 iff the decision differs from ``cmode``, or None."""
