@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, replace
 
-from gearplay.control.hybrid_plans import plan_startup, rest_bands
+from gearplay.control.hybrid_plans import free_decision, plan_startup, rest_bands
 from gearplay.control.registry import CONTROLLERS
 from gearplay.textio import fmt_num
 
@@ -59,6 +59,7 @@ class HybridDesign:
     at_flank: float = 0.0  # [rad, motor side] sensed steps: a motor this close to its flank is at it (at_flank()); 0: none
     start_delay: float = 0.0  # [s] the first shaped level's wait for the crossing to its driving flank (plan_start_delay)
     startup: tuple = (0.0,) * 5  # start-up catch-up (V [rad/s], x0 [rad], a, d [rad/s^2], t_max [s]); V = 0: none
+    free_decision: tuple = (0.0, 0.0)  # (tau, ring) [s] of a frictionless load's flank decision (free_decision()); 0: off
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -516,12 +517,8 @@ def design_hybrid(sc) -> HybridDesign:
         raise ValueError(f"controller.design.torque_margin: must be in (0, 1], got {eta}")
 
     # worst-case input gains of the bounds (fall back to half the nominal one)
-    bb_min = nom.b_b - b.db_b
-    if bb_min <= 0:
-        bb_min = 0.5 * nom.b_b
-    bc_min = nom.b_c - b.db_c
-    if bc_min <= 0:
-        bc_min = 0.5 * nom.b_c
+    bb_min = nom.b_b - b.db_b if nom.b_b - b.db_b > 0 else 0.5 * nom.b_b
+    bc_min = nom.b_c - b.db_c if nom.b_c - b.db_c > 0 else 0.5 * nom.b_c
     _check_disturbance_bounds(c, b)
     a_b = eta * tlim * bb_min
     a_acc = tlim / nom.motor_inertia
@@ -588,7 +585,11 @@ def design_hybrid(sc) -> HybridDesign:
         load_torque_bound=tl_max,
     )
     check_finite_design(d, "hybrid-smc", "controller")
-    return mesh_terms(d, nom, _opt(c, "mesh_damping"), hysteresis_given=_opt(c, "flank_hysteresis") is not None)
+    given = _opt(c, "flank_hysteresis") is not None
+    d = mesh_terms(d, nom, _opt(c, "mesh_damping"), hysteresis_given=given)
+    # a frictionless load's flank decision (docs/hybrid-smc.md item 24)
+    tau, ring, t_h = free_decision(sc.senses, nom.load_coulomb, d.flank_hysteresis, t_c, mesh_mode(nom), given)
+    return replace(d, free_decision=(tau, ring), flank_hysteresis=t_h)
 
 
 #: default target damping ratio of the mesh mode under the mesh-aware contact law

@@ -2,7 +2,8 @@
 
 * the start-up catch-up of a sine that starts moving while the drive rests (:func:`plan_startup`,
   :mod:`gearplay.control.profile`, docs/hybrid-smc.md item 14);
-* the rest and hold bands of a load at rest (:func:`rest_bands`, docs/hybrid-smc.md item 7).
+* the rest and hold bands of a load at rest (:func:`rest_bands`, docs/hybrid-smc.md item 7);
+* the flank decision of a frictionless load (:func:`free_decision`, docs/hybrid-smc.md item 24).
 
 Pure functions of the scenario and the design's numbers (:func:`gearplay.control.hybrid_design.design_hybrid`
 calls them).
@@ -76,3 +77,51 @@ def rest_bands(beta: float, N: float, tol: float) -> tuple:
         # but 0.05 * 0.1 rounds one ulp above 0.625 * 2e-3 * 4, and the beta-scaled value keeps its runs bit for bit
         out.append(cap if cap < b * (1.0 - 1e-9) else b)
     return tuple(out)
+
+
+#: a frictionless load's flank decision (docs/hybrid-smc.md item 24): the decision's T_L_hat is low-passed with
+#: tau = FREE_FILTER_SHARE x the planned crossing time and held for RING_DECAYS / (zeta_n omega_n) of the nominal
+#: mesh mode (at most one planned crossing) from each landing the observer reports, and the dead band is
+#: FREE_BAND x the design's T_h (unless the key is set)
+FREE_FILTER_SHARE = 0.5
+RING_DECAYS = 2.0
+FREE_BAND = 2.0
+
+
+def free_decision(senses: bool, load_coulomb: float, t_h: float, t_c: float, mode, given: bool = False) -> tuple:
+    """(tau [s], ring [s], T_h [N m]) of a frictionless load's flank decision; (0, 0, t_h): off.
+
+    On with measured feedback where the nominal load's Coulomb friction F_c,l is at most the flank dead band
+    T_h: there a moving load's need can stay inside the dead band for seconds (the sine of realistic-test1
+    without friction: J_l a_r passes zero at 6.5e-4 N m/s, 3.4 s within +-T_h), and the disturbance estimate's
+    scatter, a landing's ring of the mesh mode in it and a need at the band's edge decide the flank. With
+    friction the need jumps across the band by 2 F_c,l where the load turns (item 15), and nothing changes.
+
+    Parameters
+    ----------
+    senses : bool
+        Measured feedback (the observer's T_L_hat).
+    load_coulomb, t_h : float
+        F_c,l and the design's T_h [N m, load side].
+    t_c : float
+        The planned crossing time [s].
+    mode : tuple or None
+        (mu, omega_n, zeta_n) of the nominal mesh mode (hybrid_design.mesh_mode); None: rigid (no ring hold).
+    given : bool
+        T_h is the design key's: kept as it is.
+
+    Returns
+    -------
+    tuple
+        tau, the time constant of the decision's T_L_hat filter; ring, its hold from each landing; the dead
+        band, FREE_BAND T_h: without friction the need of a free load scatters with its speed estimate (traced
+        on the sine: 6e-4 N m rms against T_h = 1.1e-3), and a band of +-2 T_h keeps that scatter from
+        deciding a crossing the tracking error does not ask for.
+    """
+    if not senses or load_coulomb > t_h or not t_c > 0:
+        return (0.0, 0.0, t_h)
+    ring = 0.0
+    if mode is not None:
+        _, wn, zeta = mode
+        ring = t_c if not zeta * wn > RING_DECAYS / t_c else RING_DECAYS / (zeta * wn)
+    return (FREE_FILTER_SHARE * t_c, ring, t_h if given else FREE_BAND * t_h)

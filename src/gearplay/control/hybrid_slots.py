@@ -6,8 +6,10 @@ The kernels (:mod:`gearplay.control.hybrid_smc`) compile these slot numbers in a
 
 from __future__ import annotations
 
+import math
+
 from gearplay.control.hybrid_design import design_hybrid
-from gearplay.layout import CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_D0, PR_H, PR_PROFILE, PR_SUA, PR_SUD, PR_SUTMAX, PR_SUV0, PR_SUX0, PR_TC
+from gearplay.layout import CL, CSL, LOG_EXTRA, PR_AREF, PR_CDAMP, PR_CFRIC, PR_D0, PR_H, PR_PROFILE, PR_SUA, PR_SUD, PR_SUTMAX, PR_SUV0, PR_SUX0, PR_TC
 
 # --- C: the kind's block (after the header K_* and the shared step-profile block PR_*) ----
 (
@@ -39,8 +41,10 @@ from gearplay.layout import CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_D0, PR_H, P
     H_REST,  # the rest band [rad, motor side] (hybrid_plans.rest_bands)
     H_HOLD,  # the hold band [rad, motor side]
     H_ATF,  # sensed steps: within this of its flank the motor is at it, not heading away [rad, motor side]; 0: none
+    H_NF,  # a frictionless load's flank decision: filter coefficient 1 - exp(-h / tau) of its T_L_hat; 0: off
+    H_RING,  # ... and its hold after each landing the observer reports [s] (hybrid_plans.free_decision)
 ) = CL.block("hybrid-smc", "wb phic kb kg a_b v_max v_min phib alpha t_h t_s t_p a_acc J_lo J_hi P_J P_B r_ls "
-                           "margin t_lim tl_max mesh_w g_ad F_cm ramp rest hold at_flank", uses=("nominal", "profile"))
+                           "margin t_lim tl_max mesh_w g_ad F_cm ramp rest hold at_flank nf ring", uses=("nominal", "profile"))
 
 # --- CS: the kind's discrete state ---------------------------------------------------------
 (S_TL, S_DM, S_WM, S_WL, S_U, S_ON, S_INIT, S_LAST, S_VR, S_DPREV, S_TJ, S_TB, S_P11, S_P12, S_P22, S_HEAD,
@@ -49,8 +53,14 @@ from gearplay.layout import CL, CSL, PR_AREF, PR_CDAMP, PR_CFRIC, PR_D0, PR_H, P
  S_SUE, S_SUED, S_SUUP,  # its lag E, speed difference Edot at t_c, overspeed u_p [rad, rad/s] (control.profile)
  S_RT,  # since when the load has stood still (N |omega_l| <= v_land at every sample) [s]; -1: it moves
  S_LDIR,  # the direction the load last moved in (sign omega_l while N |omega_l| > v_land); 0: not yet
+ S_TLD,  # with C[H_NF] > 0: the flank decision's T_L_hat (low-passed, held after a landing) [N m]
+ S_TLAND,  # ... the time of the observer's last landing [s]
+ S_SIGP,  # ... the flank the law wanted at the last sample (post_sample commits its LOG_FLANK); 0: none
  ) = CSL.block("hybrid-smc", "T_L d_m w_m w_l u on init last v_r d_prev t_j t_b P11 P12 P22 "
-               "head gap t_f P13 P23 P33 su_t su_e su_ed su_up rest_t l_dir")
+               "head gap t_f P13 P23 P33 su_t su_e su_ed su_up rest_t l_dir tl_dec t_land sig_prev")
+
+# --- LOG: the slot of the law's record that post_sample reads (hybrid-smc logs no signals of its own) --------
+LOG_FLANK = LOG_EXTRA  # the flank (+-1) the law wants at this sample
 
 
 def pack_hybrid(sc, C, CS) -> None:
@@ -78,6 +88,8 @@ def pack_hybrid(sc, C, CS) -> None:
     C[PR_D0] = d.start_delay
     C[H_REST], C[H_HOLD] = d.rest_bands
     C[H_ATF] = d.at_flank
+    tau, C[H_RING] = d.free_decision
+    C[H_NF] = -math.expm1(-d.sample_period / tau) if tau > 0.0 else 0.0
     C[H_AACC] = d.a_acc
     C[H_MARGIN] = d.contact_margin
     C[H_RAMP] = d.torque * d.sample_period / d.contact_ramp if d.contact_ramp > 0.0 else 0.0
@@ -98,3 +110,4 @@ def pack_hybrid(sc, C, CS) -> None:
     CS[S_P33] = (0.5 * nom.motor_coulomb) ** 2  # no friction in the model: none identified
     CS[S_SUT] = -1.0 if d.startup[0] != 0.0 else -2.0
     CS[S_RT] = -1.0
+    CS[S_TLAND] = -1e300

@@ -63,7 +63,9 @@ smooth (boundary-layer) switching term whose gain is the paper's bound
    crossing, so that the crossing is centred on the turn (item 17). While the reference rests and the
    load stands on its friction (measured feedback), a step that begins within two planned crossings
    chooses the flank: its driving one, with the need J_l (a_ref + F_c,l / J_l) of its start (the need
-   read at rest is the friction's reaction to whatever the law pushes with, item 18). In contact the torque is clamped so that the predicted gear
+   read at rest is the friction's reaction to whatever the law pushes with, item 18). A frictionless load (measured
+   feedback, nominal F_c,l <= T_h) decides with T_L_hat low-passed and held over a landing's mesh ring, inside a band
+   of 2 T_h that keeps the flank wanted at the last sample (item 24). In contact the torque is clamped so that the predicted gear
    torque stays at least a small margin on the wanted flank: the law never
    tears the teeth apart by itself. With a load encoder its push into the flank
    rises by at most T_lim h / t_r per sample (t_r = ``contact_ramp``; from the landing
@@ -141,16 +143,16 @@ import math
 
 from gearplay._jit import njit
 from gearplay.control.hybrid_ahead import _friction_turns, _move_ahead, _reference
-from gearplay.control.hybrid_torques import _clamp_torque, _clip, _friction_shape, _motor_friction, free_load_torque, sat
+from gearplay.control.hybrid_torques import _clamp_torque, _clip, _free_decision, _friction_shape, _motor_friction, free_load_torque, sat
 from gearplay.control.profile import _profiled, start_catch_up
 from gearplay.control.hybrid_design import REPORT_FLOOR, design_hybrid
 from gearplay.layout import PR_AREF, PR_CFRIC, PR_H, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_CMESH, K_GAPTOL, K_JL, K_JM, K_KMESH, K_N, LOG_S, LOG_X1D, XH_DM, XH_MODE, XH_TL
 
 from gearplay.control.hybrid_slots import (  # noqa: F401 - the slots, for the kernels and their users
     H_WB, H_PHIC, H_KB, H_KG, H_AB, H_VMAX, H_VMIN, H_PHIB, H_ALPHA, H_TH, H_TS, H_TP, H_AACC, H_JLO, H_JHI,
-    H_PJ, H_PB, H_RLS, H_MARGIN, H_TLIM, H_TLMAX, H_MW, H_GAD, H_FCM, H_RAMP, H_REST, H_HOLD, H_ATF, S_TL, S_DM, S_WM, S_WL, S_U,
+    H_PJ, H_PB, H_RLS, H_MARGIN, H_TLIM, H_TLMAX, H_MW, H_GAD, H_FCM, H_RAMP, H_REST, H_HOLD, H_ATF, H_NF, H_RING, S_TL, S_DM, S_WM, S_WL, S_U,
     S_ON, S_INIT, S_LAST, S_VR, S_DPREV, S_TJ, S_TB, S_P11, S_P12, S_P22, S_HEAD, S_GAP, S_TF, S_P13, S_P23,
-    S_P33, S_SUT, S_SUE, S_SUED, S_SUUP, S_RT, S_LDIR, pack_hybrid,
+    S_P33, S_SUT, S_SUE, S_SUED, S_SUUP, S_RT, S_LDIR, S_TLD, S_TLAND, S_SIGP, LOG_FLANK, pack_hybrid,
 )
 
 
@@ -273,6 +275,7 @@ def _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N):
     """(sig, T_h): the flank (+-1) the load should sit on -- need, preview, hysteresis, the crossing
     under way, a step profile's braking phases (module docstring, item 3) -- and the dead band used."""
     th = C[H_TH]
+    prev = CS[S_SIGP]  # a frictionless load: the flank wanted at the last sample (item 24); 0 everywhere else
     if _resting(C, x, el, v3r, N):
         # the reference at rest (a step's or a move's end) and the load too, stopped near it: its Coulomb
         # friction holds it on either flank, so a need within that band is no reason to change flanks
@@ -294,6 +297,8 @@ def _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N):
         q = last * need
         if q <= -ts or (q < -th and last * need_p < -th):
             sig = -last
+        elif prev == -last and not (q > th or last * need_p > th):
+            sig = -last  # a reversal wanted at the last sample stands until the need is back beyond the band
         else:
             sig = last
     elif abs(need) >= ts:
@@ -302,6 +307,8 @@ def _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N):
         sig = 1.0 if need_p > 0.0 else -1.0
     elif abs(need) > th:
         sig = 1.0 if need > 0.0 else -1.0
+    elif prev != 0.0:
+        sig = prev  # inside the dead band: the flank wanted at the last sample (a Schmitt trigger, item 24)
     elif last != 0.0:
         sig = last
     else:
@@ -314,8 +321,8 @@ def _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N):
 
 
 @njit
-def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
-    """Torque of the hybrid SMC; returns (u [N m], s, x1d, x3d)."""
+def hybrid_law(C, CS, t, x, cmode, R, RT, RV, LOG):
+    """Torque of the hybrid SMC; returns (u [N m], s, x1d, x3d); logs the wanted flank (LOG[LOG_FLANK])."""
     N = C[K_N]
     beta = C[K_BETA]
     # motor inertia / damping: nominal + the estimates from the backlash phases
@@ -329,8 +336,7 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
     x3r, v3r, a3r, x3d = _reference(C, CS, R, RT, RV, t)
     if _in_position(C, CS, t, x, x[2] - x3r, v3r, N):
         x3r = x[2]  # in position: held where it stands (no push toward the reference, none off the flank)
-    lam = C[H_WB]
-    K = lam
+    lam = K = C[H_WB]
     # contact law in load coordinates (motor side = N x load side)
     el = x[2] - x3r
     dl = x[3] - v3r
@@ -352,8 +358,8 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
     a3l = a3r - lam * dl - K * sl  # continuous part of the wanted load acceleration
     a3s = a3l - usw / N
     # the torque the load needs (the discontinuous robustness term left out: it
-    # must not decide which flank the load sits on)
-    need = Jl * a3l + Bl * x[3] + TL
+    # must not decide which flank the load sits on); a frictionless load's with its filtered T_L_hat (item 24)
+    need = Jl * a3l + Bl * x[3] + (CS[S_TLD] if C[H_NF] > 0.0 else TL)
     # flank choice (hysteresis + preview)
     tp = C[H_TP]
     mv = 0.0
@@ -373,6 +379,7 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV):
     sig, th = _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N)
     if toward != 0.0:
         sig = toward  # sensed steps at rest, beyond the rest band: only the push toward the target (item 23)
+    LOG[LOG_FLANK] = sig  # the decision, which post_sample commits with C[H_NF] > 0 (item 24)
     x1d = N * x3r + sig * beta
     delta = x[0] - N * x[2]
     d = beta - sig * delta
@@ -531,7 +538,7 @@ def _parted_correction(C, CS, w0, u0, pon, N, Jm, Jl, Bm, Bl, fm):
 
 
 @njit
-def hybrid_post_sample(C, CS, t, x, u, cmode):
+def hybrid_post_sample(C, CS, t, x, u, cmode, LOG):
     """Observer / estimator update over the last sample and the flank memory.
 
     The interval [t - h, t] is used only if the bodies were in one mode at
@@ -554,6 +561,8 @@ def hybrid_post_sample(C, CS, t, x, u, cmode):
         # measured feedback: the observer estimates the disturbances
         CS[S_TL] = x[XH_TL]
         CS[S_DM] = x[XH_DM]
+        if C[H_NF] > 0.0:
+            _free_decision(C, CS, t, on, LOG[LOG_FLANK])
     elif CS[S_INIT] == 1.0:
         N = C[K_N]
         Jm = C[K_JM]
@@ -663,6 +672,8 @@ def describe(sc) -> list:
         f"v_land <= {d.landing_speed:.3g} rad/s (creep {d.creep_speed:.3g}); observer L = {d.observer_bandwidth:.4g} 1/s; "
         f"flank hysteresis T_h = {d.flank_hysteresis:.3g} N m, small need T_s = {d.small_need:.3g} N m, preview {d.preview:.4g} s; "
         f"step profile a_ref = {d.a_ref:.4g} rad/s^2" + ("" if d.step_profile else " (off)")
+        + (f"; frictionless load: T_L_hat filter {d.free_decision[0]:.3g} s, held {d.free_decision[1]:.3g} s "
+           "from a landing" if d.free_decision[0] > 0 else "")
     ]
 
 
@@ -673,7 +684,7 @@ post_sample = hybrid_post_sample
 @njit
 def law(C, CS, t, y, cmode, R, RT, RV, LOG):
     """:func:`hybrid_law`; logs the active sliding variable and the motor reference."""
-    u, s, x1d, _ = hybrid_law(C, CS, t, y, cmode, R, RT, RV)
+    u, s, x1d, _ = hybrid_law(C, CS, t, y, cmode, R, RT, RV, LOG)
     LOG[LOG_S] = s
     LOG[LOG_X1D] = x1d
     return u

@@ -4,7 +4,9 @@
 * :func:`_clamp_torque`: the contact law's clamp, the motor torque at which the teeth stay together with the
   least gear torque (the motor then decelerates like the free load);
 * :func:`free_load_torque`: the load-side disturbance estimate T_L_hat as the free load's own torque, which the
-  clamp and the backlash law's free-load deceleration read (docs/hybrid-smc.md item 22).
+  clamp and the backlash law's free-load deceleration read (docs/hybrid-smc.md item 22);
+* :func:`_free_decision`: a frictionless load's T_L_hat for the flank decision, and the decision committed
+  (docs/hybrid-smc.md item 24).
 
 Kernels of :mod:`gearplay.control.hybrid_smc` (the slots: :mod:`gearplay.control.hybrid_slots`).
 """
@@ -14,7 +16,7 @@ from __future__ import annotations
 import math
 
 from gearplay._jit import njit
-from gearplay.control.hybrid_slots import H_FCM, H_MARGIN, H_TLMAX, H_VMAX, S_TF
+from gearplay.control.hybrid_slots import H_FCM, H_MARGIN, H_NF, H_RING, H_TLMAX, H_VMAX, S_INIT, S_ON, S_SIGP, S_TF, S_TL, S_TLAND, S_TLD
 from gearplay.layout import K_BLD, K_JL, K_N, PR_CFRIC, XH_MODE
 
 #: docs/hybrid-smc.md item 22: a free load is decelerated by its friction, its damping and the external torque
@@ -88,3 +90,17 @@ def _clamp_torque(C, w, Jm, Bm, TL, sig, fm):
     J = Jm + Jl / (N * N)
     TL = free_load_torque(C, TL)  # (item 22)
     return w * (Bm - Jm * C[K_BLD] / Jl) + fm - Jm * N / Jl * TL + sig * C[H_MARGIN] * N * J / Jl
+
+
+@njit
+def _free_decision(C, CS, t, on, sig):
+    """A frictionless load's flank decision (C[H_NF] > 0, docs/hybrid-smc.md item 24), after the observer's
+    update: its T_L_hat low-passed (coefficient C[H_NF]) and held for C[H_RING] from each landing the observer
+    reports (the mesh mode rings in a rigid pair's estimate), and the flank ``sig`` the sample's law call wanted
+    (its record's LOG_FLANK) committed, which :func:`gearplay.control.hybrid_smc._wanted_flank` keeps inside the
+    dead band (a Schmitt trigger instead of the teeth's flank)."""
+    if on != 0.0 and CS[S_ON] == 0.0 and CS[S_INIT] == 1.0:
+        CS[S_TLAND] = t
+    elif t - CS[S_TLAND] > C[H_RING]:
+        CS[S_TLD] += C[H_NF] * (CS[S_TL] - CS[S_TLD])
+    CS[S_SIGP] = sig
