@@ -42,6 +42,15 @@ def test_free_decision_is_on_only_with_measured_feedback_and_friction_within_the
     assert free_decision(True, 0.0, 1e-3, 0.4, (0.1, 200.0, 1e-3))[1] == 0.4
 
 
+def test_the_logged_flank_has_a_slot_of_its_own():
+    from gearplay.control.hybrid_slots import LOG_FLANK
+    from gearplay.control.registry import CONTROLLERS
+    from gearplay.layout import LOG_EXTRA, LOG_SIZE
+
+    spec = CONTROLLERS["hybrid-smc"]
+    assert spec.post_reads_log and LOG_FLANK < LOG_SIZE and LOG_EXTRA + len(spec.signals) <= LOG_FLANK
+
+
 def test_the_design_turns_it_on_for_the_frictionless_drive_only():
     sc = _frictionless()
     d = design_hybrid(sc)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 
 from gearplay.control.hybrid_design import design_hybrid
-from gearplay.layout import CL, CSL, LOG_EXTRA, PR_AREF, PR_CDAMP, PR_CFRIC, PR_D0, PR_H, PR_PROFILE, PR_SUA, PR_SUD, PR_SUTMAX, PR_SUV0, PR_SUX0, PR_TC
+from gearplay.layout import CL, CSL, LOG_SIZE, PR_AREF, PR_CDAMP, PR_CFRIC, PR_D0, PR_H, PR_PROFILE, PR_SUA, PR_SUD, PR_SUTMAX, PR_SUV0, PR_SUX0, PR_TC
 
 # --- C: the kind's block (after the header K_* and the shared step-profile block PR_*) ----
 (
@@ -59,8 +59,9 @@ from gearplay.layout import CL, CSL, LOG_EXTRA, PR_AREF, PR_CDAMP, PR_CFRIC, PR_
  ) = CSL.block("hybrid-smc", "T_L d_m w_m w_l u on init last v_r d_prev t_j t_b P11 P12 P22 "
                "head gap t_f P13 P23 P33 su_t su_e su_ed su_up rest_t l_dir tl_dec t_land sig_prev")
 
-# --- LOG: the slot of the law's record that post_sample reads (hybrid-smc logs no signals of its own) --------
-LOG_FLANK = LOG_EXTRA  # the flank (+-1) the law wants at this sample
+# --- LOG: the slot of the law's record that post_sample reads: the last one, after any signals of the spec's own
+# (the registry's hybrid-smc entry may declare at most LOG_FLANK - LOG_EXTRA of them; tests/control/test_hybrid_free.py)
+LOG_FLANK = LOG_SIZE - 1  # the flank (+-1) the law wants at this sample
 
 
 def pack_hybrid(sc, C, CS) -> None:
