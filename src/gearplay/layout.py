@@ -229,7 +229,7 @@ XHL = ArrayLayout("XH", 7)
 XH_SIZE = XHL.size
 
 # ES: an estimator's parameters and state (one block per estimator, from slot 0)
-ESL = ArrayLayout("ES", 64)
+ESL = ArrayLayout("ES", 80)
 ES_SIZE = ESL.size
 
 #: Extra output columns of a run with a measurement / actuation chain (Result.sensing; docs/metrics.md)

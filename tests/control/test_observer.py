@@ -15,7 +15,7 @@ import pytest
 from gearplay import simulate
 from gearplay.control.observer import observer_gains
 from gearplay.results.measures import metrics
-from gearplay.layout import OUT_PMODE, OUT_THL, OUT_THM, OUT_TORQUE, OUT_WM, SN_LAG, SN_QM, XH_MODE
+from gearplay.layout import ES_SIZE, OUT_PMODE, OUT_THL, OUT_THM, OUT_TORQUE, OUT_WM, SN_LAG, SN_QM, XH_MODE
 from gearplay.scenario.load import load_scenario
 
 
@@ -102,7 +102,7 @@ def test_contact_threshold_follows_the_bounds_and_the_torque():
     from gearplay.control import observer as ob
 
     sc = load_scenario("realistic-test1")
-    ES = np.zeros(64)
+    ES = np.zeros(ES_SIZE)
     ob.pack(sc, None, ES)
     assert ES[ob.O_KJ] == pytest.approx(25.0 / 50.0)  # Delta b_b / b_b of the bounds
     assert ES[ob.O_DENV] == pytest.approx(math.exp(-2 * math.pi * 10000.0 / 500 * 1e-4 / 3))

@@ -57,7 +57,9 @@ Mode changes:
   (k_res = 0.05: actuator and friction model errors).
 * contact -> gap: when the predicted gear torque T_g = J_l a_m / N + B_l omega_m / N - N w_p
   turns against the flank (sigma T_g < 0; teeth cannot pull), or with a load encoder when the
-  measured gap leaves the flank by 2 tol.
+  measured gap leaves the flank by 2 tol. Motor only with an elastic nominal mesh the mesh then
+  unloads (:func:`_unload`): the free bodies carry its gear torque sigma k q(t) until it is gone
+  (docs/hybrid-smc.md item 25).
 
 Delay: the estimate is kept at the time of the reading used (sample k - d) and predicted forward
 over the d samples since with the stored commands (mode changes by the gear torque included).
@@ -120,18 +122,22 @@ from gearplay.layout import (
  O_KRES,  # what the contact test allows beyond the identification's uncertainty [x T_env]
  O_KMIN,  # the identification's uncertainty floor [relative]
  O_FCM,  # nominal motor Coulomb friction [N m]
+ O_AMESH,  # motor only, elastic nominal mesh: filter coefficient 1 - exp(-omega_n h) of the mesh's gear torque; 0: none
  # state at the base time (the reading's)
  B_THM, B_WM, B_WMD, B_THL, B_WL, B_WLD, B_WP, B_MODE, B_TM, B_OFF, B_INIT, B_TLH, B_TENV,
+ B_TGS,  # (O_AMESH > 0) the gear torque the mesh carries in contact: the pair's, low-passed at omega_n [N m]
+ B_UT, B_UTS, B_UA, B_UB, B_USIG,  # ... an unloading under way: time since it began, its length t_s [s], q0 - q1, q1
+                                  # [rad, load side] and the flank it leaves (:func:`_unload`)
  *_SAVED,  # a copy of the base state B_THM .. B_TLH while the delay is bridged
  I_KAP, I_KU,  # identified kappa = J_m,model / J_m - 1 and its uncertainty (motor only; base time only)
  I_ST, _ST1, _ST2, _ST3,  # shadow of the free-motor observer under T_d: errors theta, omega, w; last input
  I_S0, _S01, _S02, _S03,  # the same under the nominal motor friction
  ) = ESL.block("hybrid-observer", "lm1 lm2 lm3 ll1 ll2 ll3 lp1 lp2 lp3 a_o tol w_thr mu0 eps f_cl f_sl tl_max a_slow k_j d_env "
-                                  "mu_k g_min k_res k_min f_cm "
-                                  "thm wm wmd thl wl wld wp mode tm off init tlh tenv "
-                                  + " ".join(f"saved{i}" for i in range(13))
+                                  "mu_k g_min k_res k_min f_cm a_mesh "
+                                  "thm wm wmd thl wl wld wp mode tm off init tlh tenv tgs u_t u_ts u_a u_b u_sig "
+                                  + " ".join(f"saved{i}" for i in range(19))
                                   + " kap ku st0 st1 st2 stx s00 s01 s02 s0x")
-_N_BASE = B_TENV - B_THM + 1
+_N_BASE = B_USIG - B_THM + 1
 B_SAVED = _SAVED[0]
 
 
@@ -185,7 +191,7 @@ def check_damping(nom, h: float) -> None:
 
 def pack(sc, SN, ES) -> None:
     """The observer's gains and thresholds from the nominal model, the encoders and the design keys."""
-    from gearplay.control.hybrid_design import MU0_TOLS, REPORT_FLOOR, design_hybrid, gap_tolerance
+    from gearplay.control.hybrid_design import MU0_TOLS, REPORT_FLOOR, design_hybrid, gap_tolerance, mesh_mode
 
     d = design_hybrid(sc)
     nom = sc.nominal
@@ -217,6 +223,8 @@ def pack(sc, SN, ES) -> None:
     ES[O_KMIN] = ID_FLOOR
     ES[O_FCM] = nom.motor_coulomb
     ES[I_KU] = ES[O_KJ]
+    mode = mesh_mode(nom) if not sc.sensors.load_encoder else None
+    ES[O_AMESH] = -math.expm1(-mode[1] * h) if mode is not None else 0.0
 
 
 @njit
@@ -258,6 +266,53 @@ def _to_gap(C, X):
 
 
 @njit
+def _unload(C, X, sig, tg0, tg1):
+    """Motor only, elastic nominal mesh: contact -> gap begins the mesh's unloading (O_AMESH > 0).
+
+    The mesh carries tg0 (B_TGS: the pair's gear torque low-passed at omega_n, what the mesh can have followed)
+    and the rigid pair's gear torque under the new command is tg1, against the flank sig. The deflection toward
+    the flank (load side), q0 = sig tg0 / k, then swings about the new equilibrium q1 = sig tg1 / k < 0 at
+    omega = sqrt(k / mu), mu = N^2 J_m J_l / (N^2 J_m + J_l): q(t) = q1 + (q0 - q1) cos(omega t) (damping
+    neglected), and the teeth part at q(t_s) = 0, cos(omega t_s) = -q1 / (q0 - q1). Until then the free bodies
+    of :func:`_to_gap` still feel the gear torque sig k q(t) (:func:`_unloading`). Without it the load's open-loop
+    flight left the pair at the speed it had, and the motor's disturbance estimate took the mesh's reaction for an
+    engagement: on realistic-test2 the unloading of a step's driving flank (0.27 N m) threw the load 4 mrad/s
+    ahead of its estimate, 3.7e-3 rad (motor side) by the braking landing 0.25 s later, which met the flank at
+    0.2 rad/s (docs/hybrid-smc.md item 25).
+    """
+    k = C[K_KMESH]
+    N = C[K_N]
+    Jm, Jl = C[K_JM], C[K_JL]
+    q0 = max(0.0, sig * tg0) / k  # (the rigid pair's load, as _to_gap leaves it: no deflection)
+    q1 = sig * tg1 / k
+    if not q1 < 0.0 or not q0 > 0.0:
+        return
+    w = math.sqrt(k * (N * N * Jm + Jl) / (N * N * Jm * Jl))
+    X[B_UT] = 0.0
+    X[B_UTS] = math.acos(-q1 / (q0 - q1)) / w
+    X[B_UA] = q0 - q1
+    X[B_UB] = q1
+    X[B_USIG] = sig
+
+
+@njit
+def _unloading(C, SN, X):
+    """The gear torque [N m, load side] on the free load over this sample while an unloading is under way
+    (:func:`_unload`; the motor takes -1/N of it): sig k q at the middle of the sample's part before t_s,
+    times that part's share of the sample; 0 otherwise."""
+    ts = X[B_UTS]
+    t = X[B_UT]
+    if not t < ts:
+        return 0.0
+    h = SN[SN_H]
+    part = min(h, ts - t)
+    X[B_UT] = t + h
+    w = math.sqrt(C[K_KMESH] * (C[K_N] * C[K_N] * C[K_JM] + C[K_JL]) / (C[K_N] * C[K_N] * C[K_JM] * C[K_JL]))
+    q = X[B_UB] + X[B_UA] * math.cos(w * (t + 0.5 * part))
+    return X[B_USIG] * C[K_KMESH] * max(q, 0.0) * part / h
+
+
+@njit
 def _to_contact(C, X, sig, keep_motor=False):
     """Gap -> contact on sig: plastic impact of the two estimates (``keep_motor``: the pair at the motor's
     speed estimate), the pair's disturbance w_m + w_l / N."""
@@ -272,6 +327,8 @@ def _to_contact(C, X, sig, keep_motor=False):
     X[B_WL] = X[B_WM] / N
     X[B_MODE] = sig
     X[B_OFF] = 0.0
+    X[B_TGS] = 0.0
+    X[B_UTS] = 0.0
 
 
 @njit
@@ -283,8 +340,14 @@ def _step(C, SN, ES, X, u, has_l):
     X[B_TM] = t1
     sig = X[B_MODE]
     if sig != 0.0:
-        if sig * _gear_torque(C, X, tb) < 0.0:
+        tg = _gear_torque(C, X, tb)
+        if sig * tg < 0.0:
+            tg1 = _gear_torque(C, X, u)
             _to_gap(C, X)
+            if ES[O_AMESH] > 0.0:
+                _unload(C, X, sig, X[B_TGS], tg1)
+        else:
+            X[B_TGS] += ES[O_AMESH] * (tg - X[B_TGS])
     sig = X[B_MODE]
     if sig != 0.0:
         J = C[K_JM] + C[K_JL] / (N * N)
@@ -294,7 +357,8 @@ def _step(C, SN, ES, X, u, has_l):
         X[B_WM] += h * a
         return tb
     X[B_TENV] = max(abs(tb - C[K_BM] * X[B_WM]), X[B_TENV] * ES[O_DENV])
-    a = (tb - C[K_BM] * X[B_WM] + X[B_WMD]) / C[K_JM]
+    fm = _unloading(C, SN, X)  # the mesh still pushing the load while it unloads [N m, load side]
+    a = (tb - C[K_BM] * X[B_WM] + X[B_WMD] - fm / N) / C[K_JM]
     X[B_THM] += h * X[B_WM] + 0.5 * h * h * a
     X[B_WM] += h * a
     wl = X[B_WL]
@@ -312,7 +376,7 @@ def _step(C, SN, ES, X, u, has_l):
         else:
             wld = -ext + (F if ext > 0.0 else -F)
         X[B_WLD] = wld
-    al = (-C[K_BLD] * wl + wld) / C[K_JL]
+    al = (-C[K_BLD] * wl + wld + fm) / C[K_JL]
     wl2 = wl + h * al
     if not has_l and wl != 0.0 and wl * wl2 < 0.0:
         wl2 = 0.0  # stopped by friction
@@ -406,7 +470,7 @@ def _correct(C, SN, ES, X, ym, yl, has_l, g_t, g_0):
         _to_contact(C, X, -1.0 if r > 0.0 else 1.0, True)
     elif s * delta >= beta + ES[O_MU0]:
         _to_contact(C, X, s)
-    elif abs(g_t) >= ES[O_GMIN]:
+    elif abs(g_t) >= ES[O_GMIN] and not X[B_UT] < X[B_UTS]:  # (not while the mesh unloads: :func:`_unload`)
         # a free-motor sample under a large drive torque: normalised LMS on kappa within the bounds
         kj = ES[O_KJ]
         X[I_KAP] = max(-kj, min(kj, X[I_KAP] + ES[O_MUK] * r / g_t))
