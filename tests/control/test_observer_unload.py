@@ -37,19 +37,21 @@ def test_the_unloading_transfers_the_mesh_impulse_of_the_oscillator():
     N, Jm, Jl, k = C[K_N], C[K_JM], C[K_JL], C[K_KMESH]
     w = math.sqrt(k * (N * N * Jm + Jl) / (N * N * Jm * Jl))
     X = np.zeros(ES_SIZE)
-    SN = np.zeros(SN_SIZE)
+    SN, ES = np.zeros(SN_SIZE), np.zeros(ES_SIZE)
+    O.pack(_motor_only(), SN, ES)
+    assert ES[O.O_WN] == pytest.approx(w, rel=1e-12)
     SN[SN_H] = 1e-6
     tg0, tg1 = 0.27, -0.53  # the mesh's gear torque before, the rigid pair's under the new command (flank +1)
-    O._unload(C, X, 1.0, tg0, tg1)
+    O._unload(C, ES, X, 1.0, tg0, tg1)
     q0, q1 = tg0 / k, tg1 / k
     ts = math.acos(-q1 / (q0 - q1)) / w
     assert X[O.B_UTS] == pytest.approx(ts, rel=1e-12) and 3e-3 < ts < 5e-3
-    dw = sum(O._unloading(C, SN, X) for _ in range(int(ts / SN[SN_H]) + 10)) * SN[SN_H] / Jl
+    dw = sum(O._unloading(C, SN, ES, X) for _ in range(int(ts / SN[SN_H]) + 10)) * SN[SN_H] / Jl
     want = k / Jl * (q1 * ts + (q0 - q1) * math.sin(w * ts) / w)
     assert dw == pytest.approx(want, rel=1e-3) and want > 3e-3  # rad/s
-    assert O._unloading(C, SN, X) == 0.0  # over: the teeth have parted
+    assert O._unloading(C, SN, ES, X) == 0.0  # over: the teeth have parted
     X2 = np.zeros(ES_SIZE)
-    O._unload(C, X2, 1.0, -0.1, tg1)  # the mesh carried nothing toward the flank: nothing to unload
+    O._unload(C, ES, X2, 1.0, -0.1, tg1)  # the mesh carried nothing toward the flank: nothing to unload
     assert X2[O.B_UTS] == 0.0 and X2[O.B_THL] == 0.0
 
 

@@ -123,17 +123,18 @@ from gearplay.layout import (
  O_KMIN,  # the identification's uncertainty floor [relative]
  O_FCM,  # nominal motor Coulomb friction [N m]
  O_AMESH,  # motor only, elastic nominal mesh: filter coefficient 1 - exp(-omega_n h) of the mesh's gear torque; 0: none
+ O_WN,  # ... its omega_n = sqrt(k / mu) [rad/s] (hybrid_design.mesh_mode)
  # state at the base time (the reading's)
  B_THM, B_WM, B_WMD, B_THL, B_WL, B_WLD, B_WP, B_MODE, B_TM, B_OFF, B_INIT, B_TLH, B_TENV,
  B_TGS,  # (O_AMESH > 0) the gear torque the mesh carries in contact: the pair's, low-passed at omega_n [N m]
  B_UT, B_UTS, B_UA, B_UB, B_USIG,  # ... an unloading under way: time since it began, its length t_s [s], q0 - q1, q1
                                   # [rad, load side] and the flank it leaves (:func:`_unload`)
- *_SAVED,  # a copy of the base state B_THM .. B_TLH while the delay is bridged
+ *_SAVED,  # a copy of the base state B_THM .. B_USIG while the delay is bridged
  I_KAP, I_KU,  # identified kappa = J_m,model / J_m - 1 and its uncertainty (motor only; base time only)
  I_ST, _ST1, _ST2, _ST3,  # shadow of the free-motor observer under T_d: errors theta, omega, w; last input
  I_S0, _S01, _S02, _S03,  # the same under the nominal motor friction
  ) = ESL.block("hybrid-observer", "lm1 lm2 lm3 ll1 ll2 ll3 lp1 lp2 lp3 a_o tol w_thr mu0 eps f_cl f_sl tl_max a_slow k_j d_env "
-                                  "mu_k g_min k_res k_min f_cm a_mesh "
+                                  "mu_k g_min k_res k_min f_cm a_mesh w_n "
                                   "thm wm wmd thl wl wld wp mode tm off init tlh tenv tgs u_t u_ts u_a u_b u_sig "
                                   + " ".join(f"saved{i}" for i in range(19))
                                   + " kap ku st0 st1 st2 stx s00 s01 s02 s0x")
@@ -225,6 +226,7 @@ def pack(sc, SN, ES) -> None:
     ES[I_KU] = ES[O_KJ]
     mode = mesh_mode(nom) if not sc.sensors.load_encoder else None
     ES[O_AMESH] = -math.expm1(-mode[1] * h) if mode is not None else 0.0
+    ES[O_WN] = mode[1] if mode is not None else 0.0
 
 
 @njit
@@ -266,7 +268,7 @@ def _to_gap(C, X):
 
 
 @njit
-def _unload(C, X, sig, tg0, tg1):
+def _unload(C, ES, X, sig, tg0, tg1):
     """Motor only, elastic nominal mesh: contact -> gap begins the mesh's unloading (O_AMESH > 0).
 
     The mesh carries tg0 (B_TGS: the pair's gear torque low-passed at omega_n, what the mesh can have followed)
@@ -281,22 +283,19 @@ def _unload(C, X, sig, tg0, tg1):
     0.2 rad/s (docs/hybrid-smc.md item 25).
     """
     k = C[K_KMESH]
-    N = C[K_N]
-    Jm, Jl = C[K_JM], C[K_JL]
     q0 = max(0.0, sig * tg0) / k  # (the rigid pair's load, as _to_gap leaves it: no deflection)
     q1 = sig * tg1 / k
     if not q1 < 0.0 or not q0 > 0.0:
         return
-    w = math.sqrt(k * (N * N * Jm + Jl) / (N * N * Jm * Jl))
     X[B_UT] = 0.0
-    X[B_UTS] = math.acos(-q1 / (q0 - q1)) / w
+    X[B_UTS] = math.acos(-q1 / (q0 - q1)) / ES[O_WN]
     X[B_UA] = q0 - q1
     X[B_UB] = q1
     X[B_USIG] = sig
 
 
 @njit
-def _unloading(C, SN, X):
+def _unloading(C, SN, ES, X):
     """The gear torque [N m, load side] on the free load over this sample while an unloading is under way
     (:func:`_unload`; the motor takes -1/N of it): sig k q at the middle of the sample's part before t_s,
     times that part's share of the sample; 0 otherwise."""
@@ -307,8 +306,7 @@ def _unloading(C, SN, X):
     h = SN[SN_H]
     part = min(h, ts - t)
     X[B_UT] = t + h
-    w = math.sqrt(C[K_KMESH] * (C[K_N] * C[K_N] * C[K_JM] + C[K_JL]) / (C[K_N] * C[K_N] * C[K_JM] * C[K_JL]))
-    q = X[B_UB] + X[B_UA] * math.cos(w * (t + 0.5 * part))
+    q = X[B_UB] + X[B_UA] * math.cos(ES[O_WN] * (t + 0.5 * part))
     return X[B_USIG] * C[K_KMESH] * max(q, 0.0) * part / h
 
 
@@ -345,7 +343,7 @@ def _step(C, SN, ES, X, u, has_l):
             tg1 = _gear_torque(C, X, u)
             _to_gap(C, X)
             if ES[O_AMESH] > 0.0:
-                _unload(C, X, sig, X[B_TGS], tg1)
+                _unload(C, ES, X, sig, X[B_TGS], tg1)
         else:
             X[B_TGS] += ES[O_AMESH] * (tg - X[B_TGS])
     sig = X[B_MODE]
@@ -357,7 +355,7 @@ def _step(C, SN, ES, X, u, has_l):
         X[B_WM] += h * a
         return tb
     X[B_TENV] = max(abs(tb - C[K_BM] * X[B_WM]), X[B_TENV] * ES[O_DENV])
-    fm = _unloading(C, SN, X)  # the mesh still pushing the load while it unloads [N m, load side]
+    fm = _unloading(C, SN, ES, X)  # the mesh still pushing the load while it unloads [N m, load side]
     a = (tb - C[K_BM] * X[B_WM] + X[B_WMD] - fm / N) / C[K_JM]
     X[B_THM] += h * X[B_WM] + 0.5 * h * h * a
     X[B_WM] += h * a
