@@ -382,14 +382,16 @@ TOY_LOG = ControllerSpec("toy-log", pack=lambda sc, C, CS: None, supervise=_supe
                          post_sample=_log_post, sampled_only=True, doc="a test's record reader")
 
 
-@pytest.mark.parametrize("name", ["physical-test1", "realistic-test1"])
-def test_post_sample_reads_the_record_of_the_samples_own_law_call(name):
+def test_post_sample_reads_the_record_of_the_samples_own_law_call():
+    """On the exact-state loop, where the engine also calls the law for an output row's x1d between a sample's
+    law call and its post_sample (``_pending_refs``, with its own record); hybrid-smc's item 24 runs the
+    sensed loop with the same record (tests/control/test_hybrid_free.py)."""
     import gearplay
 
     register(TOY_LOG)
     try:
         assert TOY_LOG.post_reads_log and not TOY_P.post_reads_log
-        sc = gearplay.load_scenario(name, overrides={"controller.kind": "toy-log", "simulation.duration": 0.05})
+        sc = gearplay.load_scenario("physical-test1", overrides={"controller.kind": "toy-log", "simulation.duration": 0.05})
         res = gearplay.simulate(sc)
         assert res.engine == "driver" and np.all(res.torque_zoh == 0.0)  # every sample saw its own record
     finally:
