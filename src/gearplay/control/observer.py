@@ -340,7 +340,7 @@ def _step(C, SN, ES, X, u, has_l):
     if sig != 0.0:
         tg = _gear_torque(C, X, tb)
         if sig * tg < 0.0:
-            tg1 = _gear_torque(C, X, u)
+            tg1 = _gear_torque(C, X, u) if ES[O_AMESH] > 0.0 else 0.0  # (the pair's, before _to_gap frees it)
             _to_gap(C, X)
             if ES[O_AMESH] > 0.0:
                 _unload(C, ES, X, sig, X[B_TGS], tg1)

@@ -255,7 +255,7 @@ def spec_kernels(spec, memo):
     :func:`_post_without_log`.
     """
     sup, law, post = spec.kernels()
-    if not (PLAIN or not JIT):
+    if JIT and not PLAIN:
         sup, law, post = inline_clone(sup, memo), inline_clone(law, memo), inline_clone(post, memo)
     if not spec.post_reads_log:
         post = inline_clone(_post_without_log, {}, subs={"_k_post6": post})

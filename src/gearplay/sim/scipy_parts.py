@@ -207,7 +207,9 @@ class _PackedController:
 
     def post_sample(self, t, x, u, cmode):
         args = (self.C, self.CS, float(t), self._record(x), float(u), int(cmode))
-        self._post(*args, self._log) if self._post_log else self._post(*args)  # the last torque call's record
+        if self._post_log:
+            args += (self._log,)  # the record of the last torque call, the sample's
+        self._post(*args)
 
     def switch_function(self, cmode):
         """Continuous phi(t, x) > 0 iff the decision differs from ``cmode``, or None."""
