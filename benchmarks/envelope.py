@@ -114,7 +114,8 @@ def _rest_times(sc) -> list:
     for x1 in sc.reference.values:
         tau = 0.0
         if d.step_profile:
-            while tau < 20.0 and rest_to_rest(x0, x1, tau, d.a_ref, d.coast_time, d.coast_damping, d.coast_friction) != (x1, 0.0, 0.0):
+            afric = d.coast_friction + d.coast_push_accel  # the coast's deceleration (with the push of item 26)
+            while tau < 20.0 and rest_to_rest(x0, x1, tau, d.a_ref, d.coast_time, d.coast_damping, afric) != (x1, 0.0, 0.0):
                 tau += 1e-3
         out.append(tau)
         x0 = x1

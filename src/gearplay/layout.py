@@ -189,8 +189,9 @@ CL = ArrayLayout("C", 64)
  PR_SUD,  # its deceleration [rad/s^2, load side, > 0]
  PR_SUTMAX,  # latest start [s] (the reference is x0 + V t to within 1e-4 rad until then)
  PR_D0,  # start delay of the first level's profile [s]: hybrid-smc's planned crossing to its driving flank (0: none)
+ PR_CPUSH,  # the coast's extra deceleration [rad/s^2, load side]: hybrid-smc's push on the braking flank (0: none)
  ) = CL.shared("profile", "a_ref coast_time sample_period profile coast_damping coast_friction "
-               "su_v0 su_x0 su_a su_d su_t_max start_delay", start=19)
+               "su_v0 su_x0 su_a su_d su_t_max start_delay coast_push", start=19)
 
 # LOG: the record of signals a controller's law writes (``law(..., LOG) -> u``); the engines put the first
 # two into the output columns ``sliding`` and ``x1d``, a spec's ``signals`` name the rest (Result.signals)

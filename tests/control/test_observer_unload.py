@@ -70,7 +70,8 @@ def test_it_is_on_only_without_a_load_encoder_and_with_an_elastic_model():
 
 def test_a_motor_only_step_lands_softly():
     """The first step of the envelope's motor-only steps (6 s): its braking landing 0.474 rad/s on the tree before
-    (0.2 at the first touch, then the bounce), 0.073 now, within the motor-only target of 0.1 rad/s."""
+    (0.2 at the first touch, then the bounce), 0.073 with the unloading, 0.048 with the coast's push too
+    (docs/hybrid-smc.md item 26), within the motor-only target of 0.1 rad/s."""
     sc = _motor_only()
     res = gearplay.simulate(sc.replace(simulation=replace(sc.simulation, duration=6.0)))
     impacts = [abs(e["relative_velocity"]) for e in res.events if e["type"] == "impact"]

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, replace
 
-from gearplay.control.hybrid_plans import free_decision, plan_startup, rest_bands
+from gearplay.control.hybrid_plans import coast_push, free_decision, plan_startup, rest_bands
 from gearplay.control.registry import CONTROLLERS
 from gearplay.textio import fmt_num
 
@@ -60,6 +60,8 @@ class HybridDesign:
     start_delay: float = 0.0  # [s] the first shaped level's wait for the crossing to its driving flank (plan_start_delay)
     startup: tuple = (0.0,) * 5  # start-up catch-up (V [rad/s], x0 [rad], a, d [rad/s^2], t_max [s]); V = 0: none
     free_decision: tuple = (0.0, 0.0)  # (tau, ring) [s] of a frictionless load's flank decision (free_decision()); 0: off
+    coast_push_accel: float = 0.0  # N p_h / J_l [rad/s^2, load side]: the coast's extra deceleration for the push p_h
+                                   # it keeps on the braking flank (hybrid_plans.coast_push); 0: none
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -589,7 +591,8 @@ def design_hybrid(sc) -> HybridDesign:
     d = mesh_terms(d, nom, _opt(c, "mesh_damping"), hysteresis_given=given)
     # a frictionless load's flank decision (docs/hybrid-smc.md item 24)
     tau, ring, t_h = free_decision(sc.senses, nom.load_coulomb, d.flank_hysteresis, t_c, mesh_mode(nom), given)
-    return replace(d, free_decision=(tau, ring), flank_hysteresis=t_h)
+    p_h = coast_push(sc, nom, nom.contact == "elastic" and mesh_mode(nom) is not None, d.torque, _opt(c, "coast_push"))
+    return replace(d, free_decision=(tau, ring), flank_hysteresis=t_h, coast_push_accel=nom.gear_ratio * p_h / nom.load_inertia)
 
 
 #: default target damping ratio of the mesh mode under the mesh-aware contact law

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 
 from gearplay.control.hybrid_design import design_hybrid
-from gearplay.layout import CL, CSL, LOG_SIZE, PR_AREF, PR_CDAMP, PR_CFRIC, PR_D0, PR_H, PR_PROFILE, PR_SUA, PR_SUD, PR_SUTMAX, PR_SUV0, PR_SUX0, PR_TC
+from gearplay.layout import CL, CSL, LOG_SIZE, PR_AREF, PR_CDAMP, PR_CFRIC, PR_CPUSH, PR_D0, PR_H, PR_PROFILE, PR_SUA, PR_SUD, PR_SUTMAX, PR_SUV0, PR_SUX0, PR_TC
 
 # --- C: the kind's block (after the header K_* and the shared step-profile block PR_*) ----
 (
@@ -67,6 +67,7 @@ LOG_FLANK = LOG_SIZE - 1  # the flank (+-1) the law wants at this sample
 def pack_hybrid(sc, C, CS) -> None:
     """Fill the hybrid-smc slots of C and its initial discrete state CS."""
     d = design_hybrid(sc)
+    nom = sc.nominal
     C[H_WB] = d.bandwidth
     C[H_PHIC] = d.boundary_layer
     C[H_KB] = d.gap_bandwidth
@@ -85,6 +86,7 @@ def pack_hybrid(sc, C, CS) -> None:
     C[PR_PROFILE] = 2.0 if d.move_profile else (1.0 if d.step_profile else 0.0)
     C[PR_CDAMP] = d.coast_damping
     C[PR_CFRIC] = d.coast_friction
+    C[PR_CPUSH] = d.coast_push_accel
     C[PR_SUV0], C[PR_SUX0], C[PR_SUA], C[PR_SUD], C[PR_SUTMAX] = d.startup
     C[PR_D0] = d.start_delay
     C[H_REST], C[H_HOLD] = d.rest_bands
@@ -100,7 +102,6 @@ def pack_hybrid(sc, C, CS) -> None:
     C[H_GAD] = d.mesh_damping_gain
     C[H_JLO] = d.motor_inertia_range[0]
     C[H_JHI] = d.motor_inertia_range[1]
-    nom = sc.nominal
     C[H_PJ] = (0.5 * (d.motor_inertia_range[1] - d.motor_inertia_range[0])) ** 2
     C[H_PB] = (0.5 * nom.motor_damping) ** 2
     C[H_RLS] = (1e-3 * d.torque) ** 2
