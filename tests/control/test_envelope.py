@@ -48,9 +48,11 @@ def test_the_shaped_steps_rest_when_the_profile_says():
     d = design_hybrid(sc)
     assert len(rest) == 5 and rest[1] == max(rest) and 1.0 < min(rest) and max(rest) < 3.5
     x0 = 0.0
+    afric = d.coast_friction + d.coast_push_accel  # the coast's deceleration (docs/hybrid-smc.md items 2 and 26)
+    assert d.coast_push_accel > 0.0
     for x1, r in zip(sc.reference.values, rest):
-        assert rest_to_rest(x0, x1, r, d.a_ref, d.coast_time, d.coast_damping, d.coast_friction) == (x1, 0.0, 0.0)
-        assert rest_to_rest(x0, x1, r - 2e-3, d.a_ref, d.coast_time, d.coast_damping, d.coast_friction)[1] != 0.0
+        assert rest_to_rest(x0, x1, r, d.a_ref, d.coast_time, d.coast_damping, afric) == (x1, 0.0, 0.0)
+        assert rest_to_rest(x0, x1, r - 2e-3, d.a_ref, d.coast_time, d.coast_damping, afric)[1] != 0.0
         x0 = x1
 
 

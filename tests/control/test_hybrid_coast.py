@@ -1,14 +1,14 @@
-"""The push a step profile's coast keeps on the braking flank with the motor encoder alone (hybrid_plans.coast_push).
+"""The push a step profile's coast keeps on the braking flank with measured feedback (hybrid_plans.coast_push).
 
-Without a load encoder the observer cannot see the teeth part at a braking landing's last bounce; where the coast
-needs no gear torque they stay apart, and the deceleration's push crossed the parting at 0.10-0.14 rad/s on the
-envelope's motor-only steps. The coast now decelerates by N p_h / J_l more than the load's own friction and
-damping give, so the contact law keeps p_h on the braking flank (docs/hybrid-smc.md item 26).
+A braking landing's mesh rings; where the coast needs no gear torque the teeth part at the last bounce, which the
+motor encoder alone cannot see (and a load encoder not within its tolerance), and the deceleration's push crossed
+the parting at 0.10-0.14 rad/s on the envelope's motor-only steps. The coast now decelerates by N p_h / J_l more
+than the load's own friction and damping give, so the contact law keeps p_h on the braking flank
+(docs/hybrid-smc.md item 26).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 
 import numpy as np
@@ -31,24 +31,23 @@ def _steps(load_encoder=True, **design):
     return sc.replace(controller=replace(sc.controller, options=tuple(design.items()))) if design else sc
 
 
-def test_it_is_on_only_for_the_motor_encoder_alone_with_an_elastic_model():
+def test_it_is_on_only_with_measured_feedback_and_an_elastic_model():
     sc = _steps(False)
     nom = sc.nominal
     d = design_hybrid(sc)
-    assert d.coast_push_accel == pytest.approx(nom.gear_ratio * 0.5 * nom.motor_coulomb / nom.load_inertia, rel=1e-15)
+    assert d.coast_push_accel == pytest.approx(nom.gear_ratio * 0.005 * d.torque / nom.load_inertia, rel=1e-15)
     C, _ = pack_controller(sc)
     assert C[PR_CPUSH] == d.coast_push_accel and C[PR_CFRIC] == nom.load_coulomb / nom.load_inertia
-    assert design_hybrid(_steps()).coast_push_accel == 0.0  # a load encoder sees the parting
+    assert design_hybrid(_steps()).coast_push_accel == d.coast_push_accel  # with a load encoder too
     rigid = nom.replace(contact="rigid", mesh_stiffness=0.0, mesh_damping=0.0)
     assert design_hybrid(sc.replace(controller=replace(sc.controller, nominal=rigid))).coast_push_accel == 0.0
-    exact = gearplay.load_scenario("elastic-test2")
+    exact = gearplay.load_scenario("elastic-test2")  # exact state
     assert design_hybrid(exact).coast_push_accel == 0.0
-    # the design key, in N m on the motor side; without motor friction the floor of 0.5 % of the torque limit
+    C, _ = pack_controller(gearplay.load_scenario("realistic-test2", overrides={"controller.kind": "pid"}))
+    assert C[PR_CPUSH] == 0.0  # pid shapes its steps without it
+    # the design key, in N m on the motor side
     keyed = _steps(False, coast_push=0.01)
     assert design_hybrid(keyed).coast_push_accel == pytest.approx(nom.gear_ratio * 0.01 / nom.load_inertia)
-    bare = nom.replace(motor_coulomb=0.0, motor_static=0.0)
-    d0 = design_hybrid(sc.replace(controller=replace(sc.controller, nominal=bare)))
-    assert d0.coast_push_accel == pytest.approx(nom.gear_ratio * 0.005 * d0.torque / nom.load_inertia)
 
 
 @pytest.mark.parametrize("push", [0.0, 0.05, 0.3])

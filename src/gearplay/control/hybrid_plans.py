@@ -127,22 +127,22 @@ def free_decision(senses: bool, load_coulomb: float, t_h: float, t_c: float, mod
     return (FREE_FILTER_SHARE * t_c, ring, t_h if given else FREE_BAND * t_h)
 
 
-#: the coast push as a share of the nominal motor's Coulomb friction, and as a share of the torque limit where it has none
-COAST_PUSH_SHARE = 0.5
-COAST_PUSH_FLOOR = 0.005
+#: the coast push as a share of the torque limit
+COAST_PUSH_SHARE = 0.005
 
 
 def coast_push(sc, nom, elastic: bool, torque: float, given=None) -> float:
     """[N m, motor side] The push a step profile's coast keeps on the braking flank; 0: none.
 
-    On with the motor encoder alone and an elastic nominal mesh (the case of item 25's unloading). There a
-    braking landing's mesh rings, and where the coast needs no gear torque (the profile's coast decelerates
-    as the load's own friction and damping do, item 2) the teeth part at the last bounce, which the observer,
-    with no reading of the load, cannot see: the free motor and the free load then decelerate alike (0.80
-    against 0.74 rad/s^2 motor side on realistic-test2), and the deceleration's push, believed to act
-    through the teeth, crossed the parting (0.8 mrad) at sqrt(2 g p / J_m) = 0.10-0.14 rad/s. With a push
-    p_h the coast decelerates at a_c + N p_h / J_l (``C[PR_CPUSH]``), so the contact law holds the motor on
-    the braking flank through the coast and a bounce closes again under p_h (docs/hybrid-smc.md item 26).
+    On with measured feedback and an elastic nominal mesh. There a braking landing's mesh rings, and where the
+    coast needs no gear torque (the profile's coast decelerates as the load's own friction and damping do,
+    item 2) the teeth part at the last bounce. The motor encoder alone cannot see it: the free motor and the
+    free load then decelerate alike (0.80 against 0.74 rad/s^2 motor side on realistic-test2), and the
+    deceleration's push, believed to act through the teeth, crossed the parting (0.8 mrad) at
+    sqrt(2 g p / J_m) = 0.10-0.14 rad/s; with a load encoder a parting within its tolerance does the same
+    (item 13), the braking landings of 0.05-0.09 rad/s in some runs of the envelope. With a push p_h the coast
+    decelerates at a_c + N p_h / J_l (``C[PR_CPUSH]``), so the contact law holds the motor on the braking flank
+    through the coast and a bounce closes again under p_h (docs/hybrid-smc.md item 26).
 
     Parameters
     ----------
@@ -159,12 +159,8 @@ def coast_push(sc, nom, elastic: bool, torque: float, given=None) -> float:
     Returns
     -------
     float
-        p_h = COAST_PUSH_SHARE F_c,m of the nominal motor (COAST_PUSH_FLOOR T_lim without motor friction),
-        0 with a load encoder, with exact state or with rigid nominal teeth.
+        p_h = COAST_PUSH_SHARE T_lim; 0 with exact state or rigid nominal teeth.
     """
-    if not sc.senses or sc.sensors.load_encoder or not elastic:
+    if not sc.senses or not elastic:
         return 0.0
-    if given is not None:
-        return float(given)
-    f = COAST_PUSH_SHARE * nom.motor_coulomb
-    return f if f > 0.0 else COAST_PUSH_FLOOR * torque
+    return float(given) if given is not None else COAST_PUSH_SHARE * torque

@@ -4,8 +4,8 @@ A step of height D (or a point-to-point move whose planned coast is long against
 accelerate / coast / decelerate: acceleration +-a [rad/s^2, load side] for t_1 = v_p / a, a coast of
 t_c [s] (one planned crossing of the play: the flank change happens while the load needs no torque)
 at the deceleration a_c = (B_l / J_l) v_p + F_c,l / J_l the load's own damping and Coulomb friction
-give it (plus ``C[PR_CPUSH]`` = N p_h / J_l where hybrid-smc keeps a push p_h on the braking flank through
-the coast: the motor encoder alone, :func:`gearplay.control.hybrid_plans.coast_push`), then deceleration
+give it (for a step, plus ``C[PR_CPUSH]`` = N p_h / J_l where hybrid-smc keeps a push p_h on the braking flank
+through the coast: measured feedback, :func:`gearplay.control.hybrid_plans.coast_push`), then deceleration
 -a to rest at the target. The peak speed v_p solves
 
     D = v_p^2 / (2 a) + v_p t_c - a_c t_c^2 / 2 + v_c^2 / (2 a),   v_c = v_p - a_c t_c
@@ -116,7 +116,10 @@ def shaped_reference(C, R, RT, RV, t):
     tau = t - t0
     if i == 0:
         tau -= C[PR_D0]  # the first level waits for the crossing to its driving flank
-    xr, vr, ar = rest_to_rest(prev, RV[i], tau, acc, C[PR_TC], C[PR_CDAMP], C[PR_CFRIC] + C[PR_CPUSH])
+    afric = C[PR_CFRIC]
+    if int(R[R_KIND]) == STEPS:
+        afric += C[PR_CPUSH]  # a step's coast keeps hybrid-smc's push on the braking flank (a move's: none)
+    xr, vr, ar = rest_to_rest(prev, RV[i], tau, acc, C[PR_TC], C[PR_CDAMP], afric)
     return xr, vr, ar, x
 
 

@@ -71,10 +71,10 @@ CONTROLLERS: dict[str, ControllerSpec] = {
                           "into the flank may rise by the full torque limit (a parting the encoders cannot see closes "
                           "softly); default a quarter of the planned crossing time, 0: no limit; exact state and the motor encoder "
                           "alone: none", lo=0.0, hi=1e3),
-                DesignKey("coast_push", _F, None, "N m", "motor encoder alone with an elastic nominal mesh: the push "
+                DesignKey("coast_push", _F, None, "N m", "measured feedback with an elastic nominal mesh: the push "
                           "(motor side) a step profile's coast keeps on the braking flank, so that a landing's bounce "
-                          "closes again; default half the nominal motor's Coulomb friction (0.5 % of the torque "
-                          "limit without it); 0: none; otherwise unused", lo=0.0, hi=1e6),
+                          "closes again; default 0.5 % of the torque limit; 0: none; exact state or rigid teeth: unused",
+                          lo=0.0, hi=1e6),
                 DesignKey("step_profile", _B, True, "", "shape step references (and point-to-point moves whose planned coast is at least a tenth of the transition) into torque-feasible profiles"),
                 DesignKey("startup_share", _F, 0.5, "", "start-up catch-up of a reference that starts moving while the drive "
                           "rests: its deceleration as a share of what the nominal load's friction and damping give "
