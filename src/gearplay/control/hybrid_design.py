@@ -591,7 +591,7 @@ def design_hybrid(sc) -> HybridDesign:
     d = mesh_terms(d, nom, _opt(c, "mesh_damping"), hysteresis_given=given)
     # a frictionless load's flank decision (docs/hybrid-smc.md item 24)
     tau, ring, t_h = free_decision(sc.senses, nom.load_coulomb, d.flank_hysteresis, t_c, mesh_mode(nom), given)
-    p_h = coast_push(sc, nom, nom.contact == "elastic" and mesh_mode(nom) is not None, d.torque, _opt(c, "coast_push"))
+    p_h = coast_push(sc, nom.contact == "elastic" and mesh_mode(nom) is not None, d.torque, _opt(c, "coast_push"))
     return replace(d, free_decision=(tau, ring), flank_hysteresis=t_h, coast_push_accel=nom.gear_ratio * p_h / nom.load_inertia)
 
 

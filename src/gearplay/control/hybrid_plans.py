@@ -131,7 +131,7 @@ def free_decision(senses: bool, load_coulomb: float, t_h: float, t_c: float, mod
 COAST_PUSH_SHARE = 0.005
 
 
-def coast_push(sc, nom, elastic: bool, torque: float, given=None) -> float:
+def coast_push(sc, elastic: bool, torque: float, given=None) -> float:
     """[N m, motor side] The push a step profile's coast keeps on the braking flank; 0: none.
 
     On with measured feedback and an elastic nominal mesh. There a braking landing's mesh rings, and where the
@@ -147,10 +147,9 @@ def coast_push(sc, nom, elastic: bool, torque: float, given=None) -> float:
     Parameters
     ----------
     sc : Scenario
-    nom : PlantParams
-        The controller's nominal model.
+        Measured feedback or the exact state (``sc.senses``).
     elastic : bool
-        Its contact is elastic with a mesh mode (hybrid_design.mesh_mode).
+        The controller's nominal contact is elastic with a mesh mode (hybrid_design.mesh_mode).
     torque : float
         The design's torque limit T_lim [N m].
     given : float or None

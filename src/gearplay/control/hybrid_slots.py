@@ -67,7 +67,6 @@ LOG_FLANK = LOG_SIZE - 1  # the flank (+-1) the law wants at this sample
 def pack_hybrid(sc, C, CS) -> None:
     """Fill the hybrid-smc slots of C and its initial discrete state CS."""
     d = design_hybrid(sc)
-    nom = sc.nominal
     C[H_WB] = d.bandwidth
     C[H_PHIC] = d.boundary_layer
     C[H_KB] = d.gap_bandwidth
@@ -102,6 +101,7 @@ def pack_hybrid(sc, C, CS) -> None:
     C[H_GAD] = d.mesh_damping_gain
     C[H_JLO] = d.motor_inertia_range[0]
     C[H_JHI] = d.motor_inertia_range[1]
+    nom = sc.nominal
     C[H_PJ] = (0.5 * (d.motor_inertia_range[1] - d.motor_inertia_range[0])) ** 2
     C[H_PB] = (0.5 * nom.motor_damping) ** 2
     C[H_RLS] = (1e-3 * d.torque) ** 2

@@ -114,7 +114,7 @@ smooth (boundary-layer) switching term whose gain is the paper's bound
    transition T gets the same profile, with the acceleration that fits it in T
    (4 D / (T^2 - t_coast^2), at most a_ref); shorter coasts leave the quintic
    as it is. During a profile's coast and deceleration the braking flank is
-   kept (item 3); with measured feedback the coast keeps a push p_h on that flank
+   kept (item 3), and with measured feedback a step's coast keeps a push p_h on it
    (:func:`~gearplay.control.hybrid_plans.coast_push`, item 26). With measured feedback the first step of a drive that starts at rest waits for the planned
    crossing from the initial gap to its driving flank (:func:`~gearplay.control.hybrid_design.plan_start_delay`,
    item 19). A sine is used as it is, except for a start from rest: a catch-up that keeps
