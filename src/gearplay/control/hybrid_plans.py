@@ -149,7 +149,7 @@ def coast_push(sc, elastic: bool, torque: float, given=None) -> float:
     sc : Scenario
         Measured feedback or the exact state (``sc.senses``).
     elastic : bool
-        The controller's nominal contact is elastic with a mesh mode (hybrid_design.mesh_mode).
+        The controller's nominal mesh has a mode (hybrid_design.mesh_mode is not None: elastic teeth).
     torque : float
         The design's torque limit T_lim [N m].
     given : float or None
