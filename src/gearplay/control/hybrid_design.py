@@ -589,8 +589,7 @@ def design_hybrid(sc) -> HybridDesign:
     check_finite_design(d, "hybrid-smc", "controller")
     given = _opt(c, "flank_hysteresis") is not None
     d = mesh_terms(d, nom, _opt(c, "mesh_damping"), hysteresis_given=given)
-    # a frictionless load's flank decision and the coast's push (docs/hybrid-smc.md items 24 and 26)
-    mode = mesh_mode(nom)
+    mode = mesh_mode(nom)  # a frictionless load's flank decision and the coast's push (docs/hybrid-smc.md items 24, 26)
     tau, ring, t_h = free_decision(sc.senses, nom.load_coulomb, d.flank_hysteresis, t_c, mode, given)
     p_h = coast_push(sc, mode is not None, d.torque, _opt(c, "coast_push"))
     return replace(d, free_decision=(tau, ring), flank_hysteresis=t_h, coast_push_accel=nom.gear_ratio * p_h / nom.load_inertia)
