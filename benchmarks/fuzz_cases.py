@@ -147,9 +147,17 @@ def _outside(rng, lo, hi, lo_open, hi_open, is_int):
     return float(c[int(rng.integers(len(c)))])
 
 
+@functools.lru_cache(maxsize=None)
+def _bool_design_keys() -> frozenset:
+    """``controller.design.<key>`` of every bool-typed design key the registry declares (any kind)."""
+    from gearplay.control.registry import design_keys
+
+    return frozenset(f"controller.design.{k}" for keys in design_keys().values() for k, t in keys.items() if t is bool)
+
+
 def draw_value(rng, key: str, where: str | None = None):
     """A value for ``key``: inside its range, on an edge or outside; ``where`` forces the class."""
-    if key in ENUM_KEYS or key.endswith(("step_profile",)):
+    if key in ENUM_KEYS or key in _bool_design_keys():
         choices = ENUM_KEYS.get(key, (True, False))
         if where == "outside" or (where is None and rng.random() < 0.15):
             return JUNK[int(rng.integers(len(JUNK)))] if rng.random() < 0.7 else 3.0

@@ -230,7 +230,7 @@ XHL = ArrayLayout("XH", 7)
 XH_SIZE = XHL.size
 
 # ES: an estimator's parameters and state (one block per estimator, from slot 0)
-ESL = ArrayLayout("ES", 80)
+ESL = ArrayLayout("ES", 96)
 ES_SIZE = ESL.size
 
 #: Extra output columns of a run with a measurement / actuation chain (Result.sensing; docs/metrics.md)

@@ -58,6 +58,7 @@ class HybridDesign:
     contact_ramp: float = 0.0  # [s] full-limit rise time of the contact law's torque into the flank; 0: none
     at_flank: float = 0.0  # [rad, motor side] sensed steps: a motor this close to its flank is at it (at_flank()); 0: none
     start_delay: float = 0.0  # [s] the first shaped level's wait for the crossing to its driving flank (plan_start_delay)
+    twist_observer: bool = False  # the design key: the observer sees the mesh twist in contact (hybrid_slots.observes_twist)
     startup: tuple = (0.0,) * 5  # start-up catch-up (V [rad/s], x0 [rad], a, d [rad/s^2], t_max [s]); V = 0: none
     free_decision: tuple = (0.0, 0.0)  # (tau, ring) [s] of a frictionless load's flank decision (free_decision()); 0: off
     coast_push_accel: float = 0.0  # N p_h / J_l [rad/s^2, load side]: the coast's extra deceleration for the push p_h
@@ -584,7 +585,7 @@ def design_hybrid(sc) -> HybridDesign:
         # the estimator's safety clamp: twice the range the bounds allow
         motor_inertia_range=(0.5 / (nom.b_b + b.db_b), 2.0 / bb_min),
         contact_margin=0.025 * tl_max,
-        load_torque_bound=tl_max,
+        load_torque_bound=tl_max, twist_observer=bool(_opt(c, "twist_observer")),
     )
     check_finite_design(d, "hybrid-smc", "controller")
     given = _opt(c, "flank_hysteresis") is not None

@@ -43,8 +43,10 @@ from gearplay.layout import CL, CSL, LOG_SIZE, PR_AREF, PR_CDAMP, PR_CFRIC, PR_C
     H_ATF,  # sensed steps: within this of its flank the motor is at it, not heading away [rad, motor side]; 0: none
     H_NF,  # a frictionless load's flank decision: filter coefficient 1 - exp(-h / tau) of its T_L_hat; 0: off
     H_RING,  # ... and its hold after each landing the observer reports [s] (hybrid_plans.free_decision)
+    H_FMO,  # 1: the observer's contact T_L_hat leaves the motor's Coulomb friction to the law (:func:`observes_twist`)
 ) = CL.block("hybrid-smc", "wb phic kb kg a_b v_max v_min phib alpha t_h t_s t_p a_acc J_lo J_hi P_J P_B r_ls "
-                           "margin t_lim tl_max mesh_w g_ad F_cm ramp rest hold at_flank nf ring", uses=("nominal", "profile"))
+                           "margin t_lim tl_max mesh_w g_ad F_cm ramp rest hold at_flank nf ring fm_obs",
+             uses=("nominal", "profile"))
 
 # --- CS: the kind's discrete state ---------------------------------------------------------
 (S_TL, S_DM, S_WM, S_WL, S_U, S_ON, S_INIT, S_LAST, S_VR, S_DPREV, S_TJ, S_TB, S_P11, S_P12, S_P22, S_HEAD,
@@ -106,6 +108,7 @@ def pack_hybrid(sc, C, CS) -> None:
     C[H_PB] = (0.5 * nom.motor_damping) ** 2
     C[H_RLS] = (1e-3 * d.torque) ** 2
     C[H_FCM] = nom.motor_coulomb
+    C[H_FMO] = 1.0 if observes_twist(sc, d) else 0.0
     CS[:] = 0.0
     CS[S_P11] = C[H_PJ]
     CS[S_P22] = C[H_PB]
@@ -113,3 +116,12 @@ def pack_hybrid(sc, C, CS) -> None:
     CS[S_SUT] = -1.0 if d.startup[0] != 0.0 else -2.0
     CS[S_RT] = -1.0
     CS[S_TLAND] = -1e300
+
+
+def observes_twist(sc, d) -> bool:
+    """True where the observer runs its mesh-twist model in contact (the design key ``twist_observer``, with
+    ``[sensors]``, a load encoder and the mesh-aware contact law's active damping on:
+    :func:`gearplay.control.observer.twist_gains`); its contact T_L_hat then leaves the motor's nominal Coulomb
+    friction to the law, as the exact-state path does (docs/hybrid-smc.md items 11 and 27)."""
+    s = sc.sensors
+    return d.twist_observer and s is not None and bool(s.load_encoder) and d.mesh_damping_gain > 0.0

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 
 from gearplay._jit import njit
-from gearplay.control.hybrid_slots import H_FCM, H_MARGIN, H_NF, H_RING, H_TLMAX, H_VMAX, S_INIT, S_ON, S_SIGP, S_TF, S_TL, S_TLAND, S_TLD
+from gearplay.control.hybrid_slots import H_FCM, H_FMO, H_MARGIN, H_NF, H_RING, H_TLMAX, H_VMAX, S_INIT, S_ON, S_SIGP, S_TF, S_TL, S_TLAND, S_TLD
 from gearplay.layout import K_BLD, K_JL, K_N, PR_CFRIC, XH_MODE
 
 #: docs/hybrid-smc.md item 22: a free load is decelerated by its friction, its damping and the external torque
@@ -50,9 +50,10 @@ def _clip(u, lim):
 def _friction_shape(C, x, w):
     """sat(w / v_land): the sign of the motor's Coulomb friction, faded out below the landing speed (a
     pair at rest is held by static friction: a sign flipping with the speed's rounding would flip the
-    torque); 0 with measured feedback (the observer's own model carries the friction there)."""
+    torque); 0 with measured feedback (the observer's own model carries the friction there), except in
+    contact where the observer leaves it to the law (C[H_FMO] > 0: the twist observer, item 27)."""
     if not math.isnan(x[XH_MODE]):
-        return 0.0
+        return sat(w / C[H_VMAX]) if C[H_FMO] > 0.0 and x[XH_MODE] != 0.0 else 0.0
     return sat(w / C[H_VMAX])
 
 

@@ -24,6 +24,20 @@ errors)::
   offset: with a load encoder a first-order filter of the measured (y_m - sigma beta) / N - y_l,
   without one the nominal deflection sigma max(0, sigma T_g) / k of the predicted gear torque.
 
+* **contact with the mesh-aware law, opt-in** (design key ``twist_observer``, a load encoder and the law's active damping on:
+  :func:`gearplay.control.hybrid_slots.observes_twist`; docs/hybrid-smc.md item 27): the pair's
+  state is the rigid body's (theta_c, the centre of mass, motor side), corrected by the motor reading
+  less its share of the deflection, y_m - N (1 - w) q_hat; the deflection q = (theta_m - sigma beta) / N
+  - theta_l obeys the mesh mode about the rest point of the pair's gear torque T_g,
+  q'' = omega_n^2 (T_g / k + b - q) - 2 zeta_n omega_n q' (b a constant bias), sampled exactly and
+  corrected by the measured deflection at 2 omega_n (:func:`twist_gains`). The bodies are reported
+  at theta_m / N = theta_c + sigma beta / N + (1 - w) q and theta_l = theta_c - w q, so the law's
+  omega_m - N omega_l is N q' (zero with the slaved load: no active damping). The teeth part where
+  sigma q_hat < -tol / N (the rigid pair's T_g turns at the first sample of a flank change while the
+  mesh is still loaded), and the contact's T_L_hat leaves the motor's nominal Coulomb friction
+  (F_c,m sat(omega_m / v_land)) to the law, as the exact-state path does (item 11): the free load then
+  inherits N (w_p + F_c,m sat), the free motor -F_c,m sat.
+
 Correction (current-estimator form): with e = y - theta_hat, (theta, omega, w) += (L1, L2, L3) e;
 the gains place the three eigenvalues of (I - L C) A at exp(-omega_o h) (Ackermann), omega_o the
 ``observer_bandwidth`` of each model.
@@ -124,21 +138,26 @@ from gearplay.layout import (
  O_FCM,  # nominal motor Coulomb friction [N m]
  O_AMESH,  # motor only, elastic nominal mesh: filter coefficient 1 - exp(-omega_n h) of the mesh's gear torque; 0: none
  O_WN,  # ... its omega_n = sqrt(k / mu) [rad/s] (hybrid_design.mesh_mode)
+ O_TW,  # load encoder, mesh-aware contact law: 1 - w = J_l / (N^2 J_m + J_l), the twist's share of the motor; 0: no twist observer
+ O_T11, O_T12, O_T21, O_T22, O_TG1, O_TG2,  # ... its sampled mesh mode: Phi (2 x 2) and Gamma of the deflection and its speed
+ O_TL1, O_TL2, O_TL3,  # ... its gains (deflection, speed, bias)
+ O_VFM,  # ... and the speed [rad/s] below which the motor friction it leaves to the law fades out (the landing speed)
  # state at the base time (the reading's)
  B_THM, B_WM, B_WMD, B_THL, B_WL, B_WLD, B_WP, B_MODE, B_TM, B_OFF, B_INIT, B_TLH, B_TENV,
  B_TGS,  # (O_AMESH > 0) the gear torque the mesh carries in contact: the pair's, low-passed at omega_n [N m]
  B_UT, B_UTS, B_UA, B_UB, B_USIG,  # ... an unloading under way: time since it began, its length t_s [s], q0 - q1, q1
                                   # [rad, load side] and the flank it leaves (:func:`_unload`)
+ B_TQ, B_TQD, B_TQB,  # (O_TW > 0) in contact: the mesh deflection q [rad, load side], its speed, the bias of its rest point
  *_SAVED,  # a copy of the base state B_THM .. B_USIG while the delay is bridged
  I_KAP, I_KU,  # identified kappa = J_m,model / J_m - 1 and its uncertainty (motor only; base time only)
  I_ST, _ST1, _ST2, _ST3,  # shadow of the free-motor observer under T_d: errors theta, omega, w; last input
  I_S0, _S01, _S02, _S03,  # the same under the nominal motor friction
  ) = ESL.block("hybrid-observer", "lm1 lm2 lm3 ll1 ll2 ll3 lp1 lp2 lp3 a_o tol w_thr mu0 eps f_cl f_sl tl_max a_slow k_j d_env "
-                                  "mu_k g_min k_res k_min f_cm a_mesh w_n "
-                                  "thm wm wmd thl wl wld wp mode tm off init tlh tenv tgs u_t u_ts u_a u_b u_sig "
-                                  + " ".join(f"saved{i}" for i in range(19))
+                                  "mu_k g_min k_res k_min f_cm a_mesh w_n tw t11 t12 t21 t22 tg1 tg2 tl1 tl2 tl3 v_fm "
+                                  "thm wm wmd thl wl wld wp mode tm off init tlh tenv tgs u_t u_ts u_a u_b u_sig tq tqd tqb "
+                                  + " ".join(f"saved{i}" for i in range(22))
                                   + " kap ku st0 st1 st2 stx s00 s01 s02 s0x")
-_N_BASE = B_USIG - B_THM + 1
+_N_BASE = B_TQB - B_THM + 1
 B_SAVED = _SAVED[0]
 
 
@@ -167,6 +186,44 @@ def observer_gains(J: float, h: float, omega_o: float) -> tuple:
     return float(L[0]), float(L[1]), float(L[2])
 
 
+#: The twist observer's bandwidth in units of the nominal mesh mode's omega_n (:func:`twist_gains`)
+TWIST_BANDWIDTH = 2.0
+
+
+def twist_gains(mode: tuple, h: float, omega_e: float) -> tuple:
+    """(Phi11, Phi12, Phi21, Phi22, Gamma1, Gamma2, L1, L2, L3) of the contact's mesh-mode observer.
+
+    With q the load-side mesh deflection beyond the flank, the mesh mode of the engaged pair obeys
+    (:func:`gearplay.control.hybrid_design.mesh_terms`, ``mode`` = (mu, omega_n, zeta_n))::
+
+        q'' = omega_n^2 (T_g / k + b - q) - 2 zeta_n omega_n q',   b' = 0
+
+    T_g the rigid pair's gear torque (its rest point is T_g / k) and b a constant bias (what the pair's
+    lumped disturbance puts on the wrong body, the stiffness's error). Sampled exactly with T_g held
+    over the sample (z = (q, q', b), z+ = Phi z + Gamma T_g / k; the column of b is Gamma's), corrected
+    by the measured deflection (current-estimator form, as :func:`observer_gains`) with the three
+    eigenvalues of (I - L C) Phi at exp(-omega_e h).
+    """
+    from scipy.linalg import expm
+
+    _, wn, zn = mode
+    A = np.zeros((4, 4))  # (q, q', b, input) augmented: the input held over the sample
+    A[0, 1] = 1.0
+    A[1, 0] = -wn * wn
+    A[1, 1] = -2.0 * zn * wn
+    A[1, 2] = A[1, 3] = wn * wn
+    E = expm(A * h)
+    Phi = E[:3, :3]
+    Cm = np.array([[1.0, 0.0, 0.0]])
+    p = math.exp(-omega_e * h)
+    I3 = np.eye(3)
+    phi = (Phi - p * I3) @ (Phi - p * I3) @ (Phi - p * I3)
+    O = np.vstack([Cm @ Phi, Cm @ Phi @ Phi, Cm @ Phi @ Phi @ Phi])
+    L = phi @ np.linalg.solve(O, np.array([0.0, 0.0, 1.0]))
+    return (float(Phi[0, 0]), float(Phi[0, 1]), float(Phi[1, 0]), float(Phi[1, 1]), float(E[0, 3]), float(E[1, 3]),
+            float(L[0]), float(L[1]), float(L[2]))
+
+
 #: Largest h B / J of a model the observer can run: its per-sample model advances the speed by the
 #: explicit step omega+ = (1 - h B / J) omega + ..., which must stay well inside the unit circle.
 MAX_DAMPING_STEP = 0.5
@@ -193,6 +250,7 @@ def check_damping(nom, h: float) -> None:
 def pack(sc, SN, ES) -> None:
     """The observer's gains and thresholds from the nominal model, the encoders and the design keys."""
     from gearplay.control.hybrid_design import MU0_TOLS, REPORT_FLOOR, design_hybrid, gap_tolerance, mesh_mode
+    from gearplay.control.hybrid_slots import observes_twist
 
     d = design_hybrid(sc)
     nom = sc.nominal
@@ -227,6 +285,12 @@ def pack(sc, SN, ES) -> None:
     mode = mesh_mode(nom) if not sc.sensors.load_encoder else None
     ES[O_AMESH] = -math.expm1(-mode[1] * h) if mode is not None else 0.0
     ES[O_WN] = mode[1] if mode is not None else 0.0
+    mode = mesh_mode(nom) if observes_twist(sc, d) else None
+    if mode is not None:  # opt-in: the mesh-aware contact law damps the twist, observe it (docs/hybrid-smc.md item 27)
+        ES[O_TW] = nom.load_inertia / (N * N * nom.motor_inertia + nom.load_inertia)
+        ES[O_VFM] = d.landing_speed
+        (ES[O_T11], ES[O_T12], ES[O_T21], ES[O_T22], ES[O_TG1], ES[O_TG2],
+         ES[O_TL1], ES[O_TL2], ES[O_TL3]) = twist_gains(mode, h, TWIST_BANDWIDTH * mode[1])
 
 
 @njit
@@ -257,13 +321,28 @@ def _gear_torque(C, X, tb):
 
 
 @njit
-def _to_gap(C, X):
-    """Contact -> gap: the free bodies inherit the pair's state; the load-side disturbance N w_p."""
+def _to_gap(C, ES, X):
+    """Contact -> gap: the free bodies inherit the pair's state; the load-side disturbance N w_p.
+
+    With the twist observer (ES[O_TW] = 1 - w > 0) the pair's state is the rigid body's (motor side)
+    and the bodies part from it by their shares of the deflection: theta_m / N = theta_c + sigma beta / N
+    + (1 - w) q, theta_l = theta_c - w q (and so the speeds)."""
     N = C[K_N]
-    X[B_THL] = (X[B_THM] - X[B_MODE] * C[K_BETA]) / N - X[B_OFF]
-    X[B_WL] = X[B_WM] / N
-    X[B_WLD] = N * X[B_WP]
-    X[B_WMD] = 0.0
+    tw = ES[O_TW]
+    if tw > 0.0:
+        X[B_THL] = (X[B_THM] - X[B_MODE] * C[K_BETA]) / N - (1.0 - tw) * X[B_TQ]
+        X[B_WL] = X[B_WM] / N - (1.0 - tw) * X[B_TQD]
+        X[B_THM] += N * tw * X[B_TQ]
+        X[B_WM] += N * tw * X[B_TQD]
+        # the pair's disturbance split as the contact's T_L_hat reads it: the motor's nominal friction on the motor
+        f = ES[O_FCM] * max(-1.0, min(1.0, X[B_WM] / ES[O_VFM]))
+        X[B_WLD] = N * (X[B_WP] + f)
+        X[B_WMD] = -f
+    else:
+        X[B_THL] = (X[B_THM] - X[B_MODE] * C[K_BETA]) / N - X[B_OFF]
+        X[B_WL] = X[B_WM] / N
+        X[B_WLD] = N * X[B_WP]
+        X[B_WMD] = 0.0
     X[B_MODE] = 0.0
 
 
@@ -318,6 +397,8 @@ def _to_contact(C, X, sig, keep_motor=False):
     Jm = C[K_JM]
     Jl = C[K_JL]
     J = Jm + Jl / (N * N)
+    X[B_TQ] = X[B_TQB] = 0.0
+    X[B_TQD] = X[B_WM] / N - X[B_WL]  # (the twist observer's: the teeth meet at the relative speed)
     if not keep_motor:
         X[B_WM] = (Jm * X[B_WM] + Jl * X[B_WL] / N) / J
     X[B_WP] = X[B_WMD] + X[B_WLD] / N
@@ -339,9 +420,20 @@ def _step(C, SN, ES, X, u, has_l):
     sig = X[B_MODE]
     if sig != 0.0:
         tg = _gear_torque(C, X, tb)
-        if sig * tg < 0.0:
+        if ES[O_TW] > 0.0:
+            # the mesh mode about the rest point of the rigid pair's gear torque; the teeth part where the
+            # observed deflection does (by more than the readings resolve), not where the rigid pair would
+            q = X[B_TQ]
+            v = X[B_TQD]
+            r = sig * max(0.0, sig * tg) / C[K_KMESH] + X[B_TQB]
+            X[B_TQ] = ES[O_T11] * q + ES[O_T12] * v + ES[O_TG1] * r
+            X[B_TQD] = ES[O_T21] * q + ES[O_T22] * v + ES[O_TG2] * r
+            parts = sig * X[B_TQ] < -ES[O_TOL] / N
+        else:
+            parts = sig * tg < 0.0
+        if parts:
             tg1 = _gear_torque(C, X, u) if ES[O_AMESH] > 0.0 else 0.0  # (the pair's, before _to_gap frees it)
-            _to_gap(C, X)
+            _to_gap(C, ES, X)
             if ES[O_AMESH] > 0.0:
                 _unload(C, ES, X, sig, X[B_TGS], tg1)
         else:
@@ -430,7 +522,17 @@ def _correct(C, SN, ES, X, ym, yl, has_l, g_t, g_0):
     tol = ES[O_TOL]
     sig = X[B_MODE]
     if sig != 0.0:
-        e = ym - X[B_THM]
+        yc = ym
+        tw = ES[O_TW]
+        if tw > 0.0:
+            # the measured deflection corrects the twist observer; the pair follows the rigid body,
+            # the motor's reading less its share of the deflection
+            et = (ym - sig * beta) / N - yl - X[B_TQ]
+            X[B_TQ] += ES[O_TL1] * et
+            X[B_TQD] += ES[O_TL2] * et
+            X[B_TQB] += ES[O_TL3] * et
+            yc = ym - N * tw * X[B_TQ]
+        e = yc - X[B_THM]
         X[B_THM] += ES[O_LP1] * e
         X[B_WM] += ES[O_LP2] * e
         X[B_WP] += ES[O_LP3] * e
@@ -438,7 +540,7 @@ def _correct(C, SN, ES, X, ym, yl, has_l, g_t, g_0):
             om = (ym - sig * beta) / N - yl
             X[B_OFF] += ES[O_AO] * (om - X[B_OFF])
             if sig * (ym - N * yl) < beta - 2.0 * tol:
-                _to_gap(C, X)  # the measured gap left the flank
+                _to_gap(C, ES, X)  # the measured gap left the flank
         return
     e = ym - X[B_THM]
     X[B_THM] += ES[O_LM1] * e
@@ -528,7 +630,18 @@ def estimate(C, SN, ES, UH, k, t, ym, yl, XH):
     XH[XH_THM] = X[B_THM]
     XH[XH_WM] = X[B_WM]
     XH[XH_MODE] = sig
-    if sig != 0.0:
+    if sig != 0.0 and ES[O_TW] > 0.0:
+        # the rigid body and the observed twist: the motor ahead of it by (1 - w) q, the load behind by w q
+        tw = ES[O_TW]
+        XH[XH_THM] = X[B_THM] + N * tw * X[B_TQ]
+        XH[XH_WM] = X[B_WM] + N * tw * X[B_TQD]
+        XH[XH_THL] = (X[B_THM] - sig * beta) / N - (1.0 - tw) * X[B_TQ]
+        XH[XH_WL] = X[B_WM] / N - (1.0 - tw) * X[B_TQD]
+        # the load's own torque: the motor's nominal Coulomb friction (faded out as the law's) left to the law
+        vm = XH[XH_WM] / ES[O_VFM]
+        XH[XH_TL] = -N * X[B_WP] - N * ES[O_FCM] * max(-1.0, min(1.0, vm))
+        XH[XH_DM] = 0.0
+    elif sig != 0.0:
         o = X[B_OFF]
         if not has_l and C[K_KMESH] > 0.0:
             tg = _gear_torque(C, X, X[B_TM])

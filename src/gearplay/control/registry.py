@@ -75,6 +75,11 @@ CONTROLLERS: dict[str, ControllerSpec] = {
                           "(motor side) a step profile's coast keeps on the braking flank, so that a landing's bounce "
                           "closes again; default 0.5 % of the torque limit; 0: none; exact state or rigid teeth: unused",
                           lo=0.0, hi=1e6),
+                DesignKey("twist_observer", _B, False, "", "with a load encoder and the mesh-aware contact law (its active "
+                          "damping on): the observer sees the mesh twist in contact, the teeth part where it says so and "
+                          "the contact's T_L_hat leaves the motor's friction to the law (docs/hybrid-smc.md item 27); off by "
+                          "default: it lands the sensed elastic-drive-n10 softly but worsens the envelope's sensed points "
+                          "that have the active damping"),
                 DesignKey("step_profile", _B, True, "", "shape step references (and point-to-point moves whose planned coast is at least a tenth of the transition) into torque-feasible profiles"),
                 DesignKey("startup_share", _F, 0.5, "", "start-up catch-up of a reference that starts moving while the drive "
                           "rests: its deceleration as a share of what the nominal load's friction and damping give "
