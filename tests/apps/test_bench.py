@@ -15,7 +15,8 @@ from gearplay.model.config import ControllerConfig, DisturbanceConfig, Reference
 from gearplay.model.params import paper_table2, paper_table4_bounds
 from gearplay.model.disturbance import pack_disturbance
 from gearplay.model.plant import pack_plant
-from gearplay.layout import D_AMP, D_OFFSET, D_PHASE, D_W, EV_T, FREE, P_BETA, P_BL, P_BM, P_JL, P_JM, P_N
+from gearplay.layout import (D_AMP, D_OFFSET, D_PHASE, D_W, EV_T, FREE, P_BETA, P_BL, P_BM, P_CMESH, P_FSL, P_FSM, P_JL,
+                             P_JM, P_KMESH, P_LAG, P_N)
 
 STEPS = ReferenceConfig(kind="steps", times=(0, 15, 35, 55, 75), values=(1, -2, 0.5, -1.5, -0.75))
 
@@ -63,32 +64,35 @@ def test_fast_path_is_the_default_engine():
     assert np.array_equal(simulate(sc).data, _engine_run(sc, exact=False).data)
 
 
-def _exact_crossing(table, P, D, mode, aux, x, u, t, h, n_points=64):
+def _exact_crossing(table, P, D, mode, aux, x, u, t, h, n_points=64, dm=1, dl=1, q=0.0):
     """True if an active event function of the contact model is > 0 somewhere in (0, h]: the exact solution
     (:func:`gearplay.sim.propagator.fill_block` from the start, no composition) at n_points and, between
-    them, at the maxima of the cubic Hermite of each function's values and slopes."""
+    them, at the maxima of the cubic Hermite of each function's values and slopes. ``dm``, ``dl``: the
+    bodies' friction directions (0: stuck); ``q``: the actuator lag's part of the motor torque (P[P_LAG])."""
     from gearplay.sim.propagator import fill_block, new_work
     from gearplay.sim.walk import cubic_crit
 
     kinds = np.zeros(4, dtype=np.int64)
     sigmas = np.zeros(4, dtype=np.int64)
-    n = table.active_events(P, mode, 1, 1, aux, kinds, sigmas)
-    lm = table.linear_mode(P, mode, 1, 1, aux)
+    n = table.active_events(P, mode, dm, dl, aux, kinds, sigmas)
+    lm = table.linear_mode(P, mode, dm, dl, aux)
     A, E, WK = new_work()
     kind = table.mode_matrix(P, lm, A, E[:4], E[4:])
     g = np.zeros(4)
-    x5 = np.r_[x, 0.0]
-    table.forcing(P, D, x5, u, mode, 1, 1, lm, g)
+    x5 = np.r_[x, q]
+    table.forcing(P, D, x5, u, mode, dm, dl, lm, g)
     block = np.zeros((4, 11))
+    lag = P[P_LAG]
 
     def at(tau):
-        fill_block(P, D, kind, A, E[:4], E[4:], 0.0, tau, block, WK)
+        fill_block(P, D, kind, A, E[:4], E[4:], lag, tau, block, WK)
         y = block[:, :4] @ x + block[:, 4:8] @ g + block[:, 8] * math.sin(D[D_W] * t) + block[:, 9] * math.cos(D[D_W] * t)
-        y = np.r_[y, 0.0]
+        qt = q * math.exp(-tau / lag) if lag > 0.0 else 0.0
+        y = np.r_[y + block[:, 10] * q, qt]
         TL = D[D_OFFSET] + D[D_AMP] * math.sin(D[D_W] * (t + tau) + D[D_PHASE])
         dTL = D[D_AMP] * D[D_W] * math.cos(D[D_W] * (t + tau) + D[D_PHASE])
-        am, al = table.accelerations(P, TL, y, u, mode, 1, 1)
-        return [table.event_g(kinds[i], sigmas[i], P, TL, dTL, y, am, al, u, mode, 1, 1) for i in range(n)]
+        am, al = table.accelerations(P, TL, y, u + qt, mode, dm, dl)
+        return [table.event_g(kinds[i], sigmas[i], P, TL, dTL, y, am, al, u + qt, mode, dm, dl) for i in range(n)]
 
     prev = at(0.0)
     if any(gv > 0.0 for gv, _ in prev):
@@ -157,6 +161,68 @@ def test_no_event_bound_never_hides_an_event(contact):
         if hit:
             found += 1
     assert skipped > 100 and found > 40  # both outcomes exercised
+
+
+def test_elastic_no_event_bound_never_hides_an_event():
+    """The elastic model's a-priori bound (with friction, stuck bodies and an actuator lag's part): wherever it
+    says "no event in (0, h]", the exact solution has none.
+
+    realistic-test1's drive (34 Hz mesh, both frictions, 0.2 ms lag) at 10 kHz, states drawn where the answer is
+    close: the gap within 1e-12..1e-2 rad of a flank, engaged with a mesh force of 1e-9..1 N m (either sign of its
+    rate), speeds of 1e-9..1 rad/s either side of the friction's direction, stuck bodies with their applied
+    torque near the breakaway level, lag parts up to a tenth of the torque limit.
+    """
+    import gearplay
+    from gearplay.model.contact import contact_of
+    from gearplay.sim.packing import packed
+
+    sc = gearplay.load_scenario("realistic-test1")
+    table = contact_of("elastic").table()
+    P, D = packed(sc)[:2]
+    assert P[P_LAG] > 0.0 and P[P_FSM] > 0.0 and P[P_FSL] > 0.0
+    K = table.bound_consts(P, D)
+    N, beta, k, c = P[P_N], P[P_BETA], P[P_KMESH], P[P_CMESH]
+    rng = np.random.default_rng(2026)
+    skipped = found = 0
+    for i in range(600):
+        h = 1e-4
+        t = rng.uniform(0, 100)
+        mode = int(rng.choice([FREE, 1, -1]))
+        dm, dl = (int(v) for v in rng.choice([-1, -1, 0, 1, 1, 1], size=2))
+        x = np.empty(4)
+        x[0] = rng.uniform(-3, 3)
+        def speed(d):  # a moving body's speed: mostly typical, some near zero, a tenth against its friction
+            if d == 0:
+                return 0.0
+            mag = 10.0 ** (rng.uniform(-2, 0) if rng.uniform() < 0.85 else rng.uniform(-9, -2))
+            return d * mag * (-1.0 if rng.uniform() < 0.1 else 1.0)
+
+        x[1] = speed(dm)
+        x[3] = speed(dl) / N
+        if mode == FREE:
+            gap = rng.choice([1.0, -1.0]) * (beta - 10.0 ** rng.uniform(-12, -1.5))
+            x[2] = (x[0] - gap) / N
+        else:
+            if dl != 0 and dm != 0:  # engaged teeth move together: a small twist rate
+                x[3] = x[1] / N - rng.choice([1.0, -1.0]) * 10.0 ** rng.uniform(-8, -3)
+            f = 10.0 ** rng.uniform(-6, -0.5)  # the mesh force k d + c d' (d' set by the speeds above)
+            dd = mode * (x[1] / N - x[3])
+            d = max((f - c * dd) / k, 10.0 ** rng.uniform(-12, -5))
+            x[2] = x[0] / N - mode * (d + beta / N)
+        TL0 = D[D_OFFSET] + D[D_AMP] * math.sin(D[D_W] * t + D[D_PHASE])
+        lim = sc.controller.torque_limit
+        u = rng.uniform(-lim, lim)
+        if dm == 0 and rng.uniform() < 0.3:  # near the motor's breakaway
+            u = rng.choice([1.0, -1.0]) * P[P_FSM] * (1.0 + rng.choice([1.0, -1.0]) * 10.0 ** rng.uniform(-6, -1))
+        q = 0.0 if rng.uniform() < 0.3 else rng.uniform(-lim, lim) * 10.0 ** rng.uniform(-4, -1)
+        safe = table.no_event(K, mode, dm, dl, 0, h, np.r_[x, q], u, TL0)
+        hit = _exact_crossing(table, P, D, mode, 0, x, u, t, h, dm=dm, dl=dl, q=q)
+        if safe:
+            skipped += 1
+            assert not hit, (i, mode, dm, dl, x, u, q, t)
+        if hit:
+            found += 1
+    assert skipped > 100 and found > 40, (skipped, found)  # both outcomes exercised
 
 
 @pytest.mark.slow

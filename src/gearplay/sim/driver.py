@@ -12,7 +12,7 @@ Per control sample k (t_k = k h), with the chain of :mod:`gearplay.sim.chain`:
 
    * *fast path*: the whole sample in one step of the cached Phi(h), when the contact model's
      a-priori bound (``no_event``) shows that no event function can cross zero in it (the ideal
-     plant: almost every sample);
+     plant and the elastic mesh with friction and an actuator lag: almost every sample);
    * otherwise :func:`gearplay.sim.walk.advance`: the whole sample in one step if no event
      function is positive at its end and none grazes inside, else the exact walk on the dyadic
      grid to the first event, whose reset (:func:`gearplay.sim.walk.handle`) the contact model
@@ -351,7 +351,7 @@ def _driver_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_ev
             is_row, t_row, target = _next_stop(j, n_out, out_dt, tk, t_end, h, pos, last)
             fast_here = fast_ok and not (is_row and target < last)
             hit = False
-            if fast_here and pos == 0 and not lagged and _fast(P, D, TAB, READY, ROT, TAU, A, E, WK, WV, K, x, sc, u,
+            if fast_here and pos == 0 and _fast(P, D, TAB, READY, ROT, TAU, A, E, WK, WV, K, x, sc, u,
                                                                mode, dm, dl, aux, h,
                                                                DK[0] + DK[1] * sc[0] + DK[2] * sc[1], ensure):
                 pos = target

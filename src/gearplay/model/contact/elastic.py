@@ -38,7 +38,9 @@ import math
 
 from gearplay._jit import _bool, _i64, njit
 from gearplay.layout import (
+    D_AMP,
     D_OFFSET,
+    D_W,
     EK_ENGAGE,
     EK_RELEASE,
     EVT_CONTACT,
@@ -51,6 +53,8 @@ from gearplay.layout import (
     P_BL,
     P_BM,
     P_CMESH,
+    P_FCL,
+    P_FCM,
     P_FSL,
     P_FSM,
     P_JL,
@@ -59,7 +63,7 @@ from gearplay.layout import (
     P_N,
 )
 from gearplay.model.disturbance import load_torque
-from gearplay.model.friction import body_event_g, body_events, friction_levels
+from gearplay.model.friction import TOL_SPEED_R, body_event_g, body_events, friction_levels
 from gearplay.model.modes import (
     bodies_after,
     body_accelerations,
@@ -261,12 +265,115 @@ def sample_start(P, D, t, x, u, mode, dm, dl, aux, EV, n_ev):
     return mode, dm, dl, aux, n_ev
 
 
+#: relative margin of the no-event bound over the rounding of a step (as the rigid models')
+BOUND_SAFETY = 1e-12
+
+
 @njit
 def bound_consts(P, D):
-    return (0.0,)
+    """Constants of :func:`no_event`: N, beta / N, B_m, B_l, 1 / J_m, 1 / J_l, k, c, |A W| (the bound of
+    |dT_L/dt|), each body's largest kinetic friction level and its breakaway level (0: no friction)."""
+    fm = max(P[P_FCM], P[P_FSM], 0.0)
+    fl = max(P[P_FCL], P[P_FSL], 0.0)
+    return (P[P_N], P[P_BETA] / P[P_N], P[P_BM], P[P_BL], 1.0 / P[P_JM], 1.0 / P[P_JL], P[P_KMESH], P[P_CMESH],
+            abs(D[D_AMP] * D[D_W]), fm, fl, P[P_FSM], P[P_FSL])
+
+
+@njit
+def _speed_kept(d, w, tau, a):
+    """A moving body (direction d) keeps its direction over tau if |omega'| <= a (its stop event stays < 0)."""
+    return d * w - tau * a > BOUND_SAFETY * abs(w) + TOL_SPEED_R
+
+
+@njit
+def _engaged_rates(K, T, TLb, dd0, tau, F, Wm, Wl, stuck_m, stuck_l):
+    """(a_m, a_l, V, Delta f) of :func:`no_event`'s engaged bound, given the bounds F, W_m, W_l (a stuck body: 0)."""
+    N, bN, Bm, Bl, iJm, iJl, k, c, AW, Fm, Fl, Fsm, Fsl = K
+    am = 0.0 if stuck_m else (T + Bm * Wm + Fm + F / N) * iJm
+    al = 0.0 if stuck_l else (F + Bl * Wl + Fl + TLb) * iJl
+    arel = am / N + al
+    V = abs(dd0) + tau * arel
+    return am, al, V, tau * (k * V + c * arel)
 
 
 @njit
 def no_event(K, mode, dm, dl, aux, tau, x, u, TL):
-    """No a-priori bound: the driver checks the event functions at the ends of the step instead."""
-    return False
+    """True if no event function of the mode can cross zero in (0, tau] (the driver's fast path).
+
+    Rigorous for the exact solution with held command u, the lag part q = x[4] decaying (the motor torque
+    stays between u and u + q), |T_L(t) - T_L(0)| <= tau |A W|, the friction levels held at most F_m, F_l
+    (``bound_consts``), all dampings >= 0; a relative margin ``BOUND_SAFETY`` covers the step's rounding.
+
+    * Free: each moving body's speed changes by at most tau (T + F) / J (damping only slows it), so its
+      acceleration is at most a = (T + F + B (|omega_0| + tau (T + F) / J)) / J (0 stuck); the relative
+      acceleration of the gap delta = theta_m / N - theta_l is at most M = a_m / N + a_l, and no flank
+      is reached if sigma delta_0 + max(sigma v_0, 0) tau + M tau^2 / 2 < beta / N for both sigma; a
+      stuck body stays stuck if its applied torque stays below its breakaway level, a moving one keeps
+      its direction if |omega_0| > tau a.
+    * Engaged on sigma: with the mesh force f = k d + c d' (d the
+      deflection) and bounds F of |f|, W_m, W_l of the speeds over tau, the accelerations are at most
+      a_m = (T + B_m W_m + F_m + F / N) / J_m, a_l = (F + B_l W_l + F_l + |T_L|) / J_l, |d'| <= V =
+      |d'_0| + tau (a_m / N + a_l), |f - f_0| <= Delta f = tau (k V + c (a_m / N + a_l)); the bounds are
+      twice the increments that F = f_0, W = |omega_0| give, checked to contain their own image (so they
+      hold over tau by continuity; a mesh stiff against the step, omega_n tau of order 1, fails the check).
+      No release if d_0 - tau V > 0 and f_0 - Delta f > 0; a stuck body (acceleration 0) stays stuck if
+      its applied torque at the start, moved by at most |q| + Delta f / N (motor) or Delta f + tau |A W|
+      (load), stays below its breakaway level.
+    """
+    N, bN, Bm, Bl, iJm, iJl, k, c, AW, Fm, Fl, Fsm, Fsl = K
+    wm = x[1]
+    wl = x[3]
+    q = x[4]
+    T = max(abs(u), abs(u + q))
+    TLb = abs(TL) + tau * AW
+    stuck_m = dm == 0 and Fsm > 0.0
+    stuck_l = dl == 0 and Fsl > 0.0
+    delta = x[0] / N - x[2]
+    v = wm / N - wl
+    if mode == FREE:
+        am = 0.0
+        if stuck_m:
+            if not T < Fsm * (1.0 - BOUND_SAFETY):
+                return False
+        else:
+            fm = T + Fm
+            am = (fm + Bm * (abs(wm) + tau * fm * iJm)) * iJm
+            if Fsm > 0.0 and not _speed_kept(dm, wm, tau, am):
+                return False
+        al = 0.0
+        if stuck_l:
+            if not TLb < Fsl * (1.0 - BOUND_SAFETY):
+                return False
+        else:
+            fl = TLb + Fl
+            al = (fl + Bl * (abs(wl) + tau * fl * iJl)) * iJl
+            if Fsl > 0.0 and not _speed_kept(dl, wl, tau, al):
+                return False
+        reach = 0.5 * (am / N + al) * tau * tau
+        lim = bN - BOUND_SAFETY * (abs(x[0]) / N + abs(x[2]) + bN)
+        return delta + max(v, 0.0) * tau + reach < lim and -delta + max(-v, 0.0) * tau + reach < lim
+    sg = mode
+    d0 = sg * delta - bN
+    dd0 = sg * v
+    f0 = k * d0 + c * dd0
+    if not (d0 > 0.0 and f0 > 0.0):
+        return False
+    # bounds (F, W_m, W_l) of |f|, |omega_m|, |omega_l| over tau: twice the first increments, checked to contain
+    # their own image (then they hold by continuity)
+    am, al, V, df = _engaged_rates(K, T, TLb, dd0, tau, f0, abs(wm), abs(wl), stuck_m, stuck_l)
+    F, Wm, Wl = f0 + 2.0 * df, abs(wm) + 2.0 * tau * am, abs(wl) + 2.0 * tau * al
+    am, al, V, df = _engaged_rates(K, T, TLb, dd0, tau, F, Wm, Wl, stuck_m, stuck_l)
+    if not (f0 + df <= F and abs(wm) + tau * am <= Wm and abs(wl) + tau * al <= Wl):
+        return False
+    if stuck_m:  # its applied torque T - sigma f / N stays below the breakaway level
+        if not abs(u + q - sg * f0 / N) + abs(q) + df / N < Fsm * (1.0 - BOUND_SAFETY):
+            return False
+    elif Fsm > 0.0 and not _speed_kept(dm, wm, tau, am):
+        return False
+    if stuck_l:  # and the load's, sigma f - T_L
+        if not abs(sg * f0 - TL) + df + tau * AW < Fsl * (1.0 - BOUND_SAFETY):
+            return False
+    elif Fsl > 0.0 and not _speed_kept(dl, wl, tau, al):
+        return False
+    rnd = BOUND_SAFETY * (k * (abs(x[0]) / N + abs(x[2]) + bN) + c * abs(dd0))
+    return d0 - tau * V > BOUND_SAFETY * (abs(x[0]) / N + abs(x[2]) + bN) and f0 - df > rnd

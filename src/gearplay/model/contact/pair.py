@@ -375,7 +375,7 @@ def bound_consts(P, D):
 
 @njit
 def no_event(K, mode, dm, dl, aux, tau, x, u, TL, paper):
-    """True if no event function of the mode can cross zero in (0, tau] (always False with friction).
+    """True if no event function of the mode can cross zero in (0, tau] (always False with friction or a lag part).
 
     Rigorous for the exact solution (held input u, T_L = T0 + A sin(W t + phi), AW = |A W| bounds
     |dT_L/dt|; all dampings >= 0), with a relative margin ``BOUND_SAFETY`` over the rounding of
@@ -385,8 +385,8 @@ def no_event(K, mode, dm, dl, aux, tau, x, u, TL, paper):
     bounds the change of omega_m, and |dT_g/dtau| <= J_l/N (a A_max + AW/(N J)) + B_l/N A_max + AW.
     """
     N, beta, Bm, Bl, iJm, iJl, B, iJ, AWl, AWc, AW, JlN, BlN, a, iN, fr = K
-    if fr > 0.0:
-        return False
+    if fr > 0.0 or x[4] != 0.0:
+        return False  # (friction, or an actuator lag's decaying part: not bounded here)
     thm = x[0]
     wm = x[1]
     thl = x[2]
