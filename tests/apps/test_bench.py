@@ -163,6 +163,56 @@ def test_no_event_bound_never_hides_an_event(contact):
     assert skipped > 100 and found > 40  # both outcomes exercised
 
 
+@pytest.mark.parametrize("contact", ["paper", "rigid"])
+def test_rigid_no_event_bound_with_friction_and_a_lag_never_hides_an_event(contact):
+    """The rigid-teeth models' bound with friction (both bodies, breakaway 1.5 x Coulomb) and an actuator lag's part:
+    wherever it says "no event in (0, h]", the exact solution has none (states as in the test above, plus the
+    friction directions, stuck bodies and pairs near breakaway, and lag parts)."""
+    from gearplay.model.contact import contact_of
+
+    table = contact_of(contact).table()
+    rng = np.random.default_rng(777)
+    P = pack_plant(paper_table2(contact=contact, motor_coulomb=0.004, load_coulomb=0.02, motor_static=0.006, load_static=0.03))
+    P[P_LAG] = 2e-4
+    D = pack_disturbance(DisturbanceConfig(amplitude=0.035, period=0.5))
+    K = table.bound_consts(P, D)
+    N, beta = P[P_N], P[P_BETA]
+    skipped = found = 0
+    for i in range(600):
+        h = 10.0 ** rng.uniform(-5, -3)
+        t = rng.uniform(0, 100)
+        u = rng.uniform(-0.5, 0.5)
+        mode = int(rng.choice([FREE, 1, -1]))
+        aux = 1 if (contact == "paper" and mode != FREE and rng.uniform() < 0.3) else 0
+        q = 0.0 if rng.uniform() < 0.3 else rng.uniform(-0.4, 0.4) * 10.0 ** rng.uniform(-4, 0)
+        x = np.empty(4)
+        x[0] = rng.uniform(-10, 10)
+        mag = lambda: 10.0 ** (rng.uniform(-2, 1) if rng.uniform() < 0.85 else rng.uniform(-9, -2))  # noqa: E731
+        if mode == FREE:
+            dm, dl = (int(v) for v in rng.choice([-1, -1, 0, 1, 1, 1], size=2))
+            gap = rng.choice([1.0, -1.0]) * (beta - 10.0 ** rng.uniform(-14, -1.5))
+            x[1] = 0.0 if dm == 0 else dm * mag() * (-1.0 if rng.uniform() < 0.1 else 1.0)
+            x[2] = (x[0] - gap) / N
+            x[3] = 0.0 if dl == 0 else dl * mag() * (-1.0 if rng.uniform() < 0.1 else 1.0) / N
+        else:
+            dm = int(rng.choice([-1, 0, 1, 1]))
+            dl = dm
+            x[1] = 0.0 if dm == 0 else dm * mag() * (-1.0 if rng.uniform() < 0.1 else 1.0)
+            x[2] = (x[0] - mode * beta) / N
+            x[3] = x[1] / N
+            if dm == 0 and rng.uniform() < 0.5:  # near the stuck pair's breakaway
+                u = mode * rng.uniform(0.0, 0.02)
+        TL0 = D[D_OFFSET] + D[D_AMP] * math.sin(D[D_W] * t + D[D_PHASE])
+        safe = table.no_event(K, mode, dm, dl, aux, h, np.r_[x, q], u, TL0)
+        hit = _exact_crossing(table, P, D, mode, aux, x, u, t, h, dm=dm, dl=dl, q=q)
+        if safe:
+            skipped += 1
+            assert not hit, (i, mode, dm, dl, aux, x, u, q, t, h)
+        if hit:
+            found += 1
+    assert skipped > 100 and found > 40, (skipped, found)  # both outcomes exercised
+
+
 def test_elastic_no_event_bound_never_hides_an_event():
     """The elastic model's a-priori bound (with friction, stuck bodies and an actuator lag's part): wherever it
     says "no event in (0, h]", the exact solution has none.

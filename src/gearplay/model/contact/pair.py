@@ -49,11 +49,14 @@ from gearplay.layout import (
     P_BETA,
     P_BL,
     P_BM,
+    P_FCL,
+    P_FCM,
     P_FSL,
     P_FSM,
     P_JL,
     P_JM,
     P_N,
+    P_VSTR,
     D_OFFSET,
 )
 from gearplay.model.disturbance import load_torque
@@ -369,13 +372,17 @@ def bound_consts(P, D):
     J = Jm + Jl / (N * N)
     B = P[P_BM] + P[P_BL] / (N * N)
     AW = abs(D[D_AMP] * D[D_W])
+    # (the friction's: the held kinetic levels without a Stribeck curve, each body's largest level, breakaway)
     return (N, P[P_BETA], P[P_BM], P[P_BL], 1.0 / Jm, 1.0 / Jl, B, 1.0 / J, AW / Jl, AW / (N * J), AW,
-            Jl / N, P[P_BL] / N, B / J, 1.0 / N, 1.0 if has_friction(P) else 0.0)
+            Jl / N, P[P_BL] / N, B / J, 1.0 / N, 1.0 if has_friction(P) else 0.0,
+            P[P_FCM], P[P_FCL], max(P[P_FCM], P[P_FSM], 0.0), max(P[P_FCL], P[P_FSL], 0.0), P[P_FSM], P[P_FSL],
+            1.0 if P[P_VSTR] > 0.0 else 0.0)
 
 
 @njit
 def no_event(K, mode, dm, dl, aux, tau, x, u, TL, paper):
-    """True if no event function of the mode can cross zero in (0, tau] (always False with friction or a lag part).
+    """True if no event function of the mode can cross zero in (0, tau] (with friction or a lag part:
+    :func:`_no_event_general`).
 
     Rigorous for the exact solution (held input u, T_L = T0 + A sin(W t + phi), AW = |A W| bounds
     |dT_L/dt|; all dampings >= 0), with a relative margin ``BOUND_SAFETY`` over the rounding of
@@ -384,9 +391,9 @@ def no_event(K, mode, dm, dl, aux, tau, x, u, TL, paper):
     max(sigma v0, 0) tau + M tau^2/2; contact: |omega_m'| <= |omega_m'(0)| + tau AW/(N J) =: A_max
     bounds the change of omega_m, and |dT_g/dtau| <= J_l/N (a A_max + AW/(N J)) + B_l/N A_max + AW.
     """
-    N, beta, Bm, Bl, iJm, iJl, B, iJ, AWl, AWc, AW, JlN, BlN, a, iN, fr = K
+    N, beta, Bm, Bl, iJm, iJl, B, iJ, AWl, AWc, AW, JlN, BlN, a, iN, fr = K[:16]
     if fr > 0.0 or x[4] != 0.0:
-        return False  # (friction, or an actuator lag's decaying part: not bounded here)
+        return _no_event_general(K, mode, dm, dl, aux, tau, x, u, TL, paper)
     thm = x[0]
     wm = x[1]
     thl = x[2]
@@ -411,3 +418,74 @@ def no_event(K, mode, dm, dl, aux, tau, x, u, TL, paper):
     tg = tg1 + tg2 + TL
     G = JlN * (a * amax + AWc) + BlN * amax + AW
     return mode * tg - tau * G > BOUND_SAFETY * (abs(tg1) + abs(tg2) + abs(TL)) + TOL_TORQUE * (1.0 + abs(u))
+
+
+@njit
+def _no_event_general(K, mode, dm, dl, aux, tau, x, u, TL, paper):
+    """:func:`no_event` with friction and / or an actuator lag's part q = x[4] (the motor torque stays between u
+    and u + q); False with a Stribeck curve (the exit rule reads the friction level at the current speed).
+
+    Gap: each moving body's acceleration is at most a = (T + F + B (|omega_0| + tau (T + F) / J)) / J (T the
+    torque bound, F its largest friction level; 0 stuck), the relative one M = a_m + N a_l, and the closure is
+    ruled out as without friction; a moving body keeps its direction if |omega_0| > tau a, a stuck one stays
+    stuck below its breakaway level. Contact, slipping pair: a_0 the pair's acceleration with the held friction,
+    |a(t)| <= A = |a_0| + |q| / J + tau AW / (N J), and T_g = J_l a / N + B_l omega_m / N + T_L + d f_l moves by at
+    most J_l / N (|q| / J + tau (B A / J + AW / (N J))) + tau (B_l A / N + AW); the exit and the stop are ruled out
+    if sigma T_g and d omega_m keep clear of them. Stuck pair: its break function moves by at most 2 (tau AW + N |q|).
+    """
+    N, beta, Bm, Bl, iJm, iJl, B, iJ, AWl, AWc, AW, JlN, BlN, a, iN, fr, Fcm, Fcl, Fm, Fl, Fsm, Fsl, vstr = K
+    if vstr > 0.0:
+        return False
+    wm = x[1]
+    wl = x[3]
+    q = x[4]
+    ue = u + q
+    T = max(abs(u), abs(ue))
+    if mode == FREE:
+        if beta == 0.0:
+            return True
+        am = 0.0
+        if dm == 0 and Fsm > 0.0:
+            if not T < Fsm * (1.0 - BOUND_SAFETY):
+                return False
+        else:
+            f = T + Fm
+            am = (f + Bm * (abs(wm) + tau * f * iJm)) * iJm
+            if Fsm > 0.0 and not dm * wm - tau * am > BOUND_SAFETY * abs(wm) + TOL_SPEED_R:
+                return False
+        al = 0.0
+        TLb = abs(TL) + tau * AW
+        if dl == 0 and Fsl > 0.0:
+            if not TLb < Fsl * (1.0 - BOUND_SAFETY):
+                return False
+        else:
+            f = TLb + Fl
+            al = (f + Bl * (abs(wl) + tau * f * iJl)) * iJl
+            if Fsl > 0.0 and not dl * wl - tau * al > BOUND_SAFETY * abs(wl) + TOL_SPEED_R:
+                return False
+        d = x[0] - N * x[2]
+        v = wm - N * wl
+        reach = 0.5 * (am + N * al) * tau * tau
+        lim = beta - BOUND_SAFETY * (abs(x[0]) + N * abs(x[2]) + beta)
+        return d + max(v, 0.0) * tau + reach < lim and -d + max(-v, 0.0) * tau + reach < lim
+    if dm == 0 and fr > 0.0:  # the stuck pair: only its breakaway
+        lo = max(N * (ue - Fsm), TL - Fsl)
+        hi = min(N * (ue + Fsm), TL + Fsl)
+        if mode > 0:
+            lo = max(lo, 0.0)
+        else:
+            hi = min(hi, 0.0)
+        # (lo and hi each move by at most max(N |q|, tau AW))
+        return lo - hi + 2.0 * (tau * AW + N * abs(q)) < -BOUND_SAFETY * (1.0 + N * abs(ue) + abs(TL))
+    fm, fl, dp = Fcm, Fcl, dm  # the held levels (friction_levels without a Stribeck curve), as pair_accel
+    a0 = (ue - B * wm - TL * iN - dp * (fm + fl * iN)) * iJ
+    amax = abs(a0) + abs(q) * iJ + tau * AWc
+    if fr > 0.0 and not dm * wm - tau * amax > BOUND_SAFETY * abs(wm) + TOL_SPEED_R:
+        return False
+    if paper and aux == 1:
+        return mode * wm - tau * amax > BOUND_SAFETY * abs(wm) + TOL_SPEED_R
+    tg1 = JlN * a0
+    tg2 = BlN * wm
+    tg = tg1 + tg2 + TL + dp * fl
+    dtg = JlN * (abs(q) * iJ + tau * (a * amax + AWc)) + tau * (BlN * amax + AW)
+    return mode * tg - dtg > BOUND_SAFETY * (abs(tg1) + abs(tg2) + abs(TL) + fl) + TOL_TORQUE * (1.0 + abs(ue))
