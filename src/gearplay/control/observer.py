@@ -177,13 +177,18 @@ def observer_gains(J: float, h: float, omega_o: float) -> tuple:
     L = phi(A) O^-1 (0, 0, 1)^T with O = [C A; C A^2; C A^3] and phi(z) = (z - p)^3.
     """
     A = np.array([[1.0, h, h * h / (2.0 * J)], [0.0, 1.0, h / J], [0.0, 0.0, 1.0]])
+    L = _ackermann(A, math.exp(-omega_o * h))
+    return float(L[0]), float(L[1]), float(L[2])
+
+
+def _ackermann(A, p):
+    """The current-estimator gains L of a 3-state model A read in its first state, placing the eigenvalues of
+    (I - L C) A at p (triple): L = phi(A) O^-1 (0, 0, 1)^T, O = [C A; C A^2; C A^3], phi(z) = (z - p)^3."""
     Cm = np.array([[1.0, 0.0, 0.0]])
-    p = math.exp(-omega_o * h)
     I3 = np.eye(3)
     phi = (A - p * I3) @ (A - p * I3) @ (A - p * I3)
     O = np.vstack([Cm @ A, Cm @ A @ A, Cm @ A @ A @ A])
-    L = phi @ np.linalg.solve(O, np.array([0.0, 0.0, 1.0]))
-    return float(L[0]), float(L[1]), float(L[2])
+    return phi @ np.linalg.solve(O, np.array([0.0, 0.0, 1.0]))
 
 
 #: The twist observer's bandwidth in units of the nominal mesh mode's omega_n (:func:`twist_gains`)
@@ -201,8 +206,8 @@ def twist_gains(mode: tuple, h: float, omega_e: float) -> tuple:
     T_g the rigid pair's gear torque (its rest point is T_g / k) and b a constant bias (what the pair's
     lumped disturbance puts on the wrong body, the stiffness's error). Sampled exactly with T_g held
     over the sample (z = (q, q', b), z+ = Phi z + Gamma T_g / k; the column of b is Gamma's), corrected
-    by the measured deflection (current-estimator form, as :func:`observer_gains`) with the three
-    eigenvalues of (I - L C) Phi at exp(-omega_e h).
+    by the measured deflection (current-estimator form, :func:`_ackermann`) with the three eigenvalues of
+    (I - L C) Phi at exp(-omega_e h).
     """
     from scipy.linalg import expm
 
@@ -214,12 +219,7 @@ def twist_gains(mode: tuple, h: float, omega_e: float) -> tuple:
     A[1, 2] = A[1, 3] = wn * wn
     E = expm(A * h)
     Phi = E[:3, :3]
-    Cm = np.array([[1.0, 0.0, 0.0]])
-    p = math.exp(-omega_e * h)
-    I3 = np.eye(3)
-    phi = (Phi - p * I3) @ (Phi - p * I3) @ (Phi - p * I3)
-    O = np.vstack([Cm @ Phi, Cm @ Phi @ Phi, Cm @ Phi @ Phi @ Phi])
-    L = phi @ np.linalg.solve(O, np.array([0.0, 0.0, 1.0]))
+    L = _ackermann(Phi, math.exp(-omega_e * h))
     return (float(Phi[0, 0]), float(Phi[0, 1]), float(Phi[1, 0]), float(Phi[1, 1]), float(E[0, 3]), float(E[1, 3]),
             float(L[0]), float(L[1]), float(L[2]))
 

@@ -62,11 +62,12 @@ from gearplay.layout import (
     P_VSTICK,
 )
 from gearplay.model.disturbance import load_torque
-from gearplay.model.friction import friction_levels, resolve_body
+from gearplay.model.friction import TOL_SPEED_R, friction_levels, resolve_body
 
 __all__ = ["sgn", "record", "stick_record", "free_torques", "body_accelerations", "resolve_bodies", "pair_inertia",
            "pair_accel", "pair_gear_torque", "pair_break_g", "resolve_pair", "impact", "has_friction",
-           "body_reset", "bodies_after", "pair_after", "on_flank"]
+           "body_reset", "bodies_after", "pair_after", "on_flank", "BOUND_SAFETY", "speed_kept", "free_body_bound",
+           "gap_kept"]
 
 
 @njit
@@ -318,3 +319,42 @@ def impact(P, x, sigma):
         x[3] = (v2 + dv2) / N
     x[2] = (x[0] - sigma * P[P_BETA]) / N
     return vrel, 0.5 * mu * (1.0 - e * e) * vrel * vrel, e > 0.0
+
+
+# ----------------------------------------------------------------------------
+# pieces of the contact models' a-priori bounds (``no_event``): can an event happen within tau?
+# ----------------------------------------------------------------------------
+#: relative margin of the no-event bounds over the rounding of a step
+BOUND_SAFETY = 1e-12
+
+
+@njit
+def speed_kept(d, w, tau, a):
+    """A moving body (direction d) keeps its direction over tau if |omega'| <= a: its stop event stays < 0."""
+    return d * w - tau * a > BOUND_SAFETY * abs(w) + TOL_SPEED_R
+
+
+@njit
+def free_body_bound(d, w, T, F, B, iJ, Fs, tau):
+    """(ok, a) of one free body over tau: a bounds |omega'| and ok says its friction event cannot fire.
+
+    T bounds the applied torque without friction and damping, F the friction level, Fs its breakaway
+    (0: no friction), d its direction (0: stuck). Stuck: a = 0, ok while T stays below F_s. Moving: the speed
+    changes by at most tau (T + F) / J (damping only slows it), so a = (T + F + B (|omega_0| + tau (T + F) / J)) / J,
+    and ok if it keeps its direction (:func:`speed_kept`).
+    """
+    if d == 0 and Fs > 0.0:
+        return T < Fs * (1.0 - BOUND_SAFETY), 0.0
+    f = T + F
+    a = (f + B * (abs(w) + tau * f * iJ)) * iJ
+    return (Fs <= 0.0 or speed_kept(d, w, tau, a)), a
+
+
+@njit
+def gap_kept(delta, v, M, half, tau, scale):
+    """True if a gap delta (relative speed v, |relative acceleration| <= M) stays strictly within +-half over tau:
+    sigma delta(t) <= sigma delta_0 + max(sigma v_0, 0) tau + M tau^2 / 2 on both sides (``scale``: the size of
+    the positions behind delta, for the rounding margin)."""
+    reach = 0.5 * M * tau * tau
+    lim = half - BOUND_SAFETY * scale
+    return delta + max(v, 0.0) * tau + reach < lim and -delta + max(-v, 0.0) * tau + reach < lim

@@ -63,16 +63,20 @@ from gearplay.layout import (
     P_N,
 )
 from gearplay.model.disturbance import load_torque
-from gearplay.model.friction import TOL_SPEED_R, body_event_g, body_events, friction_levels
+from gearplay.model.friction import body_event_g, body_events, friction_levels
 from gearplay.model.modes import (
+    BOUND_SAFETY,
     bodies_after,
     body_accelerations,
     body_reset,
+    free_body_bound,
     free_torques,
+    gap_kept,
     has_friction,
     record,
     resolve_bodies,
     sgn,
+    speed_kept,
 )
 
 N_LM = 8  # free (4: motor stuck x load stuck), engaged (4)
@@ -265,10 +269,6 @@ def sample_start(P, D, t, x, u, mode, dm, dl, aux, EV, n_ev):
     return mode, dm, dl, aux, n_ev
 
 
-#: relative margin of the no-event bound over the rounding of a step (as the rigid models')
-BOUND_SAFETY = 1e-12
-
-
 @njit
 def bound_consts(P, D):
     """Constants of :func:`no_event`: N, beta / N, B_m, B_l, 1 / J_m, 1 / J_l, k, c, |A W| (the bound of
@@ -277,12 +277,6 @@ def bound_consts(P, D):
     fl = max(P[P_FCL], P[P_FSL], 0.0)
     return (P[P_N], P[P_BETA] / P[P_N], P[P_BM], P[P_BL], 1.0 / P[P_JM], 1.0 / P[P_JL], P[P_KMESH], P[P_CMESH],
             abs(D[D_AMP] * D[D_W]), fm, fl, P[P_FSM], P[P_FSL])
-
-
-@njit
-def _speed_kept(d, w, tau, a):
-    """A moving body (direction d) keeps its direction over tau if |omega'| <= a (its stop event stays < 0)."""
-    return d * w - tau * a > BOUND_SAFETY * abs(w) + TOL_SPEED_R
 
 
 @njit
@@ -331,27 +325,11 @@ def no_event(K, mode, dm, dl, aux, tau, x, u, TL):
     delta = x[0] / N - x[2]
     v = wm / N - wl
     if mode == FREE:
-        am = 0.0
-        if stuck_m:
-            if not T < Fsm * (1.0 - BOUND_SAFETY):
-                return False
-        else:
-            fm = T + Fm
-            am = (fm + Bm * (abs(wm) + tau * fm * iJm)) * iJm
-            if Fsm > 0.0 and not _speed_kept(dm, wm, tau, am):
-                return False
-        al = 0.0
-        if stuck_l:
-            if not TLb < Fsl * (1.0 - BOUND_SAFETY):
-                return False
-        else:
-            fl = TLb + Fl
-            al = (fl + Bl * (abs(wl) + tau * fl * iJl)) * iJl
-            if Fsl > 0.0 and not _speed_kept(dl, wl, tau, al):
-                return False
-        reach = 0.5 * (am / N + al) * tau * tau
-        lim = bN - BOUND_SAFETY * (abs(x[0]) / N + abs(x[2]) + bN)
-        return delta + max(v, 0.0) * tau + reach < lim and -delta + max(-v, 0.0) * tau + reach < lim
+        ok, am = free_body_bound(dm, wm, T, Fm, Bm, iJm, Fsm, tau)
+        if not ok:
+            return False
+        ok, al = free_body_bound(dl, wl, TLb, Fl, Bl, iJl, Fsl, tau)
+        return ok and gap_kept(delta, v, am / N + al, bN, tau, abs(x[0]) / N + abs(x[2]) + bN)
     sg = mode
     d0 = sg * delta - bN
     dd0 = sg * v
@@ -368,12 +346,12 @@ def no_event(K, mode, dm, dl, aux, tau, x, u, TL):
     if stuck_m:  # its applied torque T - sigma f / N stays below the breakaway level
         if not abs(u + q - sg * f0 / N) + abs(q) + df / N < Fsm * (1.0 - BOUND_SAFETY):
             return False
-    elif Fsm > 0.0 and not _speed_kept(dm, wm, tau, am):
+    elif Fsm > 0.0 and not speed_kept(dm, wm, tau, am):
         return False
     if stuck_l:  # and the load's, sigma f - T_L
         if not abs(sg * f0 - TL) + df + tau * AW < Fsl * (1.0 - BOUND_SAFETY):
             return False
-    elif Fsl > 0.0 and not _speed_kept(dl, wl, tau, al):
+    elif Fsl > 0.0 and not speed_kept(dl, wl, tau, al):
         return False
     rnd = BOUND_SAFETY * (k * (abs(x[0]) / N + abs(x[2]) + bN) + c * abs(dd0))
     return d0 - tau * V > BOUND_SAFETY * (abs(x[0]) / N + abs(x[2]) + bN) and f0 - df > rnd

@@ -62,10 +62,13 @@ from gearplay.layout import (
 from gearplay.model.disturbance import load_torque
 from gearplay.model.friction import TOL_SPEED_R, TOL_TORQUE_R, body_event_g, body_events, friction_levels
 from gearplay.model.modes import (
+    BOUND_SAFETY,
     bodies_after,
     body_accelerations,
     body_reset,
+    free_body_bound,
     free_torques,
+    gap_kept,
     has_friction,
     impact,
     on_flank,
@@ -78,11 +81,11 @@ from gearplay.model.modes import (
     resolve_bodies,
     resolve_pair,
     sgn,
+    speed_kept,
 )
 
 N_LM = 6  # linear modes: free (4: motor stuck x load stuck), pair slipping, pair stuck
 LM_PAIR, LM_PAIR_STUCK = 4, 5
-BOUND_SAFETY = 1e-12  # relative margin of the no-event bound over the rounding of a step
 TOL_TORQUE = 1e-15  # N m, relative to 1 + |T_m|: a gear torque crossing smaller than this is rounding
 
 
@@ -444,30 +447,11 @@ def _no_event_general(K, mode, dm, dl, aux, tau, x, u, TL, paper):
     if mode == FREE:
         if beta == 0.0:
             return True
-        am = 0.0
-        if dm == 0 and Fsm > 0.0:
-            if not T < Fsm * (1.0 - BOUND_SAFETY):
-                return False
-        else:
-            f = T + Fm
-            am = (f + Bm * (abs(wm) + tau * f * iJm)) * iJm
-            if Fsm > 0.0 and not dm * wm - tau * am > BOUND_SAFETY * abs(wm) + TOL_SPEED_R:
-                return False
-        al = 0.0
-        TLb = abs(TL) + tau * AW
-        if dl == 0 and Fsl > 0.0:
-            if not TLb < Fsl * (1.0 - BOUND_SAFETY):
-                return False
-        else:
-            f = TLb + Fl
-            al = (f + Bl * (abs(wl) + tau * f * iJl)) * iJl
-            if Fsl > 0.0 and not dl * wl - tau * al > BOUND_SAFETY * abs(wl) + TOL_SPEED_R:
-                return False
-        d = x[0] - N * x[2]
-        v = wm - N * wl
-        reach = 0.5 * (am + N * al) * tau * tau
-        lim = beta - BOUND_SAFETY * (abs(x[0]) + N * abs(x[2]) + beta)
-        return d + max(v, 0.0) * tau + reach < lim and -d + max(-v, 0.0) * tau + reach < lim
+        ok, am = free_body_bound(dm, wm, T, Fm, Bm, iJm, Fsm, tau)
+        if not ok:
+            return False
+        ok, al = free_body_bound(dl, wl, abs(TL) + tau * AW, Fl, Bl, iJl, Fsl, tau)
+        return ok and gap_kept(x[0] - N * x[2], wm - N * wl, am + N * al, beta, tau, abs(x[0]) + N * abs(x[2]) + beta)
     if dm == 0 and fr > 0.0:  # the stuck pair: only its breakaway
         lo = max(N * (ue - Fsm), TL - Fsl)
         hi = min(N * (ue + Fsm), TL + Fsl)
@@ -480,7 +464,7 @@ def _no_event_general(K, mode, dm, dl, aux, tau, x, u, TL, paper):
     fm, fl, dp = Fcm, Fcl, dm  # the held levels (friction_levels without a Stribeck curve), as pair_accel
     a0 = (ue - B * wm - TL * iN - dp * (fm + fl * iN)) * iJ
     amax = abs(a0) + abs(q) * iJ + tau * AWc
-    if fr > 0.0 and not dm * wm - tau * amax > BOUND_SAFETY * abs(wm) + TOL_SPEED_R:
+    if fr > 0.0 and not speed_kept(dm, wm, tau, amax):
         return False
     if paper and aux == 1:
         return mode * wm - tau * amax > BOUND_SAFETY * abs(wm) + TOL_SPEED_R
