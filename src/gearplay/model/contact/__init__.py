@@ -6,7 +6,9 @@ A contact model is one module exporting a *mode table* (numba functions with the
 (``active_events``, ``event_g``: each g an upward crossing of zero, with a rounding guard;
 ``located_g``: the unguarded function that places an event, or NaN) and its resets (``reset``,
 ``initial``, ``sample_start``), and optionally an a-priori no-event bound for the fast path
-(``bound_consts``, ``no_event``; return False to let the driver check the event functions).
+(``bound_consts``, ``no_event``; return False to let the driver check the event functions, at about
+100 ns per sample more; :mod:`gearplay.model.modes` has the free bodies' and the gap's pieces of such a
+bound; ``tests/apps/test_bench.py`` checks the built-in models' bounds against the exact solution).
 The engines compile one copy of their loops per contact model (:mod:`gearplay.sim.codegen`).
 
 Adding a model is its module plus one line below (or, outside the package,
