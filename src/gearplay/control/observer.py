@@ -148,7 +148,7 @@ from gearplay.layout import (
  B_UT, B_UTS, B_UA, B_UB, B_USIG,  # ... an unloading under way: time since it began, its length t_s [s], q0 - q1, q1
                                   # [rad, load side] and the flank it leaves (:func:`_unload`)
  B_TQ, B_TQD, B_TQB,  # (O_TW > 0) in contact: the mesh deflection q [rad, load side], its speed, the bias of its rest point
- *_SAVED,  # a copy of the base state B_THM .. B_USIG while the delay is bridged
+ *_SAVED,  # a copy of the base state B_THM .. B_TQB while the delay is bridged
  I_KAP, I_KU,  # identified kappa = J_m,model / J_m - 1 and its uncertainty (motor only; base time only)
  I_ST, _ST1, _ST2, _ST3,  # shadow of the free-motor observer under T_d: errors theta, omega, w; last input
  I_S0, _S01, _S02, _S03,  # the same under the nominal motor friction
@@ -321,6 +321,24 @@ def _gear_torque(C, X, tb):
 
 
 @njit
+def _friction_fade(ES, w):
+    """sat(w / v_land): the sign of the motor's nominal Coulomb friction ES[O_FCM] at motor speed w, faded out below
+    the landing speed -- the friction the twist observer's contact T_L_hat leaves to the law (as
+    hybrid_torques._motor_friction adds it back)."""
+    return max(-1.0, min(1.0, w / ES[O_VFM]))
+
+
+@njit
+def _twist_bodies(C, ES, X, sig):
+    """(theta_m, omega_m, theta_l, omega_l) of the bodies from the rigid body (the pair's state, motor side) and
+    the observed twist: the motor ahead of it by (1 - w) q, the load behind by w q (ES[O_TW] = 1 - w)."""
+    N = C[K_N]
+    tw = ES[O_TW]
+    return (X[B_THM] + N * tw * X[B_TQ], X[B_WM] + N * tw * X[B_TQD],
+            (X[B_THM] - sig * C[K_BETA]) / N - (1.0 - tw) * X[B_TQ], X[B_WM] / N - (1.0 - tw) * X[B_TQD])
+
+
+@njit
 def _to_gap(C, ES, X):
     """Contact -> gap: the free bodies inherit the pair's state; the load-side disturbance N w_p.
 
@@ -328,14 +346,10 @@ def _to_gap(C, ES, X):
     and the bodies part from it by their shares of the deflection: theta_m / N = theta_c + sigma beta / N
     + (1 - w) q, theta_l = theta_c - w q (and so the speeds)."""
     N = C[K_N]
-    tw = ES[O_TW]
-    if tw > 0.0:
-        X[B_THL] = (X[B_THM] - X[B_MODE] * C[K_BETA]) / N - (1.0 - tw) * X[B_TQ]
-        X[B_WL] = X[B_WM] / N - (1.0 - tw) * X[B_TQD]
-        X[B_THM] += N * tw * X[B_TQ]
-        X[B_WM] += N * tw * X[B_TQD]
+    if ES[O_TW] > 0.0:
+        X[B_THM], X[B_WM], X[B_THL], X[B_WL] = _twist_bodies(C, ES, X, X[B_MODE])
         # the pair's disturbance split as the contact's T_L_hat reads it: the motor's nominal friction on the motor
-        f = ES[O_FCM] * max(-1.0, min(1.0, X[B_WM] / ES[O_VFM]))
+        f = ES[O_FCM] * _friction_fade(ES, X[B_WM])
         X[B_WLD] = N * (X[B_WP] + f)
         X[B_WMD] = -f
     else:
@@ -631,15 +645,9 @@ def estimate(C, SN, ES, UH, k, t, ym, yl, XH):
     XH[XH_WM] = X[B_WM]
     XH[XH_MODE] = sig
     if sig != 0.0 and ES[O_TW] > 0.0:
-        # the rigid body and the observed twist: the motor ahead of it by (1 - w) q, the load behind by w q
-        tw = ES[O_TW]
-        XH[XH_THM] = X[B_THM] + N * tw * X[B_TQ]
-        XH[XH_WM] = X[B_WM] + N * tw * X[B_TQD]
-        XH[XH_THL] = (X[B_THM] - sig * beta) / N - (1.0 - tw) * X[B_TQ]
-        XH[XH_WL] = X[B_WM] / N - (1.0 - tw) * X[B_TQD]
+        XH[XH_THM], XH[XH_WM], XH[XH_THL], XH[XH_WL] = _twist_bodies(C, ES, X, sig)
         # the load's own torque: the motor's nominal Coulomb friction (faded out as the law's) left to the law
-        vm = XH[XH_WM] / ES[O_VFM]
-        XH[XH_TL] = -N * X[B_WP] - N * ES[O_FCM] * max(-1.0, min(1.0, vm))
+        XH[XH_TL] = -N * X[B_WP] - N * ES[O_FCM] * _friction_fade(ES, XH[XH_WM])
         XH[XH_DM] = 0.0
     elif sig != 0.0:
         o = X[B_OFF]

@@ -65,7 +65,7 @@ from gearplay.model.disturbance import load_torque
 from gearplay.model.friction import TOL_SPEED_R, friction_levels, resolve_body
 
 __all__ = ["sgn", "record", "stick_record", "free_torques", "body_accelerations", "resolve_bodies", "pair_inertia",
-           "pair_accel", "pair_gear_torque", "pair_break_g", "resolve_pair", "impact", "has_friction",
+           "pair_accel", "pair_gear_torque", "pair_break_g", "break_gap", "resolve_pair", "impact", "has_friction",
            "body_reset", "bodies_after", "pair_after", "on_flank", "BOUND_SAFETY", "speed_kept", "free_body_bound",
            "gap_kept"]
 
@@ -197,9 +197,14 @@ def pair_break_g(P, TL, u, sigma):
     y in [N (u - F_s,m), N (u + F_s,m)] (motor balance), [T_L - F_s,l, T_L + F_s,l]
     (load balance) and sigma y >= 0 (the mesh does not pull).
     """
-    N = P[P_N]
-    lo = max(N * (u - P[P_FSM]), TL - P[P_FSL])
-    hi = min(N * (u + P[P_FSM]), TL + P[P_FSL])
+    return break_gap(P[P_N], P[P_FSM], P[P_FSL], TL, u, sigma)
+
+
+@njit
+def break_gap(N, Fsm, Fsl, TL, u, sigma):
+    """:func:`pair_break_g` from the gear ratio and the breakaway levels (the no-event bound's constants)."""
+    lo = max(N * (u - Fsm), TL - Fsl)
+    hi = min(N * (u + Fsm), TL + Fsl)
     if sigma > 0:
         lo = max(lo, 0.0)
     else:

@@ -353,5 +353,5 @@ def no_event(K, mode, dm, dl, aux, tau, x, u, TL):
             return False
     elif Fsl > 0.0 and not speed_kept(dl, wl, tau, al):
         return False
-    rnd = BOUND_SAFETY * (k * (abs(x[0]) / N + abs(x[2]) + bN) + c * abs(dd0))
-    return d0 - tau * V > BOUND_SAFETY * (abs(x[0]) / N + abs(x[2]) + bN) and f0 - df > rnd
+    scale = abs(x[0]) / N + abs(x[2]) + bN  # the positions behind d: its rounding
+    return d0 - tau * V > BOUND_SAFETY * scale and f0 - df > BOUND_SAFETY * (k * scale + c * abs(dd0))

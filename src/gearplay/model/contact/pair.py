@@ -66,6 +66,7 @@ from gearplay.model.modes import (
     bodies_after,
     body_accelerations,
     body_reset,
+    break_gap,
     free_body_bound,
     free_torques,
     gap_kept,
@@ -415,7 +416,7 @@ def no_event(K, mode, dm, dl, aux, tau, x, u, TL, paper):
     wdm = (u - B * wm - TL * iN) * iJ
     amax = abs(wdm) + tau * AWc
     if paper and aux == 1:
-        return mode * wm - tau * amax > BOUND_SAFETY * abs(wm) + TOL_SPEED_R
+        return speed_kept(mode, wm, tau, amax)
     tg1 = JlN * wdm
     tg2 = BlN * wm
     tg = tg1 + tg2 + TL
@@ -452,24 +453,19 @@ def _no_event_general(K, mode, dm, dl, aux, tau, x, u, TL, paper):
             return False
         ok, al = free_body_bound(dl, wl, abs(TL) + tau * AW, Fl, Bl, iJl, Fsl, tau)
         return ok and gap_kept(x[0] - N * x[2], wm - N * wl, am + N * al, beta, tau, abs(x[0]) + N * abs(x[2]) + beta)
-    if dm == 0 and fr > 0.0:  # the stuck pair: only its breakaway
-        lo = max(N * (ue - Fsm), TL - Fsl)
-        hi = min(N * (ue + Fsm), TL + Fsl)
-        if mode > 0:
-            lo = max(lo, 0.0)
-        else:
-            hi = min(hi, 0.0)
-        # (lo and hi each move by at most max(N |q|, tau AW))
-        return lo - hi + 2.0 * (tau * AW + N * abs(q)) < -BOUND_SAFETY * (1.0 + N * abs(ue) + abs(TL))
-    fm, fl, dp = Fcm, Fcl, dm  # the held levels (friction_levels without a Stribeck curve), as pair_accel
-    a0 = (ue - B * wm - TL * iN - dp * (fm + fl * iN)) * iJ
+    if dm == 0 and fr > 0.0:  # the stuck pair: only its breakaway (its two limits each move by at most
+        # max(N |q|, tau AW))
+        g = break_gap(N, Fsm, Fsl, TL, ue, mode)
+        return g + 2.0 * (tau * AW + N * abs(q)) < -BOUND_SAFETY * (1.0 + N * abs(ue) + abs(TL))
+    # the pair's acceleration with the held friction levels (friction_levels without a Stribeck curve: Coulomb)
+    a0 = (ue - B * wm - TL * iN - dm * (Fcm + Fcl * iN)) * iJ
     amax = abs(a0) + abs(q) * iJ + tau * AWc
     if fr > 0.0 and not speed_kept(dm, wm, tau, amax):
         return False
     if paper and aux == 1:
-        return mode * wm - tau * amax > BOUND_SAFETY * abs(wm) + TOL_SPEED_R
+        return speed_kept(mode, wm, tau, amax)
     tg1 = JlN * a0
     tg2 = BlN * wm
-    tg = tg1 + tg2 + TL + dp * fl
+    tg = tg1 + tg2 + TL + dm * Fcl
     dtg = JlN * (abs(q) * iJ + tau * (a * amax + AWc)) + tau * (BlN * amax + AW)
-    return mode * tg - dtg > BOUND_SAFETY * (abs(tg1) + abs(tg2) + abs(TL) + fl) + TOL_TORQUE * (1.0 + abs(ue))
+    return mode * tg - dtg > BOUND_SAFETY * (abs(tg1) + abs(tg2) + abs(TL) + Fcl) + TOL_TORQUE * (1.0 + abs(ue))
