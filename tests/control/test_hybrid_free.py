@@ -4,13 +4,16 @@ The envelope's zero-friction point (realistic-test1's sine, the drive's Coulomb 
 model) had hf_rms 0.071 N m against the 0.01 target: its need sits inside the flank dead band for seconds, and
 the observer's scatter, the ring of the mesh mode after each landing and a need at the band's edge changed the
 wanted flank 700 times after 5 s. The decision now reads a low-passed T_L_hat held over a landing's ring, keeps
-the flank it wanted at the last sample inside a band of 2 T_h, and the point is inside every target.
+the flank it wanted at the last sample inside a band of 2 T_h, and the point is inside every target. With
+realistic-test2's steps the resting load's corrections are crossings; they accelerate with a quarter of the torque
+limit (item 28), and that point is inside every target too.
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from conftest import load_benchmark
@@ -74,3 +77,28 @@ def test_a_frictionless_sine_meets_every_target():
     for key, target in envelope.targets(sc).items():
         assert math.isfinite(f[key]) and f[key] <= target, key
     assert f["motor_torque.hf_rms"] <= 0.9e-2
+
+
+def test_frictionless_steps_meet_every_target_with_gentle_crossings_at_rest():
+    """The envelope's zero friction with realistic-test2's steps: hf_rms 0.0142 N m on the tree before item 28 (8 of 8
+    perturbed runs beyond 0.01, worst 0.0176), where each correction of the resting load crossed the gap with the full
+    torque limit (0.4 N m for 70 ms, then -0.15 N m of braking: 180 crossings in 100 s); now 0.0081 N m (at most
+    0.0086 in the 8 perturbed runs). Between the steps' rests the motor torque exceeded half the limit in 15.7 % of
+    the samples; now in 0.23 % (a crossing reversed under way still turns the motor round with the full torque)."""
+    sc = _frictionless("steps")
+    res = gearplay.simulate(sc)
+    m = gearplay.metrics(res)
+    f = flatten_metrics(m)
+    rest = envelope._rest_times(sc)
+    f["settling_after_rest"] = envelope._settling_after_rest(m, rest)
+    for key, target in envelope.targets(sc, "steps").items():
+        if target is not None:
+            assert math.isfinite(f[key]) and f[key] <= target, (key, f[key])
+    assert f["motor_torque.hf_rms"] <= 0.9e-2
+    lim = sc.controller.torque_limit
+    t, u = res.t, res.sensing["motor_torque"]
+    times = list(sc.reference.times) + [sc.simulation.duration]
+    resting = np.zeros(t.shape, dtype=bool)
+    for k, t0 in enumerate(sc.reference.times):
+        resting |= (t > t0 + rest[k] + 0.5) & (t < times[k + 1] - 1.0)  # the reference at rest, well after it stopped
+    assert resting.mean() > 0.5 and (abs(u[resting]) > 0.5 * lim).mean() < 0.01  # 0.157 before item 28; 0.0023 now

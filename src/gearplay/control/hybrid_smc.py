@@ -65,7 +65,8 @@ smooth (boundary-layer) switching term whose gain is the paper's bound
    chooses the flank: its driving one, with the need J_l (a_ref + F_c,l / J_l) of its start (the need
    read at rest is the friction's reaction to whatever the law pushes with, item 18). A frictionless load (measured
    feedback, nominal F_c,l <= T_h) decides with T_L_hat low-passed and held over a landing's mesh ring, inside a band
-   of 2 T_h that keeps the flank wanted at the last sample (item 24). In contact the torque is clamped so that the predicted gear
+   of 2 T_h that keeps the flank wanted at the last sample (item 24); at a resting reference its crossings accelerate
+   with a quarter of the torque limit (item 28). In contact the torque is clamped so that the predicted gear
    torque stays at least a small margin on the wanted flank: the law never
    tears the teeth apart by itself. With a load encoder its push into the flank
    rises by at most T_lim h / t_r per sample (t_r = ``contact_ramp``; from the landing
@@ -144,7 +145,7 @@ import math
 
 from gearplay._jit import njit
 from gearplay.control.hybrid_ahead import _friction_turns, _move_ahead, _reference
-from gearplay.control.hybrid_torques import _clamp_torque, _clip, _free_decision, _friction_shape, _motor_friction, free_load_torque, sat
+from gearplay.control.hybrid_torques import _clamp_torque, _clip, _free_decision, _friction_shape, _motor_friction, _rest_crossing, free_load_torque, sat
 from gearplay.control.profile import _profiled, start_catch_up
 from gearplay.control.hybrid_design import REPORT_FLOOR, design_hybrid
 from gearplay.layout import PR_AREF, PR_CFRIC, PR_H, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_CMESH, K_GAPTOL, K_JL, K_JM, K_KMESH, K_N, LOG_S, LOG_X1D, XH_DM, XH_MODE, XH_TL
@@ -441,7 +442,7 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV, LOG):
     arel = -(ab / r) * va - C[H_KB] * sb - kb * sat(sb * C[H_KB] / kb)
     wdl = -(Bl * x[3] + free_load_torque(C, TL)) / Jl  # the free load's own deceleration (item 22)
     u = Jm * (sig * arel + N * wdl) + Bm * x[1] + _motor_friction(C, CS, x, x[1]) + CS[S_DM]
-    return _clip(u, C[H_TLIM]), sb, x1d, x3d
+    return _clip(_rest_crossing(C, u, sig, va, v3r, mv), C[H_TLIM]), sb, x1d, x3d  # a frictionless load's cap (item 28)
 
 
 @njit

@@ -6,7 +6,9 @@
 * :func:`free_load_torque`: the load-side disturbance estimate T_L_hat as the free load's own torque, which the
   clamp and the backlash law's free-load deceleration read (docs/hybrid-smc.md item 22);
 * :func:`_free_decision`: a frictionless load's T_L_hat for the flank decision, and the decision committed
-  (docs/hybrid-smc.md item 24).
+  (docs/hybrid-smc.md item 24);
+* :func:`_rest_crossing`: a frictionless load's crossing at a resting reference, accelerated with a share of the
+  torque limit only (docs/hybrid-smc.md item 28).
 
 Kernels of :mod:`gearplay.control.hybrid_smc` (the slots: :mod:`gearplay.control.hybrid_slots`).
 """
@@ -16,7 +18,7 @@ from __future__ import annotations
 import math
 
 from gearplay._jit import njit
-from gearplay.control.hybrid_slots import H_FCM, H_FMO, H_MARGIN, H_NF, H_RING, H_TLMAX, H_VMAX, S_INIT, S_ON, S_SIGP, S_TF, S_TL, S_TLAND, S_TLD
+from gearplay.control.hybrid_slots import H_FCM, H_FMO, H_MARGIN, H_NF, H_RING, H_TLIM, H_TLMAX, H_VMAX, S_INIT, S_ON, S_SIGP, S_TF, S_TL, S_TLAND, S_TLD
 from gearplay.layout import K_BLD, K_JL, K_N, PR_CFRIC, XH_MODE
 
 #: docs/hybrid-smc.md item 22: a free load is decelerated by its friction, its damping and the external torque
@@ -26,6 +28,13 @@ from gearplay.layout import K_BLD, K_JL, K_N, PR_CFRIC, XH_MODE
 #: by the motor, it would feed the torque back into itself (loop gain ~ N^2 J_m kappa / J_l > 1 for a drive
 #: 35 % lighter than its model).
 FREE_LOAD_BOUNDS = 5.0
+
+#: docs/hybrid-smc.md item 28: with C[H_NF] > 0 (a frictionless load, measured feedback) and the reference at rest,
+#: the backlash law accelerates toward its flank with at most REST_CROSSING_SHARE x the torque limit (it brakes as
+#: before, along its braking curve). Such a load has no flank to rest on; each correction is a crossing, and a
+#: crossing's step of T_lim in the motor torque is what the 100 Hz high-pass of motor_torque.hf_rms sees. A quarter
+#: of the limit makes the crossing of 2 beta 24 % longer on the Table 2 drive (0.49 against 0.40 s).
+REST_CROSSING_SHARE = 0.25
 
 
 @njit
@@ -105,3 +114,20 @@ def _free_decision(C, CS, t, on, sig):
     elif t - CS[S_TLAND] > C[H_RING]:
         CS[S_TLD] += C[H_NF] * (CS[S_TL] - CS[S_TLD])
     CS[S_SIGP] = sig
+
+
+@njit
+def _rest_crossing(C, u, sig, va, v3r, mv):
+    """The backlash law's torque ``u`` [N m] toward flank ``sig`` with a frictionless load's cap at rest (item 28).
+
+    Capped at sig x REST_CROSSING_SHARE T_lim where C[H_NF] > 0, the reference rests (``v3r`` = 0), no move from
+    rest is ahead (``mv`` = 0) and the motor is not moving away from that flank faster than v_land / 2 (approach
+    speed ``va`` >= -C[H_VMAX] / 2: a crossing reversed under way must turn the motor round with the full torque).
+    Only the push toward the flank is capped (sig u > 0), so a crossing that started at full torque still brakes
+    on its curve. ``u`` unchanged everywhere else.
+    """
+    if C[H_NF] > 0.0 and v3r == 0.0 and mv == 0.0 and va >= -0.5 * C[H_VMAX]:
+        cap = REST_CROSSING_SHARE * C[H_TLIM]
+        if sig * u > cap:
+            return sig * cap
+    return u
