@@ -348,7 +348,7 @@ def test_four_moves_are_untouched_by_the_steps_parking():
     from conftest import load_benchmark
 
     r = load_benchmark("moves").row(0.3, {})
-    assert r["hf_rms"] <= 0.025 * 0.4  # measured 0.00933 (0.0102 unguarded)
+    assert r["hf_rms"] <= 0.025 * 0.4  # measured 0.00933 (0.0102 unguarded); 0.00792 with item 29
     assert r["overshoot_pct"] <= 5.0 and r["settling_s"] <= 2.5 and r["sse_rad"] <= 2e-3 and r["impact"] <= 0.05
 
 

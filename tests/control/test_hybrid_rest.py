@@ -154,33 +154,44 @@ def test_a_resting_load_is_pushed_only_toward_its_target():
     from gearplay.control.hybrid_smc import _toward_target
     from gearplay.control.registry import spec_of
     from gearplay.control.hybrid_slots import H_REST, H_TLMAX
-    from gearplay.layout import PR_CFRIC
+    from gearplay.layout import PR_CFRIC, XH_MODE
     from gearplay.sim.packing import packed
 
     sc = _steps()
-    C = packed(sc, spec_of("hybrid-smc"))[5]
+    pk = packed(sc, spec_of("hybrid-smc"))
+    R, C = pk[2], pk[5]
     N, Jl = sc.nominal.gear_ratio, sc.nominal.load_inertia
     fc = Jl * C[PR_CFRIC]
     assert fc > C[H_TLMAX] > 0.0
     el = 2.0 * C[H_REST] / N  # past the target by twice the rest band (load side)
     still = np.zeros(8)
-    assert _toward_target(C, still, el, 0.01, 0.02, Jl, N, 0.0, 0.0) == (0.0, 0.0, -1.0)  # away from the target: kept out
-    assert _toward_target(C, still, el, -0.01, 0.02, Jl, N, 0.0, 0.0) == (-0.01, 0.0, -1.0)
-    assert _toward_target(C, still, -el, 0.01, -0.02, Jl, N, 0.0, 0.0) == (0.01, 0.0, 1.0)
-    assert _toward_target(C, still, 0.5 * C[H_REST] / N, 0.01, 0.02, Jl, N, 0.0, 0.0) == (0.01, 0.02, 0.0)  # in the rest band
+    assert _toward_target(C, R, still, el, 0.01, 0.02, Jl, N, 0.0, 0.0) == (0.0, 0.0, -1.0)  # away from the target: kept out
+    assert _toward_target(C, R, still, el, -0.01, 0.02, Jl, N, 0.0, 0.0) == (-0.01, 0.0, -1.0)
+    assert _toward_target(C, R, still, -el, 0.01, -0.02, Jl, N, 0.0, 0.0) == (0.01, 0.0, 1.0)
+    assert _toward_target(C, R, still, 0.5 * C[H_REST] / N, 0.01, 0.02, Jl, N, 0.0, 0.0) == (0.01, 0.02, 0.0)  # in the rest band
     fast = still.copy()
     fast[3] = -1.01 * np.sqrt(2.0 * fc * el / Jl)  # arriving: friction alone does not stop it short
-    assert _toward_target(C, fast, el, 0.01, 0.02, Jl, N, 0.0, 0.0) == (0.01, 0.02, 0.0)
+    assert _toward_target(C, R, fast, el, 0.01, 0.02, Jl, N, 0.0, 0.0) == (0.01, 0.02, 0.0)
     fast[3] *= 0.98
-    assert _toward_target(C, fast, el, 0.01, 0.02, Jl, N, 0.0, 0.0) == (0.0, 0.0, -1.0)
+    assert _toward_target(C, R, fast, el, 0.01, 0.02, Jl, N, 0.0, 0.0) == (0.0, 0.0, -1.0)
     C2 = C.copy()
     C2[H_TLMAX] = 1.01 * fc  # an external torque that friction may not hold
-    assert _toward_target(C2, still, el, 0.01, 0.02, Jl, N, 0.0, 0.0) == (0.01, 0.02, 0.0)
+    assert _toward_target(C2, R, still, el, 0.01, 0.02, Jl, N, 0.0, 0.0) == (0.01, 0.02, 0.0)
     # a moving reference, a move ahead (item 18), measured feedback on a sine (at_flank = 0): no rule
-    assert _toward_target(C, still, el, 0.01, 0.02, Jl, N, 0.1, 0.0) == (0.01, 0.02, 0.0)
-    assert _toward_target(C, still, el, 0.01, 0.02, Jl, N, 0.0, 1.0) == (0.01, 0.02, 0.0)
-    sine = packed(gearplay.load_scenario("realistic-test1"), spec_of("hybrid-smc"))[5]
-    assert _toward_target(sine, still, el, 0.01, 0.02, Jl, N, 0.0, 0.0) == (0.01, 0.02, 0.0)
+    assert _toward_target(C, R, still, el, 0.01, 0.02, Jl, N, 0.1, 0.0) == (0.01, 0.02, 0.0)
+    assert _toward_target(C, R, still, el, 0.01, 0.02, Jl, N, 0.0, 1.0) == (0.01, 0.02, 0.0)
+    pk = packed(gearplay.load_scenario("realistic-test1"), spec_of("hybrid-smc"))
+    sine, Rs = pk[5], pk[2]
+    assert _toward_target(sine, Rs, still, el, 0.01, 0.02, Jl, N, 0.0, 0.0) == (0.01, 0.02, 0.0)
+    # a sensed point-to-point move at rest (item 29): the rule; the same move with exact state (mode NaN): none
+    mv = gearplay.load_scenario("realistic-test1", overrides={"reference.kind": "point-to-point", "reference.times": [0.0],
+                                                               "reference.values": [0.5], "reference.transition": 1.0})
+    pk = packed(mv, spec_of("hybrid-smc"))
+    Cm, Rm = pk[5], pk[2]
+    assert _toward_target(Cm, Rm, still, el, 0.01, 0.02, Jl, N, 0.0, 0.0) == (0.0, 0.0, -1.0)
+    exact = still.copy()
+    exact[XH_MODE] = np.nan
+    assert _toward_target(Cm, Rm, exact, el, 0.01, 0.02, Jl, N, 0.0, 0.0) == (0.01, 0.02, 0.0)
 
 
 def test_a_coarse_motor_encoder_rest_is_not_hunted():
@@ -201,3 +212,14 @@ def test_a_coarse_motor_encoder_rest_is_not_hunted():
     assert hf_rms(r.torque[w], 1.0 / (r.t[1] - r.t[0])) <= 0.025 * TLIM  # measured 0.0050 (0.049 before)
     assert sum(1 for e in r.events if e["type"] == "impact" and e["time"] > 5.0) <= 2  # measured 0 (22 before)
     assert gearplay.metrics(r)["steps"][0]["steady_state_error"] <= 1e-3  # measured 2.1e-4 (1.9e-3 before)
+
+
+def test_an_infeasible_move_at_rest_is_pushed_back_only_toward_its_target():
+    """docs/hybrid-smc.md item 29: benchmarks/moves.py's 120 % moves (infeasible: the fastest feasible profile). The load
+    overshot by 5.5e-3 rad and was still sliding on its friction; the need for braking it, the contact law's
+    deceleration less the friction's, crossed zero as friction did the work, and the law crossed to the other flank and
+    back (+-0.4 N m for 3-20 ms at a time): hf_rms 0.0126 N m against 0.01. Item 23's rule, now also for sensed
+    profiled moves: 0.00754 N m (0.0079 / 0.0071 / 0.0098 at 30 / 60 / 90 %)."""
+    r = load_benchmark("moves").row(1.2, {})
+    assert r["hf_rms"] <= 0.9e-2
+    assert r["overshoot_pct"] <= 5.0 and r["settling_s"] <= 2.5 and r["sse_rad"] <= 2e-3 and r["impact"] <= 0.05

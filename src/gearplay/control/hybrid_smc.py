@@ -148,7 +148,8 @@ from gearplay.control.hybrid_ahead import _friction_turns, _move_ahead, _referen
 from gearplay.control.hybrid_torques import _clamp_torque, _clip, _free_decision, _friction_shape, _motor_friction, _rest_crossing, free_load_torque, sat
 from gearplay.control.profile import _profiled, start_catch_up
 from gearplay.control.hybrid_design import REPORT_FLOOR, design_hybrid
-from gearplay.layout import PR_AREF, PR_CFRIC, PR_H, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_CMESH, K_GAPTOL, K_JL, K_JM, K_KMESH, K_N, LOG_S, LOG_X1D, XH_DM, XH_MODE, XH_TL
+from gearplay.model.reference import P2P
+from gearplay.layout import R_KIND, PR_AREF, PR_CFRIC, PR_H, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_CMESH, K_GAPTOL, K_JL, K_JM, K_KMESH, K_N, LOG_S, LOG_X1D, XH_DM, XH_MODE, XH_TL
 
 from gearplay.control.hybrid_slots import (  # noqa: F401 - the slots, for the kernels and their users
     H_WB, H_PHIC, H_KB, H_KG, H_AB, H_VMAX, H_VMIN, H_PHIB, H_ALPHA, H_TH, H_TS, H_TP, H_AACC, H_JLO, H_JHI,
@@ -244,10 +245,12 @@ def _resting(C, x, el, v3r, N):
 
 
 @njit
-def _toward_target(C, x, el, need, need_p, Jl, N, v3r, mv):
+def _toward_target(C, R, x, el, need, need_p, Jl, N, v3r, mv):
     """(need, need_p, s) at a resting step reference: a part that points away from the target set to 0, and the
-    flank s the load must be pushed from (0: no such flank, the law's own choice stands). Only with sensed steps
-    (:func:`_sensed_steps`), the reference at rest (v3r = 0) and no move ahead (``mv`` = 0, item 18).
+    flank s the load must be pushed from (0: no such flank, the law's own choice stands). Only with measured feedback
+    and steps (:func:`_sensed_steps`) or point-to-point moves shaped like steps (item 29: ``_profiled``; ``R`` the
+    reference record, ``x`` the estimate),
+    the reference at rest (v3r = 0) and no move ahead (``mv`` = 0, item 18).
 
     docs/hybrid-smc.md item 23. Where the load's nominal Coulomb friction F_c,l = J_l a_f exceeds the bounds'
     |T_L| bound, friction holds a resting load anywhere: beyond the rest band (N |e_l| > C[H_REST]) the one
@@ -259,7 +262,8 @@ def _toward_target(C, x, el, need, need_p, Jl, N, v3r, mv):
     may be due).
     """
     fc = Jl * C[PR_CFRIC]
-    if not _sensed_steps(C) or v3r != 0.0 or mv != 0.0 or fc <= C[H_TLMAX] or abs(el) * N <= C[H_REST]:
+    moves = int(R[R_KIND]) == P2P and _profiled(C, R) and not math.isnan(x[XH_MODE])  # a sensed, profiled move (item 29)
+    if not (moves or _sensed_steps(C)) or v3r != 0.0 or mv != 0.0 or fc <= C[H_TLMAX] or abs(el) * N <= C[H_REST]:
         return need, need_p, 0.0
     s = -1.0 if el > 0.0 else 1.0
     wl = x[3]
@@ -377,10 +381,10 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV, LOG):
         turn = -2.0 * Jl * C[PR_CFRIC] * CS[S_LDIR]
         need += turn
         need_p += turn
-    need, need_p, toward = _toward_target(C, x, x[2] - x3r, need, need_p, Jl, N, v3r, mv)
+    need, need_p, toward = _toward_target(C, R, x, x[2] - x3r, need, need_p, Jl, N, v3r, mv)
     sig, th = _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N)
     if toward != 0.0:
-        sig = toward  # sensed steps at rest, beyond the rest band: only the push toward the target (item 23)
+        sig = toward  # sensed steps or moves at rest, beyond the rest band: only the push toward the target (items 23, 29)
     LOG[LOG_FLANK] = sig  # the decision, which post_sample commits with C[H_NF] > 0 (item 24)
     x1d = N * x3r + sig * beta
     delta = x[0] - N * x[2]
