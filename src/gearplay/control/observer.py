@@ -142,6 +142,8 @@ from gearplay.layout import (
  O_T11, O_T12, O_T21, O_T22, O_TG1, O_TG2,  # ... its sampled mesh mode: Phi (2 x 2) and Gamma of the deflection and its speed
  O_TL1, O_TL2, O_TL3,  # ... its gains (deflection, speed, bias)
  O_VFM,  # ... and the speed [rad/s] below which the motor friction it leaves to the law fades out (the landing speed)
+ O_ELAG,  # the current loop's exp(-h / lag) (0 without a lag), computed once, as :func:`_torque` computed it per sample
+ O_JP, O_BP,  # the rigid pair's nominal J_m + J_l / N^2 [kg m^2] and B_m + B_l / N^2 [N m s/rad] (:func:`_gear_torque`)
  # state at the base time (the reading's)
  B_THM, B_WM, B_WMD, B_THL, B_WL, B_WLD, B_WP, B_MODE, B_TM, B_OFF, B_INIT, B_TLH, B_TENV,
  B_TGS,  # (O_AMESH > 0) the gear torque the mesh carries in contact: the pair's, low-passed at omega_n [N m]
@@ -153,7 +155,7 @@ from gearplay.layout import (
  I_ST, _ST1, _ST2, _ST3,  # shadow of the free-motor observer under T_d: errors theta, omega, w; last input
  I_S0, _S01, _S02, _S03,  # the same under the nominal motor friction
  ) = ESL.block("hybrid-observer", "lm1 lm2 lm3 ll1 ll2 ll3 lp1 lp2 lp3 a_o tol w_thr mu0 eps f_cl f_sl tl_max a_slow k_j d_env "
-                                  "mu_k g_min k_res k_min f_cm a_mesh w_n tw t11 t12 t21 t22 tg1 tg2 tl1 tl2 tl3 v_fm "
+                                  "mu_k g_min k_res k_min f_cm a_mesh w_n tw t11 t12 t21 t22 tg1 tg2 tl1 tl2 tl3 v_fm e_lag j_p b_p "
                                   "thm wm wmd thl wl wld wp mode tm off init tlh tenv tgs u_t u_ts u_a u_b u_sig tq tqd tqb "
                                   + " ".join(f"saved{i}" for i in range(22))
                                   + " kap ku st0 st1 st2 stx s00 s01 s02 s0x")
@@ -282,6 +284,10 @@ def pack(sc, SN, ES) -> None:
     ES[O_KMIN] = ID_FLOOR
     ES[O_FCM] = nom.motor_coulomb
     ES[I_KU] = ES[O_KJ]
+    lag = sc.actuator.lag if sc.actuator is not None and sc.actuator.lag is not None else 0.0  # SN[SN_LAG]
+    ES[O_ELAG] = math.exp(-h / lag) if lag > 0.0 else 0.0  # h = SN[SN_H] (chain.pack_chain)
+    ES[O_JP] = nom.motor_inertia + nom.load_inertia / (N * N)  # as the kernels read C[K_JM] + C[K_JL] / (N * N)
+    ES[O_BP] = nom.motor_damping + nom.load_damping / (N * N)
     mode = mesh_mode(nom) if not sc.sensors.load_encoder else None
     ES[O_AMESH] = -math.expm1(-mode[1] * h) if mode is not None else 0.0
     ES[O_WN] = mode[1] if mode is not None else 0.0
@@ -300,23 +306,23 @@ def _coulomb(F, w):
 
 
 @njit
-def _torque(SN, T0, u):
-    """(T_bar, T_1): the motor torque averaged over the sample and at its end, from T_0 and command u."""
+def _torque(SN, ES, T0, u):
+    """(T_bar, T_1): the motor torque averaged over the sample and at its end, from T_0 and command u
+    (the lag's e = exp(-h / lag) from ``ES[O_ELAG]``)."""
     lag = SN[SN_LAG]
     if lag <= 0.0:
         return u, u
     h = SN[SN_H]
-    e = math.exp(-h / lag)
+    e = ES[O_ELAG]
     return u + (T0 - u) * (1.0 - e) * lag / h, u + (T0 - u) * e
 
 
 @njit
 def _gear_torque(C, X, tb):
-    """The pair's gear torque [N m, load side] under the mean motor torque tb (contact model)."""
+    """The pair's gear torque [N m, load side] under the mean motor torque tb (contact model; X is ES, whose
+    O_JP, O_BP hold the pair's J and B)."""
     N = C[K_N]
-    J = C[K_JM] + C[K_JL] / (N * N)
-    B = C[K_BM] + C[K_BLD] / (N * N)
-    am = (tb - B * X[B_WM] + X[B_WP]) / J
+    am = (tb - X[O_BP] * X[B_WM] + X[B_WP]) / X[O_JP]
     return C[K_JL] * am / N + C[K_BLD] * X[B_WM] / N - N * X[B_WP]
 
 
@@ -429,7 +435,7 @@ def _step(C, SN, ES, X, u, has_l):
     """Propagate the estimate X (base-state slots) over one sample under command u, in its mode."""
     h = SN[SN_H]
     N = C[K_N]
-    tb, t1 = _torque(SN, X[B_TM], u)
+    tb, t1 = _torque(SN, ES, X[B_TM], u)
     X[B_TM] = t1
     sig = X[B_MODE]
     if sig != 0.0:
@@ -454,9 +460,7 @@ def _step(C, SN, ES, X, u, has_l):
             X[B_TGS] += ES[O_AMESH] * (tg - X[B_TGS])
     sig = X[B_MODE]
     if sig != 0.0:
-        J = C[K_JM] + C[K_JL] / (N * N)
-        B = C[K_BM] + C[K_BLD] / (N * N)
-        a = (tb - B * X[B_WM] + X[B_WP]) / J
+        a = (tb - ES[O_BP] * X[B_WM] + X[B_WP]) / ES[O_JP]
         X[B_THM] += h * X[B_WM] + 0.5 * h * h * a
         X[B_WM] += h * a
         return tb
