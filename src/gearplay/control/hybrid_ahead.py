@@ -16,8 +16,8 @@ import math
 from gearplay._jit import njit
 from gearplay.control.hybrid_slots import H_VMAX, S_LDIR, S_SUE, S_SUED, S_SUT, S_SUUP
 from gearplay.control.profile import caught_up, shaped_reference
-from gearplay.layout import PR_CFRIC, R_KIND, XH_MODE
-from gearplay.model.reference import STEPS
+from gearplay.layout import PR_CFRIC, R_AMP, R_KIND, R_W, XH_MODE
+from gearplay.model.reference import SINE, STEPS
 
 
 @njit
@@ -40,12 +40,21 @@ def _friction_turns(C, CS, R, RT, RV, t, x, v3r, tp, N):
     * the reference turns within half a planned crossing: the load, released now, stops on its friction
       at once and the reference comes back to it while the motor crosses, so the crossing is centred on
       the turn instead of starting there (item 17).
+
+    The second test evaluates the reference at t + t_p / 2 only where its speed can turn by then: a sine without
+    the start-up catch-up (``CS[S_SUT]`` < 0: ``_reference`` is the raw sine there too) has |a_r| <= A W^2, so a
+    speed |v3r| beyond A W^2 t_p / 2 (with a margin far above the rounding of both evaluations) keeps its sign,
+    and the answer (False) is the one the evaluation would give; it saves a sincos per sample.
     """
     if math.isnan(x[XH_MODE]):
         return False
     if v3r * CS[S_LDIR] < 0.0:
         return abs(x[3]) * N <= C[H_VMAX]
     if tp > 0.0 and v3r * CS[S_LDIR] > 0.0 and C[PR_CFRIC] > 0.0:
+        if int(R[R_KIND]) == SINE and CS[S_SUT] < 0.0:
+            aw = abs(R[R_AMP] * R[R_W])
+            if abs(v3r) > (1.0 + 1e-9) * aw * R[R_W] * 0.5 * tp + 1e-9 * aw:
+                return False  # the sine's speed keeps its sign over t_p / 2 (docstring)
         _, vh, _, _ = _reference(C, CS, R, RT, RV, t + 0.5 * tp)
         return vh * CS[S_LDIR] < 0.0
     return False
