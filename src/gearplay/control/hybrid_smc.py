@@ -144,12 +144,12 @@ from __future__ import annotations
 import math
 
 from gearplay._jit import njit
-from gearplay.control.hybrid_ahead import _friction_turns, _move_ahead, _reference
+from gearplay.control.hybrid_ahead import _friction_turns, _reference
 from gearplay.control.hybrid_torques import _clamp_torque, _clip, _free_decision, _friction_shape, _motor_friction, _rest_crossing, free_load_torque, sat
-from gearplay.control.profile import _profiled, start_catch_up
+from gearplay.control.profile import start_catch_up
 from gearplay.control.hybrid_design import REPORT_FLOOR, design_hybrid
-from gearplay.model.reference import P2P
-from gearplay.layout import R_KIND, PR_AREF, PR_CFRIC, PR_H, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_CMESH, K_GAPTOL, K_JL, K_JM, K_KMESH, K_N, LOG_S, LOG_X1D, XH_DM, XH_MODE, XH_TL
+from gearplay.control.hybrid_flank import _needs_ahead, _resting, _sensed_steps, _toward_target, _wanted_flank  # noqa: F401 (tests)
+from gearplay.layout import PR_CFRIC, PR_H, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_CMESH, K_GAPTOL, K_JL, K_JM, K_KMESH, K_N, LOG_S, LOG_X1D, XH_DM, XH_MODE, XH_TL
 
 from gearplay.control.hybrid_slots import (  # noqa: F401 - the slots, for the kernels and their users
     H_WB, H_PHIC, H_KB, H_KG, H_AB, H_VMAX, H_VMIN, H_PHIB, H_ALPHA, H_TH, H_TS, H_TP, H_AACC, H_JLO, H_JHI,
@@ -223,107 +223,12 @@ FLOOR_LANDING = 0.5
 def _in_position(C, CS, t, x, el, v3r, N):
     """True where the law holds the load where it stands: the reference at rest, the load still for
     REST_DWELL / omega_b, between the rest band and the hold band off (C[H_REST] < N |e_l| <= C[H_HOLD]; inside
-    the rest band :func:`_wanted_flank` holds it, on the reference), and the teeth on the flank that would push it
+    the rest band :func:`~gearplay.control.hybrid_flank._wanted_flank` holds it, on the reference), and the teeth on the flank that would push it
     back (its friction held it against that push; a load on the other flank is corrected: the crossing
     that needs is the one the next move back needs too)."""
     if v3r != 0.0 or CS[S_RT] < 0.0 or (t - CS[S_RT]) * C[H_WB] < REST_DWELL or CS[S_LAST] * el >= 0.0:
         return False
     return abs(x[3]) * N <= C[H_VMAX] and C[H_REST] < abs(el) * N <= C[H_HOLD]
-
-
-@njit
-def _sensed_steps(C):
-    """True with measured feedback and a step reference (C[H_ATF] > 0: hybrid_design.at_flank), where items 20, 21
-    and 23 of docs/hybrid-smc.md act; everywhere else they change nothing."""
-    return C[H_ATF] > 0.0
-
-
-@njit
-def _resting(C, x, el, v3r, N):
-    """The reference at rest (a step's or a move's end) and the load too, stopped in the rest band of it."""
-    return v3r == 0.0 and abs(x[3]) * N <= C[H_VMAX] and abs(el) * N <= C[H_REST]
-
-
-@njit
-def _toward_target(C, R, x, el, need, need_p, Jl, N, v3r, mv):
-    """(need, need_p, s) at a resting step reference: a part that points away from the target set to 0, and the
-    flank s the load must be pushed from (0: no such flank, the law's own choice stands). Only with measured feedback
-    and steps (:func:`_sensed_steps`) or point-to-point moves shaped like steps (item 29: ``_profiled``; ``R`` the
-    reference record, ``x`` the estimate),
-    the reference at rest (v3r = 0) and no move ahead (``mv`` = 0, item 18).
-
-    docs/hybrid-smc.md item 23. Where the load's nominal Coulomb friction F_c,l = J_l a_f exceeds the bounds'
-    |T_L| bound, friction holds a resting load anywhere: beyond the rest band (N |e_l| > C[H_REST]) the one
-    correction is a push toward the target, on flank s = -sign(e_l), and a need of the other sign is the
-    disturbance estimate's transient (a stuck load breaking loose: static -> Coulomb, the mesh unloading), as is
-    a heading for the other flank (the creep of a motor at its flank). The caller takes s as the wanted flank;
-    the need's other part is set to 0 (no floor landing, no parking on it). s = 0 where the load arrives faster
-    than its friction stops it short of the target (s omega_l > 0 and J_l omega_l^2 >= 2 F_c,l |e_l|: braking
-    may be due).
-    """
-    fc = Jl * C[PR_CFRIC]
-    moves = int(R[R_KIND]) == P2P and _profiled(C, R) and not math.isnan(x[XH_MODE])  # a sensed, profiled move (item 29)
-    if not (moves or _sensed_steps(C)) or v3r != 0.0 or mv != 0.0 or fc <= C[H_TLMAX] or abs(el) * N <= C[H_REST]:
-        return need, need_p, 0.0
-    s = -1.0 if el > 0.0 else 1.0
-    wl = x[3]
-    if s * wl > 0.0 and Jl * wl * wl >= 2.0 * fc * abs(el):
-        return need, need_p, 0.0
-    if s * need < 0.0:
-        need = 0.0
-    if s * need_p < 0.0:
-        need_p = 0.0
-    return need, need_p, s
-
-
-@njit
-def _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N):
-    """(sig, T_h): the flank (+-1) the load should sit on -- need, preview, hysteresis, the crossing
-    under way, a step profile's braking phases (module docstring, item 3) -- and the dead band used."""
-    th = C[H_TH]
-    prev = CS[S_SIGP]  # a frictionless load: the flank wanted at the last sample (item 24); 0 everywhere else
-    if _resting(C, x, el, v3r, N):
-        # the reference at rest (a step's or a move's end) and the load too, stopped near it: its Coulomb
-        # friction holds it on either flank, so a need within that band is no reason to change flanks
-        th += Jl * C[PR_CFRIC]
-    # "small need": the coasting tolerance, widened by what the bounds say the
-    # need of a coasting load may be off by (|Delta a_2| J_l |omega_l|)
-    ts = C[H_TS] + 2.0 * Jl * C[K_DA2] * abs(x[3])
-    if ts < th:
-        ts = th  # at rest a need decides the flank only beyond the widened dead band
-    # wanted flank: a large need now decides; a small one lets the preview
-    # decide (cross while the load needs almost nothing); inside the dead band
-    # |need|, |need_p| <= T_h the reference flank is kept (hysteresis).
-    # While the motor is on its way to a flank (heading known), that flank is
-    # kept unless the need now is large and opposite, or now and ahead agree
-    # that the other flank is wanted: a crossing is not reversed half-way.
-    # (an elastic mesh stays engaged for a few samples after a flank change was commanded: the teeth
-    # are still on flank -last, the crossing is under way)
-    if CS[S_HEAD] == 1.0 and (on == 0.0 or (w > 0.0 and on == -last)):
-        q = last * need
-        if q <= -ts or (q < -th and last * need_p < -th):
-            sig = -last
-        elif prev == -last and not (q > th or last * need_p > th):
-            sig = -last  # a reversal wanted at the last sample stands until the need is back beyond the band
-        else:
-            sig = last
-    elif abs(need) >= ts:
-        sig = 1.0 if need > 0.0 else -1.0
-    elif abs(need_p) > th:
-        sig = 1.0 if need_p > 0.0 else -1.0
-    elif abs(need) > th:
-        sig = 1.0 if need > 0.0 else -1.0
-    elif prev != 0.0:
-        sig = prev  # inside the dead band: the flank wanted at the last sample (a Schmitt trigger, item 24)
-    elif last != 0.0:
-        sig = last
-    else:
-        sig = 1.0 if need_p >= 0.0 else -1.0
-    if _profiled(C, R) and v3r * a3r < 0.0:
-        # a step profile's coast or deceleration: it planned the crossing to the braking flank here; a
-        # load that lags is caught up after the move, not by crossing back (two more crossings)
-        sig = 1.0 if a3r > 0.0 else -1.0
-    return sig, th
 
 
 @njit
@@ -368,21 +273,13 @@ def hybrid_law(C, CS, t, x, cmode, R, RT, RV, LOG):
     need = Jl * a3l + Bl * x[3] + (CS[S_TLD] if C[H_NF] > 0.0 else TL)
     # flank choice (hysteresis + preview)
     tp = C[H_TP]
-    mv = 0.0
-    if tp > 0.0:
-        _, vp, ap, _ = _reference(C, CS, R, RT, RV, t + tp)
-        need_p = need + Jl * (ap - a3r) + Bl * (vp - v3r)
-        mv = _move_ahead(C, CS, R, RT, RV, t, x, v3r, vp, tp, N)
-        if mv != 0.0:  # a move from rest ahead: its driving flank (item 18)
-            need = need_p = mv * Jl * (C[PR_AREF] + C[PR_CFRIC])
-    else:
-        need_p = need
+    need, need_p, mv = _needs_ahead(C, CS, R, RT, RV, t, x, tp, need, a3r, v3r, Jl, N)
     if _friction_turns(C, CS, R, RT, RV, t, x, v3r, tp, N):
         turn = -2.0 * Jl * C[PR_CFRIC] * CS[S_LDIR]
         need += turn
         need_p += turn
     need, need_p, toward = _toward_target(C, R, x, x[2] - x3r, need, need_p, Jl, N, v3r, mv)
-    sig, th = _wanted_flank(C, CS, R, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N)
+    sig, th = _wanted_flank(C, CS, R, RT, RV, t, tp, x, el, need, need_p, v3r, a3r, on, w, last, Jl, N)
     if toward != 0.0:
         sig = toward  # sensed steps or moves at rest, beyond the rest band: only the push toward the target (items 23, 29)
     LOG[LOG_FLANK] = sig  # the decision, which post_sample commits with C[H_NF] > 0 (item 24)

@@ -107,7 +107,7 @@ def _free_decision(C, CS, t, on, sig):
     """A frictionless load's flank decision (C[H_NF] > 0, docs/hybrid-smc.md item 24), after the observer's
     update: its T_L_hat low-passed (coefficient C[H_NF]) and held for C[H_RING] from each landing the observer
     reports (the mesh mode rings in a rigid pair's estimate), and the flank ``sig`` the sample's law call wanted
-    (its record's LOG_FLANK) committed, which :func:`gearplay.control.hybrid_smc._wanted_flank` keeps inside the
+    (its record's LOG_FLANK) committed, which :func:`gearplay.control.hybrid_flank._wanted_flank` keeps inside the
     dead band (a Schmitt trigger instead of the teeth's flank)."""
     if on != 0.0 and CS[S_ON] == 0.0 and CS[S_INIT] == 1.0:
         CS[S_TLAND] = t
