@@ -9,7 +9,8 @@ estimator in the registry (``ControllerSpec.estimator``); an estimator is a pair
     fills its parameters and initial state in ``ES`` (layout ``ES_*``, its own block);
 ``estimate(C, SN, ES, UH, k, t, ym, yl, XH) -> None``
     at sample k (time t) from the encoder readings ``ym``, ``yl`` [rad] (taken at sample
-    k - delay; ``yl`` is NaN without a load encoder) and the past commands ``UH[(k - i) % len(UH)]``,
+    k - delay; ``yl`` is NaN without a load encoder) and the past commands ``UH[(k - i) % len(UH)]`` (a power-of-two
+    length: ``(k - i) & (len(UH) - 1)`` is the same index),
     i >= 1 [N m], writes ``XH``.
 
 Readings are counter values floor(theta / q) q; an estimator uses the centred value

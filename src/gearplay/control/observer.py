@@ -620,7 +620,7 @@ def estimate(C, SN, ES, UH, k, t, ym, yl, XH):
         kb = k - d - 1  # the command that acted from the last reading to this one
         mode0 = X[B_MODE]
         wm0 = X[B_WM]
-        tb = _step(C, SN, ES, X, UH[kb % nu] if kb >= 0 else 0.0, has_l)
+        tb = _step(C, SN, ES, X, UH[kb & (nu - 1)] if kb >= 0 else 0.0, has_l)
         if not has_l:
             g_t, g_0 = _shadows(C, SN, ES, X, mode0, tb, wm0)
     _correct(C, SN, ES, X, ymc, ylc, has_l, g_t, g_0)
@@ -643,7 +643,7 @@ def estimate(C, SN, ES, UH, k, t, ym, yl, XH):
         X[B_SAVED + i] = X[B_THM + i]
     for i in range(d):
         kk = k - d + i
-        _step(C, SN, ES, X, UH[kk % nu] if kk >= 0 else 0.0, has_l)
+        _step(C, SN, ES, X, UH[kk & (nu - 1)] if kk >= 0 else 0.0, has_l)
     sig = X[B_MODE]
     XH[XH_THM] = X[B_THM]
     XH[XH_WM] = X[B_WM]

@@ -57,6 +57,16 @@ def _quantum(counts: int) -> float:
     return 2.0 * math.pi / counts if counts else 0.0
 
 
+def ring_size(n: int) -> int:
+    """The length of a ring buffer that holds n entries: the smallest power of two >= n, so that the per-sample
+    index k mod length is ``k & (length - 1)`` (an integer division per ring and sample cost about 5 % of
+    realistic-test1's run); the ring holds the same entries at the same logical places."""
+    p = 1
+    while p < n:
+        p *= 2
+    return p
+
+
 def pack_chain(sc, spec, n_out: int, n_samples: int) -> tuple:
     """(SN, ES, UH, YR, NS, OUTS) of :func:`gearplay.sim.realistic_loop.run_realistic`.
 
@@ -74,10 +84,10 @@ def pack_chain(sc, spec, n_out: int, n_samples: int) -> tuple:
         The chain (layout ``SN_*``).
     ES : ndarray
         The estimator's parameters and state.
-    UH : ndarray (delay + 2,)
-        Ring of past commands.
-    YR : ndarray (delay + 1, 2)
-        Ring of readings.
+    UH : ndarray (ring_size(delay + 2),)
+        Ring of past commands: the command of sample k at ``UH[k % len(UH)]`` (a power-of-two length).
+    YR : ndarray (ring_size(delay + 1), 2)
+        Ring of readings (the same).
     NS : ndarray (n_samples, 2) or (0, 2)
         The angle noise [rad] per sample (none without noise).
     OUTS : ndarray (n_out, SENSE_COLS) or (0, SENSE_COLS)
@@ -110,8 +120,8 @@ def pack_chain(sc, spec, n_out: int, n_samples: int) -> tuple:
             NS = rng.standard_normal((n_samples, 2)) * np.array([se.motor_noise, se.load_noise])
         pack_est, _ = spec.estimator_parts()
         pack_est(sc, SN, ES)
-    UH = np.zeros(delay + 2)
-    YR = np.zeros((delay + 1, 2))
+    UH = np.zeros(ring_size(delay + 2))
+    YR = np.zeros((ring_size(delay + 1), 2))
     OUTS = np.zeros((n_out if sc.has_chain else 0, SENSE_COLS))
     return SN, ES, UH, YR, NS, OUTS
 
@@ -132,10 +142,10 @@ def read(theta, noise, q):
 def measure(SN, x, NS, k, noisy, YR, delay):
     """Store the readings of sample k in the ring YR; return those of sample k - delay (k < delay: 0)."""
     n_yr = YR.shape[0]
-    slot = k % n_yr
+    slot = k & (n_yr - 1)  # k mod n_yr (a power of two: no integer division per sample)
     YR[slot, 0] = read(x[0], NS[k, 0] if noisy else 0.0, SN[SN_QM])
     YR[slot, 1] = read(x[2], NS[k, 1] if noisy else 0.0, SN[SN_QL]) if SN[SN_LOADENC] > 0.0 else math.nan
-    used = (k - delay if k >= delay else 0) % n_yr
+    used = (k - delay if k >= delay else 0) & (n_yr - 1)
     return YR[used, 0], YR[used, 1]
 
 

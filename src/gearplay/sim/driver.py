@@ -333,7 +333,7 @@ def _driver_core(P, D, R, RT, RV, C, CS, x, duration, h, out_dt, OUT, EV, max_ev
             pend = -1
         u = _command(ur + (UIN[k] if n_uin > 0 else 0.0), u, limit, rate, lagged, x)
         if sensed:
-            UH[k % n_uh] = u
+            UH[k & (n_uh - 1)] = u  # k mod len(UH), a power of two (chain.ring_size)
         if pend_z >= 0:
             OUT[pend_z, OUT_TZOH] = u
             pend_z = -1
