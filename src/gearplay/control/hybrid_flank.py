@@ -31,8 +31,7 @@ def _needs_ahead(C, CS, R, RT, RV, t, x, tp, need, a3r, v3r, Jl, N):
     if tp > 0.0 and math.isnan(x[XH_MODE]):
         return need, math.nan, 0.0
     if tp > 0.0:
-        _, vp, ap, _ = _reference(C, CS, R, RT, RV, t + tp)
-        need_p = need + Jl * (ap - a3r) + C[K_BLD] * (vp - v3r)
+        need_p, vp = _ahead(C, CS, R, RT, RV, t, tp, need, a3r, v3r, Jl)
         mv = _move_ahead(C, CS, R, RT, RV, t, x, v3r, vp, tp, N)
         if mv != 0.0:  # a move from rest ahead: its driving flank (item 18)
             need = need_p = mv * Jl * (C[PR_AREF] + C[PR_CFRIC])
@@ -43,12 +42,19 @@ def _needs_ahead(C, CS, R, RT, RV, t, x, tp, need, a3r, v3r, Jl, N):
 @njit
 def _preview_need(C, CS, R, RT, RV, t, tp, need_p, need, a3r, v3r, Jl):
     """The need t_p ahead [N m]: ``need_p`` as the law computed it, or, where that is NaN (exact state: the law
-    leaves the preview to the decision), need + J_l (a_r(t + t_p) - a3r) + B_l (v_r(t + t_p) - v3r), the law's
-    own expression. Pure: the reference is read, never written."""
+    leaves the preview to the decision), :func:`_ahead`'s, as the law computes it. Pure: the reference is read,
+    never written."""
     if not math.isnan(need_p):
         return need_p
+    return _ahead(C, CS, R, RT, RV, t, tp, need, a3r, v3r, Jl)[0]
+
+
+@njit
+def _ahead(C, CS, R, RT, RV, t, tp, need, a3r, v3r, Jl):
+    """(need_p, v_r(t + t_p)): the need t_p ahead, need + J_l (a_r(t + t_p) - a3r) + B_l (v_r(t + t_p) - v3r) [N m],
+    and the reference speed there [rad/s]."""
     _, vp, ap, _ = _reference(C, CS, R, RT, RV, t + tp)
-    return need + Jl * (ap - a3r) + C[K_BLD] * (vp - v3r)
+    return need + Jl * (ap - a3r) + C[K_BLD] * (vp - v3r), vp
 
 
 @njit

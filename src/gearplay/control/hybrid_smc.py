@@ -148,7 +148,7 @@ from gearplay.control.hybrid_ahead import _friction_turns, _reference
 from gearplay.control.hybrid_torques import _clamp_torque, _clip, _free_decision, _friction_shape, _motor_friction, _rest_crossing, free_load_torque, sat
 from gearplay.control.profile import start_catch_up
 from gearplay.control.hybrid_design import REPORT_FLOOR, design_hybrid
-from gearplay.control.hybrid_flank import _needs_ahead, _resting, _sensed_steps, _toward_target, _wanted_flank  # noqa: F401 (tests)
+from gearplay.control.hybrid_flank import _needs_ahead, _resting, _sensed_steps, _toward_target, _wanted_flank
 from gearplay.layout import PR_CFRIC, PR_H, BM, CM, K_BETA, K_BLD, K_BM, K_DA1, K_DA2, K_DAC, K_DB, K_DC, K_CMESH, K_GAPTOL, K_JL, K_JM, K_KMESH, K_N, LOG_S, LOG_X1D, XH_DM, XH_MODE, XH_TL
 
 from gearplay.control.hybrid_slots import (  # noqa: F401 - the slots, for the kernels and their users
