@@ -318,11 +318,11 @@ def _torque(SN, ES, T0, u):
 
 
 @njit
-def _gear_torque(C, X, tb):
-    """The pair's gear torque [N m, load side] under the mean motor torque tb (contact model; X is ES, whose
-    O_JP, O_BP hold the pair's J and B)."""
+def _gear_torque(C, ES, X, tb):
+    """The pair's gear torque [N m, load side] under the mean motor torque tb (contact model; the pair's J and B
+    from ``ES[O_JP]``, ``ES[O_BP]``)."""
     N = C[K_N]
-    am = (tb - X[O_BP] * X[B_WM] + X[B_WP]) / X[O_JP]
+    am = (tb - ES[O_BP] * X[B_WM] + X[B_WP]) / ES[O_JP]
     return C[K_JL] * am / N + C[K_BLD] * X[B_WM] / N - N * X[B_WP]
 
 
@@ -439,7 +439,7 @@ def _step(C, SN, ES, X, u, has_l):
     X[B_TM] = t1
     sig = X[B_MODE]
     if sig != 0.0:
-        tg = _gear_torque(C, X, tb)
+        tg = _gear_torque(C, ES, X, tb)
         if ES[O_TW] > 0.0:
             # the mesh mode about the rest point of the rigid pair's gear torque; the teeth part where the
             # observed deflection does (by more than the readings resolve), not where the rigid pair would
@@ -452,7 +452,7 @@ def _step(C, SN, ES, X, u, has_l):
         else:
             parts = sig * tg < 0.0
         if parts:
-            tg1 = _gear_torque(C, X, u) if ES[O_AMESH] > 0.0 else 0.0  # (the pair's, before _to_gap frees it)
+            tg1 = _gear_torque(C, ES, X, u) if ES[O_AMESH] > 0.0 else 0.0  # (the pair's, before _to_gap frees it)
             _to_gap(C, ES, X)
             if ES[O_AMESH] > 0.0:
                 _unload(C, ES, X, sig, X[B_TGS], tg1)
@@ -656,7 +656,7 @@ def estimate(C, SN, ES, UH, k, t, ym, yl, XH):
     elif sig != 0.0:
         o = X[B_OFF]
         if not has_l and C[K_KMESH] > 0.0:
-            tg = _gear_torque(C, X, X[B_TM])
+            tg = _gear_torque(C, ES, X, X[B_TM])
             o = sig * max(0.0, sig * tg) / C[K_KMESH]
         XH[XH_THL] = (X[B_THM] - sig * beta) / N - o
         XH[XH_WL] = X[B_WM] / N

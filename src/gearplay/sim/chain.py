@@ -61,10 +61,7 @@ def ring_size(n: int) -> int:
     """The length of a ring buffer that holds n entries: the smallest power of two >= n, so that the per-sample
     index k mod length is ``k & (length - 1)`` (an integer division per ring and sample cost about 5 % of
     realistic-test1's run); the ring holds the same entries at the same logical places."""
-    p = 1
-    while p < n:
-        p *= 2
-    return p
+    return 1 << max(n - 1, 0).bit_length()
 
 
 def pack_chain(sc, spec, n_out: int, n_samples: int) -> tuple:
